@@ -1,0 +1,58 @@
+# Entry points of the project. `make` alone lists them.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+NOTEBOOKS := $(sort $(wildcard notebooks/[0-9]*.ipynb))
+# Fixed seed for Python's hash so set/dict orders cannot move a figure between runs.
+export PYTHONHASHSEED := 0
+export MPLBACKEND := Agg
+
+.DEFAULT_GOAL := help
+.PHONY: help env figures test lint unit notebooks lab bench data clean
+
+help: ## List the targets
+	@echo "Pedestrian dead reckoning — a replication of a 2009 thesis. Targets:"
+	@grep -E '^[a-z]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-9s %s\n", $$1, $$2}'
+
+$(STAMP): requirements.lock pyproject.toml
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade "pip>=23"
+	$(BIN)/python -m pip install --quiet -r requirements.lock
+	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
+	@touch $(STAMP)
+
+env: $(STAMP) ## Create .venv from python3 and install the exact versions of requirements.lock
+
+figures: $(STAMP) ## Execute every notebook in order on a fresh kernel, writing figures/
+	@for nb in $(NOTEBOOKS); do \
+	  echo "executing $$nb"; \
+	  $(BIN)/jupyter nbconvert --log-level=WARN --to notebook --execute --inplace \
+	    --ExecutePreprocessor.timeout=1800 --ExecutePreprocessor.record_timing=False "$$nb" || exit 1; \
+	done
+	@$(BIN)/python -m pdr_lib.notebook_tools strip $(NOTEBOOKS)
+
+lint: $(STAMP) ## ruff on the library, tests, scripts and notebooks
+	$(BIN)/ruff check pdr_lib tests benchmarks scripts notebooks
+
+unit: $(STAMP) ## pytest on tests/
+	$(BIN)/python -m pytest -q tests
+
+notebooks: $(STAMP) ## Execute every notebook under nbval (result cells assert the numbers)
+	$(BIN)/python -m pytest -q -p no:cacheprovider --nbval-lax --nbval-current-env $(NOTEBOOKS)
+
+test: lint unit notebooks ## ruff, pytest on tests/, and nbval on every notebook
+
+lab: $(STAMP) ## Open JupyterLab in the project environment
+	$(BIN)/jupyter lab notebooks/
+
+bench: $(STAMP) ## Speed and memory benchmarks (figures printed, targets checked)
+	@for b in $(sort $(wildcard benchmarks/bench_*.py)); do \
+	  echo "== $$b"; $(BIN)/python "$$b" || exit 1; done
+
+data: $(STAMP) ## Re-convert the public recordings of ../shared/data into data/ (maintainers)
+	$(BIN)/python -m pdr_lib.datasets --source ../shared/data --out data
+
+clean: ## Remove the environment and caches (figures/ and data/ stay: they are tracked)
+	rm -rf $(VENV) .pytest_cache .ruff_cache build *.egg-info pdr_lib.egg-info
+	find . -name __pycache__ -type d -prune -exec rm -rf {} +
