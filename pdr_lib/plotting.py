@@ -44,10 +44,11 @@ def figure(nrows=1, ncols=1, **kwargs):
 
 def save_figure(fig, number: str, source: str):
     """Stamp the data source under the figure and write figures/fig-<number>.png; returns the path."""
-    fig.text(0.995, 0.005, source, ha="right", va="bottom", fontsize=7, color="0.35")
+    # Below the axes, outside them: bbox_inches="tight" grows the canvas to include it.
+    fig.text(0.99, -0.01, source, ha="right", va="top", fontsize=7, color="0.35")
     path = figure_path(number)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, metadata=PNG_METADATA)
+    fig.savefig(path, metadata=PNG_METADATA, bbox_inches="tight", pad_inches=0.1)
     return path
 
 
@@ -63,3 +64,20 @@ def mark_times(ax, times, color="C3", label=None, **kwargs):
     """Vertical lines at ``times`` (e.g. reference steps); one legend entry."""
     for i, t in enumerate(np.asarray(times)):
         ax.axvline(t, color=color, lw=0.8, alpha=0.7, label=label if i == 0 else None, **kwargs)
+
+
+def show_placements(panels, seconds=3.0):
+    """One row per (title, recording, signal, start_s): ``seconds`` of signal with reference steps."""
+    fig, axes = figure(len(panels), 1, figsize=(8.0, 1.9 * len(panels)), sharex=False)
+    for ax, (title, recording, signal, start) in zip(np.atleast_1d(axes), panels):
+        t = recording.t
+        window = (t >= start) & (t < start + seconds)
+        ax.plot(t[window] - start, np.asarray(signal)[window], lw=1.0, color="C0")
+        steps = np.asarray(recording.truth.get("step_times", []))
+        mark_times(ax, steps[(steps >= start) & (steps < start + seconds)] - start, label="reference step")
+        ax.set_title(title, loc="left")
+        ax.set_ylabel("m/s²")
+        ax.legend(loc="upper right")
+    np.atleast_1d(axes)[-1].set_xlabel("time from the window's start [s]")
+    fig.tight_layout()
+    return fig

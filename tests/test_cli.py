@@ -1,0 +1,58 @@
+"""The command line: `pdr info` on every shipped recording; bad input exits 2 with one line."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+from conftest import BAD_FILES, shipped_recordings
+
+from pdr_lib.cli import main
+
+
+def run_pdr(*args):
+    return subprocess.run([sys.executable, "-m", "pdr_lib", *args], capture_output=True, text=True)
+
+
+@pytest.mark.parametrize("path", shipped_recordings(), ids=lambda p: f"{p.parent.name}/{p.name}")
+def test_info_on_every_shipped_recording(path, capsys):
+    assert main(["info", str(path), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["samples"] > 1000 and summary["duration_s"] > 5
+    assert summary["truth"], "every shipped recording carries ground truth"
+    assert summary["n_true_steps"] > 5
+
+
+def test_there_are_shipped_recordings():
+    names = {p.parent.name for p in shipped_recordings()}
+    assert names >= {"mobgap", "oxford", "gaitmap"}
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in BAD_FILES.glob("*.csv") if p.stem != "irregular_rate"))
+def test_bad_input_exits_2_with_one_line_and_no_traceback(name):
+    result = run_pdr("info", str(BAD_FILES / name))
+    assert result.returncode == 2
+    assert result.stdout == ""
+    assert len(result.stderr.strip().splitlines()) == 1
+    assert "Traceback" not in result.stderr and name.split(".")[0] in result.stderr
+
+
+def test_repair_is_reported_on_stderr():
+    result = run_pdr("info", str(BAD_FILES / "nan_value.csv"), "--repair")
+    assert result.returncode == 0
+    assert "repaired" in result.stderr and "dropped 1 rows" in result.stderr
+
+
+def test_every_subcommand_has_help():
+    top = run_pdr("--help")
+    assert top.returncode == 0
+    commands = [line.split()[0] for line in top.stdout.split("COMMAND\n", 2)[-1].splitlines()
+                if line.startswith("    ") and not line.startswith("     ")]
+    assert "info" in commands
+    for command in commands:
+        assert run_pdr(command, "--help").returncode == 0
+
+
+def test_missing_file_exits_2():
+    result = run_pdr("info", "no/such/file.csv")
+    assert result.returncode == 2 and "no such file" in result.stderr
