@@ -11,7 +11,8 @@ HELP = "Describe a recording: duration, rate, columns, gaps, ground truth presen
 
 def add_arguments(parser):
     parser.add_argument("recording", help="a recording CSV (with its optional .json sidecar)")
-    parser.add_argument("--repair", action="store_true", help="drop rows with missing values or repeated times")
+    parser.add_argument("--repair", action="store_true", 
+                        help="drop rows with missing values or repeated times")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of text")
 
 
