@@ -1,0 +1,94 @@
+"""Gait statistics that compare a simulated walk with a real waist-worn recording.
+
+Both are reduced the same way, inside walking bouts only (the reference steps of mobgap exist only
+there): the vertical acceleration is the specific force projected on the bout's mean direction of
+gravity (the real belt leans a few degrees), minus g. Per step (heel strike to next heel strike):
+its duration and its peak-to-peak vertical acceleration, raw and after the thesis's chain — resample
+to 20 Hz, then an 8-sample moving average (ch. 2.1, 3.1, 6.2). Per bout: cadence = 1 / median step
+time. Spectrum: Welch's power spectral density of the vertical acceleration of all bouts.
+
+Units: s, Hz, m/s². Inputs are :class:`pdr_lib.recording.Recording` objects whose ``truth`` has
+``walking_bouts`` (real) or ``step_times`` (simulated, taken as one bout).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import signal
+
+from ..conventions import STANDARD_GRAVITY
+
+#: The thesis's sampling rate and moving-average length (ch. 6.2).
+THESIS_RATE_HZ = 20.0
+THESIS_WINDOW = 8
+#: A reference interval longer than this is a pause inside a bout, not a step.
+MAX_STEP_S = 1.2
+
+
+@dataclass
+class GaitStats:
+    """Per-step and per-bout numbers of one recording."""
+
+    name: str
+    step_s: np.ndarray      # duration of each step [s]
+    p2p_raw: np.ndarray     # peak-to-peak vertical acceleration per step, native rate [m/s²]
+    p2p_thesis: np.ndarray  # the same after 20 Hz resampling and the 8-sample moving average [m/s²]
+    cadence_hz: np.ndarray  # one per bout: 1 / median step duration [steps/s]
+    freq_hz: np.ndarray     # Welch frequencies
+    psd: np.ndarray         # Welch PSD of the vertical acceleration [(m/s²)²/Hz]
+
+
+def bouts_of(recording) -> list[np.ndarray]:
+    """Heel-strike times per walking bout: mobgap's ``walking_bouts``, else all ``step_times``."""
+    truth = recording.truth
+    if "walking_bouts" in truth:
+        bouts = truth["walking_bouts"]
+        return [np.asarray(b["step_times"], float) for b in bouts if len(b["step_times"]) >= 4]
+    return [np.asarray(truth["step_times"], float)]
+
+
+def vertical(t, acc, t0, t1) -> tuple[np.ndarray, np.ndarray]:
+    """Times and vertical acceleration [m/s², gravity removed] between ``t0`` and ``t1``."""
+    inside = (t >= t0) & (t <= t1)
+    segment = acc[inside]
+    up = segment.mean(axis=0)
+    up /= np.linalg.norm(up)
+    return t[inside], segment @ up - STANDARD_GRAVITY
+
+
+def moving_average_20hz(t, a) -> tuple[np.ndarray, np.ndarray]:
+    """Linear resampling to 20 Hz (no anti-aliasing, like a slow poll) and an 8-sample trailing mean."""
+    grid = np.arange(t[0], t[-1], 1.0 / THESIS_RATE_HZ)
+    a20 = np.interp(grid, t, a)
+    smooth = np.convolve(a20, np.ones(THESIS_WINDOW) / THESIS_WINDOW, mode="full")[: len(a20)]
+    return grid[THESIS_WINDOW - 1:], smooth[THESIS_WINDOW - 1:]
+
+
+def gait_stats(recording, name: str | None = None) -> GaitStats:
+    """The per-step, per-bout and spectral numbers of a recording (see the module docstring)."""
+    t, acc = recording.t, recording.acc
+    rate = recording.rate_hz
+    steps, raw, thesis, cadence, pieces = [], [], [], [], []
+    for heel in bouts_of(recording):
+        tv, av = vertical(t, acc, heel[0] - 0.5, heel[-1] + 0.5)
+        t20, a20 = moving_average_20hz(tv, av)
+        durations = np.diff(heel)
+        cadence.append(1.0 / np.median(durations[durations < MAX_STEP_S]))
+        pieces.append(av[(tv >= heel[0]) & (tv <= heel[-1])])
+        for start, end in zip(heel[:-1], heel[1:]):
+            if end - start >= MAX_STEP_S:
+                continue
+            step = (tv >= start) & (tv < end)
+            step20 = (t20 >= start) & (t20 < end)
+            if step.sum() < 3 or step20.sum() < 2:
+                continue
+            steps.append(end - start)
+            raw.append(np.ptp(av[step]))
+            thesis.append(np.ptp(a20[step20]))
+    joined = np.concatenate(pieces)
+    nper = min(len(joined), int(round(4 * rate)))
+    freq, psd = signal.welch(joined - joined.mean(), fs=rate, nperseg=nper)
+    return GaitStats(name or recording.name, np.array(steps), np.array(raw), np.array(thesis),
+                     np.array(cadence), freq, psd)
