@@ -1,0 +1,74 @@
+"""``pdr simulate``: write a simulated waist-belt walk (CSV + sidecar + per-sample truth)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..cli import InputError, print_json
+from ..simulate import DEFAULT_EFFECTS, USERS, parse_route_text, simulate_walk, truth_path_file, write_walk
+from ..simulate.walker import PACE_FROUDE
+
+NAME = "simulate"
+HELP = "Simulate a walk along a route: accelerometer, magnetometer and HMR3300 compass, with exact truth."
+
+
+def add_arguments(parser):
+    parser.add_argument("--route", default="thesis", help="'thesis' (Table 6.3.1, 99.41 m), 'straight', "
+                        "or waypoints 'x1,y1;x2,y2;...' [m, x east, y north]")
+    parser.add_argument("--length", type=float, default=75.0, help="length of the straight route [m] (75)")
+    parser.add_argument("--user", default="B", choices=sorted(USERS),
+                        help="Table 5.2.1 user (leg 0.94/1.06/1.08 m)")
+    parser.add_argument("--pace", default="normal", choices=list(PACE_FROUDE))
+    parser.add_argument("--rate", type=float, default=20.0,
+                        help="output sampling rate [Hz] (20, as the thesis)")
+    parser.add_argument("--seed", type=int, default=1,
+                        help="random seed: the same seed gives identical files")
+    parser.add_argument("--standing", type=float, nargs=2, default=(2.0, 2.0), metavar=("BEFORE", "AFTER"),
+                        help="seconds standing still before and after walking")
+    parser.add_argument("--out", required=True,
+                        help="output CSV; the .json sidecar and .truth.csv go beside it")
+    parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    for name, on in DEFAULT_EFFECTS.items():
+        flag = name.replace("_", "-")
+        if on:
+            parser.add_argument(f"--no-{flag}", dest=f"effect_{name}", action="store_false", default=True,
+                                help=f"switch off: {name}")
+        else:
+            parser.add_argument(f"--{flag}", dest=f"effect_{name}", action="store_true", default=False,
+                                help=f"switch on: {name}")
+
+
+def run(args) -> int:
+    route = args.route
+    if route not in ("thesis", "straight"):
+        try:
+            route = parse_route_text(route)
+        except ValueError as error:
+            raise InputError(f"--route: {error}") from None
+    effects = {name: getattr(args, f"effect_{name}") for name in DEFAULT_EFFECTS}
+    if not np.isfinite(args.length) or args.length <= 0:
+        raise InputError(f"--length must be a positive number of metres, got {args.length}")
+    try:
+        walk = simulate_walk(route=route, user=args.user, pace=args.pace, rate_hz=args.rate, seed=args.seed,
+                             length_m=args.length, standing_s=tuple(args.standing), effects=effects)
+    except ValueError as error:
+        raise InputError(str(error)) from None
+    path = write_walk(walk, args.out)
+    truth = walk.recording.truth
+    summary = {
+        "file": str(path), "sidecar": str(path.with_suffix(".json")),
+        "truth_path": str(truth_path_file(path)),
+        "samples": len(walk.recording.samples), "duration_s": round(walk.recording.duration, 3),
+        "steps": len(truth["step_times"]), "distance_m": truth["distance_m"],
+        "checkpoints": truth["checkpoints"],
+    }
+    if args.json:
+        print_json(summary)
+        return 0
+    print(f"{summary['file']}: {summary['samples']} samples, {summary['duration_s']:.1f} s, "
+          f"{summary['steps']} steps, {summary['distance_m']:.2f} m "
+          f"(user {args.user}, {args.pace}, seed {args.seed})")
+    for i, c in enumerate(truth["checkpoints"], start=1):
+        print(f"  checkpoint {i}: t = {c['t']:7.2f} s  at ({c['x']:.2f}, {c['y']:.2f}) m")
+    print(f"  truth per sample: {summary['truth_path']}")
+    return 0
