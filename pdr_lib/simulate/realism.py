@@ -92,3 +92,26 @@ def gait_stats(recording, name: str | None = None) -> GaitStats:
     freq, psd = signal.welch(joined - joined.mean(), fs=rate, nperseg=nper)
     return GaitStats(name or recording.name, np.array(steps), np.array(raw), np.array(thesis),
                      np.array(cadence), freq, psd)
+
+
+def real_range(stats: list[GaitStats]) -> dict:
+    """Span on real recordings: per-bout cadence (min–max), per-step peak-to-peak (5–95 %)."""
+    cadence = np.concatenate([s.cadence_hz for s in stats])
+    raw = np.concatenate([s.p2p_raw for s in stats])
+    thesis = np.concatenate([s.p2p_thesis for s in stats])
+    return {"cadence_hz": (float(cadence.min()), float(cadence.max())),
+            "p2p_raw_ms2": tuple(float(v) for v in np.percentile(raw, [5, 95])),
+            "p2p_thesis_ms2": tuple(float(v) for v in np.percentile(thesis, [5, 95]))}
+
+
+def summary_row(stats: GaitStats, data: str) -> dict:
+    """One row of the realism table: cadence, per-step peak-to-peak (median and 5–95 %), spectral peak."""
+    return {
+        "recording": stats.name, "data": data, "steps": len(stats.step_s),
+        "cadence_hz": float(np.median(stats.cadence_hz)),
+        "p2p_raw_median": float(np.median(stats.p2p_raw)),
+        "p2p_raw_p5": float(np.percentile(stats.p2p_raw, 5)),
+        "p2p_raw_p95": float(np.percentile(stats.p2p_raw, 95)),
+        "p2p_20hz_ma8_median": float(np.median(stats.p2p_thesis)),
+        "spectral_peak_hz": float(stats.freq_hz[np.argmax(stats.psd)]),
+    }

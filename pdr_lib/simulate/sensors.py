@@ -52,7 +52,8 @@ DEFAULT_EFFECTS = {
 #: Sizes of the effects (all switchable above); the notebook gives each its source or measurement.
 ACC_NOISE_MS2 = 0.02         # white noise σ per sample, m/s² (≈ 1 count)
 ACC_BIAS_MS2 = 0.1           # bias σ per axis, m/s²
-MOUNT_TILT_DEG = 5.0         # σ of the belt's pitch and roll, degrees
+MOUNT_PITCH_DEG = 10.0       # σ of the belt's pitch, degrees (mobgap standing: RMS ≈ 10°)
+MOUNT_ROLL_DEG = 5.0         # σ of the belt's roll, degrees (mobgap standing: RMS ≈ 5°)
 MAG_NOISE_UT = 0.05          # white noise σ, µT
 HARD_IRON_UT = 3.0           # σ per axis, µT
 SOFT_IRON = 0.05             # σ of the symmetric distortion matrix's entries (I + E)
@@ -109,7 +110,7 @@ def mounting(rng, on: bool) -> np.ndarray:
     """A fixed belt tilt as a body→sensor-mount rotation (3, 3): pitch and roll ~ N(0, σ)."""
     if not on:
         return np.eye(3)
-    pitch, roll = rng.normal(0.0, MOUNT_TILT_DEG, 2)
+    pitch, roll = rng.normal(0.0, [MOUNT_PITCH_DEG, MOUNT_ROLL_DEG])
     # Body-to-mount = pitch @ roll in FLU: strip the map's 'level' factor off a heading-0 rotation.
     return rotations([0.0], [0.0], [0.0])[0].T @ rotations([0.0], [pitch], [roll])[0]
 
