@@ -12,17 +12,21 @@ stays bounded however long the tracker runs. There are no threads and no waiting
 device feeds it from a reader thread through a queue (:func:`track_queue`, which blocks on the
 queue instead of spinning). :func:`track` is the batch form and gives identical steps.
 
-The step rules are those of ch. 2.1 / appendix P4 with the printed code's errors corrected
-(DEVIATIONS.md D-6.x): a step is a local minimum of the smoothed vertical acceleration that follows
-a local maximum; extrema closer than ``min_extremum_gap_s`` to the previous one are ignored, as are
-two of the same kind in a row; a step counts when the raw vertical range since the last step
-reaches ``min_vertical_range`` and a raw horizontal range (x or y) reaches ``min_horizontal_range``
-(appendix P5). Its length is Weinberg's on the raw range (ch. 5.2).
+The step rules follow ch. 2.1 / appendix P4–P5 with the printed code's errors corrected and its
+fragile parts replaced (DEVIATIONS.md D-6.1–D-6.8): a step is a local *minimum* of the smoothed
+vertical acceleration after a local *maximum*; the smoothed signal must fall ``min_swing`` from the
+maximum to the minimum and rise ``min_swing`` again after it (hysteresis: plateau wiggles of the
+moving average are not extrema); of several minima in one fall the lowest wins; steps are at least
+``min_step_interval_s`` apart. A step counts when the raw vertical range since the last step reaches
+``min_vertical_range`` and a raw horizontal range (x or y) reaches ``min_horizontal_range``
+(appendix P5). Its length is Weinberg's on the raw range (ch. 5.2); it is emitted when the rise
+confirms it, about half a step later, with the time of its minimum (the smoothing lag removed).
 
 Units: s, Hz, m/s², m, degrees (headings, cw from north); map x east, y north. Parameters are in
-physical units so the tracker works at any rate; the thesis's values (20 Hz, appendix P2):
-8 samples = 0.40 s smoothing, 4 samples = 0.20 s between extrema, 0.20 and 0.15 g ranges
-(= 1.961 and 1.471 m/s², D-6.5), K = 0.95 for ΔA in g (= 0.537 for ΔA in m/s², D-5.1).
+physical units so the tracker works at any rate. From the thesis's values (20 Hz, appendix P2):
+8 samples = 0.40 s smoothing; 0.20 and 0.15 m/s² ranges (the unit the code's comments give, kept
+by measurement, D-6.5); K = 0.95 for ΔA in g (= 0.537 for ΔA in m/s², D-5.1). New: 0.30 s between
+steps (ch. 2: steps come at most ~3 Hz) instead of 4 samples between extrema, and a 0.3 m/s² swing.
 """
 
 from __future__ import annotations
@@ -34,13 +38,10 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .conventions import STANDARD_GRAVITY
 from .heading import THESIS_WINDOW_S, HeadingSource, source_for
 from .recording import Recording, ensure_uniform
 from .step_length import weinberg
 from .streaming import MovingSum, samples_for
-
-_PEAK, _TROUGH = 1, -1
 
 
 @dataclass(frozen=True)
@@ -49,9 +50,10 @@ class TrackerParams:
 
     rate_hz: float = 20.0
     smoothing_s: float = THESIS_WINDOW_S
-    min_extremum_gap_s: float = 0.20
-    min_vertical_range: float = 0.20 * STANDARD_GRAVITY  # m/s²
-    min_horizontal_range: float = 0.15 * STANDARD_GRAVITY  # m/s²
+    min_step_interval_s: float = 0.30  # s; steps come at most ~3 Hz (ch. 2)
+    min_swing: float = 0.3  # m/s², fall and rise of the smoothed a_z around a step's minimum (D-6.8)
+    min_vertical_range: float = 0.20  # m/s² (D-6.5)
+    min_horizontal_range: float = 0.15  # m/s² (D-6.5)
     K: float = 0.95
     K_units: str = "g"
     start_x: float = 0.0
@@ -82,7 +84,7 @@ class Tracker:
         self.params = params
         self.heading_source = heading_source
         self._n = samples_for(params.smoothing_s, params.rate_hz)
-        self._gap = samples_for(params.min_extremum_gap_s, params.rate_hz, minimum=0)
+        self._gap = samples_for(params.min_step_interval_s, params.rate_hz, minimum=0)
         # The smoothed signal lags the raw one by (n − 1)/2 samples; the extremum sits one sample
         # before the sign change that reveals it. Step times are moved back by both.
         self._lag_s = (1.0 + (self._n - 1) / 2.0) / params.rate_hz
@@ -96,9 +98,12 @@ class Tracker:
         self._seen = 0
         self._last_value = None
         self._last_sign = 0
-        self._last_extremum = -(10 ** 12)
-        self._last_type = _TROUGH  # a step needs a maximum first
-        self._ranges = np.array([np.inf, -np.inf] * 3)  # z min, z max, x min, x max, y min, y max
+        self._seeking_trough = False
+        self._peak = None  # (smoothed value, index) of the best maximum so far
+        self._trough = None  # (smoothed value, index, time, heading) of the best minimum after it
+        self._last_step = -(10 ** 12)  # index of the last step's minimum
+        self._ranges = _EMPTY  # raw z, x, y (min, max) from the last step through the best minimum
+        self._after = _EMPTY  # raw ranges after the best minimum
         self.x, self.y = self.params.start_x, self.params.start_y
         self.n_steps = 0
         self.distance_m = 0.0
@@ -115,65 +120,93 @@ class Tracker:
         total, count = self._smooth.update(raw[:, 0])
         smooth = total[:, 0] / count
         previous = smooth[0] if self._last_value is None else self._last_value
-        diff = np.diff(smooth, prepend=previous)
-        sign = np.where(diff >= 0, 1, -1)
+        with_previous = np.concatenate(([previous], smooth))
+        sign = np.where(np.diff(with_previous) >= 0, 1, -1)
         if self._last_value is None:
             sign[0] = 0  # no slope before the first sample
         before = np.concatenate(([self._last_sign], sign[:-1]))
         change = np.flatnonzero((sign != before) & (before != 0) & (sign != 0))
-        events = self._apply_rules(change, before[change], raw, t, heading)
+        # The extremum is the sample before the sign change that reveals it.
+        events = self._apply_rules(change, before[change], with_previous[change], raw, t, heading)
         self._last_value, self._last_sign = smooth[-1], int(sign[-1])
         self._seen += m
         return events
 
     def flush(self) -> list[StepEvent]:
-        """End of input: a step needs the sign change after its minimum, so none is pending."""
-        return []
+        """End of input: a minimum still waiting for the rise that confirms it counts as a step."""
+        events = self._step() if self._seeking_trough and self._trough is not None else []
+        self._seeking_trough, self._peak, self._trough = False, None, None
+        return events
 
-    def _apply_rules(self, change, before_sign, raw, t, heading) -> list[StepEvent]:
+    def _apply_rules(self, change, before_sign, values, raw, t, heading) -> list[StepEvent]:
+        """Hysteresis on the smoothed signal: a maximum, a fall of ``min_swing``, the lowest minimum,
+        a rise of ``min_swing`` — then the step at that minimum is confirmed (D-6.8)."""
         m = len(raw)
         # Raw min/max of each segment ending at a sign change, so the loop below folds scalars.
         starts = np.concatenate(([0], change + 1))
         starts = starts[starts < m]
-        seg_min = np.minimum.reduceat(raw, starts, axis=0)
-        seg_max = np.maximum.reduceat(raw, starts, axis=0)
-        ranges = self._ranges
-        p = self.params
+        seg_min = np.minimum.reduceat(raw, starts, axis=0).tolist()
+        seg_max = np.maximum.reduceat(raw, starts, axis=0).tolist()
+        swing, gap = self.params.min_swing, self._gap
         events = []
-        for j, i in enumerate(change):
-            ranges = _fold(ranges, seg_min[j], seg_max[j])
-            index = self._seen + int(i)
-            kind = _PEAK if before_sign[j] > 0 else _TROUGH  # rising then falling: a maximum
-            if index - 1 - self._last_extremum < self._gap or kind == self._last_type:
-                continue
-            self._last_extremum, self._last_type = index - 1, kind
-            if kind != _TROUGH:
-                continue
-            vertical = ranges[1] - ranges[0]
-            if vertical < p.min_vertical_range:
-                continue
-            horizontal_ok = max(ranges[3] - ranges[2], ranges[5] - ranges[4]) >= p.min_horizontal_range
-            ranges = np.array([np.inf, -np.inf] * 3)
-            if not horizontal_ok:
-                continue  # P5: the buffer is dropped, the step is not counted
-            length = float(weinberg(vertical, p.K, p.K_units))
-            h = float(heading[i])
-            self.x += length * np.sin(np.deg2rad(h))
-            self.y += length * np.cos(np.deg2rad(h))
-            self.n_steps += 1
-            self.distance_m += length
-            events.append(StepEvent(float(t[i]) - self._lag_s, index - 1, length, h % 360.0, self.x, self.y,
-                                    float(vertical)))
+        for j, i in enumerate(change.tolist()):
+            if self._seeking_trough:
+                self._after = _fold(self._after, seg_min[j], seg_max[j])
+            else:
+                self._ranges = _fold(self._ranges, seg_min[j], seg_max[j])
+            value, index = float(values[j]), self._seen + i - 1
+            if before_sign[j] > 0:  # rising then falling: a maximum
+                if self._seeking_trough and value - self._trough[0] >= swing:
+                    events += self._step()
+                    self._peak = (value, index)
+                elif not self._seeking_trough and (self._peak is None or value > self._peak[0]):
+                    self._peak = (value, index)
+            else:
+                if self._peak is None or index - self._last_step < gap:
+                    continue
+                candidate = (value, index, float(t[i]), float(heading[i]))
+                if self._seeking_trough and value < self._trough[0]:
+                    self._trough = candidate
+                    self._ranges, self._after = _fold(self._ranges, *_unpack(self._after)), _EMPTY
+                elif not self._seeking_trough and self._peak[0] - value >= swing:
+                    self._seeking_trough, self._trough, self._after = True, candidate, _EMPTY
         if len(starts) > len(change):
-            ranges = _fold(ranges, seg_min[-1], seg_max[-1])
-        self._ranges = ranges
+            if self._seeking_trough:
+                self._after = _fold(self._after, seg_min[-1], seg_max[-1])
+            else:
+                self._ranges = _fold(self._ranges, seg_min[-1], seg_max[-1])
         return events
 
+    def _step(self) -> list[StepEvent]:
+        """Close the step at the best minimum; the samples after it start the next step."""
+        p = self.params
+        r = self._ranges
+        _, index, t, h = self._trough
+        self._last_step = index
+        self._ranges, self._after = self._after, _EMPTY
+        self._seeking_trough, self._trough = False, None
+        vertical = r[1] - r[0]
+        if vertical < p.min_vertical_range or max(r[3] - r[2], r[5] - r[4]) < p.min_horizontal_range:
+            return []  # P5: the samples are dropped, the step is not counted
+        length = float(weinberg(vertical, p.K, p.K_units))
+        self.x += length * np.sin(np.deg2rad(h))
+        self.y += length * np.cos(np.deg2rad(h))
+        self.n_steps += 1
+        self.distance_m += length
+        return [StepEvent(t - self._lag_s, index, length, h % 360.0, self.x, self.y, float(vertical))]
 
-def _fold(ranges, seg_min, seg_max):
-    return np.array([min(ranges[0], seg_min[0]), max(ranges[1], seg_max[0]),
-                     min(ranges[2], seg_min[1]), max(ranges[3], seg_max[1]),
-                     min(ranges[4], seg_min[2]), max(ranges[5], seg_max[2])])
+
+#: Empty raw ranges: z min, z max, x min, x max, y min, y max.
+_EMPTY = (np.inf, -np.inf, np.inf, -np.inf, np.inf, -np.inf)
+
+
+def _unpack(r):
+    return (r[0], r[2], r[4]), (r[1], r[3], r[5])
+
+
+def _fold(r, seg_min, seg_max):
+    return (min(r[0], seg_min[0]), max(r[1], seg_max[0]), min(r[2], seg_min[1]), max(r[3], seg_max[1]),
+            min(r[4], seg_min[2]), max(r[5], seg_max[2]))
 
 
 @dataclass
@@ -253,3 +286,18 @@ def track_queue(tracker: Tracker, source: queue_module.Queue, stop=None) -> Iter
             yield from tracker.flush()
             return
         yield from tracker.update(chunk)
+
+
+def calibrate_K(recording: Recording, distance_m: float, params: TrackerParams | None = None,
+                **track_options) -> float:
+    """Weinberg's K (in ``params.K_units``) that makes a known walk come out ``distance_m`` long.
+
+    The per-user calibration of ch. 5.2/5.4: walk a measured distance, count and size the steps,
+    scale K. Steps do not depend on K, so one run with K = 1 suffices.
+    """
+    params = params or TrackerParams()
+    unit = TrackerParams(**{**params.__dict__, "K": 1.0})
+    estimated = track(recording, unit, **track_options).distance_m
+    if estimated <= 0:
+        raise ValueError("no steps detected: cannot calibrate K on this walk")
+    return float(distance_m) / estimated

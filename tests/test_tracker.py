@@ -22,6 +22,7 @@ from pdr_lib.step_length import convert_K, fit_weinberg_K, weinberg
 from pdr_lib.tracker import (
     Tracker,
     TrackerParams,
+    calibrate_K,
     columns_of,
     events_frame,
     iter_chunks,
@@ -226,3 +227,10 @@ def test_bout_distances_and_percentile():
     assert row["steps"] == 3 and row["error_m"] == pytest.approx(0.3)
     assert row["error_pct"] == pytest.approx(25.0)
     assert percentile_of(2.0, [1, 2, 3, 4]) == 50.0
+
+
+def test_calibrated_K_makes_the_known_walk_its_true_length():
+    recording, truth = synthetic_walk(noise=0.1)
+    K = calibrate_K(recording, 30.0)
+    assert track(recording, TrackerParams(K=K)).distance_m == pytest.approx(30.0)
+    assert 0.5 * 30.0 / len(truth) < K < 2.0 * 30.0 / len(truth) / 0.9
