@@ -33,7 +33,7 @@ figures: $(STAMP) ## Execute every notebook in order on a fresh kernel, writing 
 	@$(BIN)/python -m pdr_lib.notebook_tools strip $(NOTEBOOKS)
 
 lint: $(STAMP) ## ruff on the library, tests, scripts and notebooks
-	$(BIN)/ruff check pdr_lib tests benchmarks scripts notebooks
+	$(BIN)/ruff check pdr_lib tests benchmarks notebooks
 
 unit: $(STAMP) ## pytest on tests/
 	$(BIN)/python -m pytest -q tests

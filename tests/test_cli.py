@@ -28,7 +28,10 @@ def test_there_are_shipped_recordings():
     assert names >= {"mobgap", "oxford", "gaitmap"}
 
 
-@pytest.mark.parametrize("name", sorted(p.name for p in BAD_FILES.glob("*.csv") if p.stem != "irregular_rate"))
+FAILING = sorted(p.name for p in BAD_FILES.glob("*.csv") if p.stem != "irregular_rate")
+
+
+@pytest.mark.parametrize("name", FAILING)
 def test_bad_input_exits_2_with_one_line_and_no_traceback(name):
     result = run_pdr("info", str(BAD_FILES / name))
     assert result.returncode == 2

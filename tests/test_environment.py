@@ -31,7 +31,8 @@ def test_lock_satisfies_the_loose_ranges():
 
 def test_everything_named_by_the_guide_is_locked():
     pins = locked()
-    for name in ("numpy", "scipy", "pandas", "matplotlib", "jupyterlab", "nbval", "pyserial", "pytest", "ruff"):
+    named = ("numpy", "scipy", "pandas", "matplotlib", "jupyterlab", "nbval", "pyserial", "pytest", "ruff")
+    for name in named:
         assert name in pins
 
 
