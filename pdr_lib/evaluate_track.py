@@ -90,3 +90,82 @@ def percentile_of(value: float, sample) -> float:
     """Where ``value`` falls in ``sample``: the % of the sample at or below it."""
     sample = np.asarray(sample, dtype=float)
     return float(100.0 * np.mean(sample <= value))
+
+
+# --- the thesis route, simulated (ch. 6.3) and its Monte Carlo ------------------------------------
+
+#: The implementations compared on the simulated route: label → (which, K source).
+IMPLEMENTATIONS = ("faithful port, K 0.95", "tracker, K 0.95", "tracker, K calibrated")
+
+
+def calibrate_users(users=("A", "B", "C"), pace="normal", seed=10_000, rate_hz=20.0) -> dict:
+    """K (for ΔA in g) per user from one straight 75 m walk, the calibration walk of ch. 5.2/5.4."""
+    from .simulate import simulate_walk
+    from .tracker import calibrate_K
+
+    result = {}
+    for i, user in enumerate(users):
+        walk = simulate_walk(route="straight", user=user, pace=pace, rate_hz=rate_hz, seed=seed + i)
+        result[user] = calibrate_K(walk.recording, walk.recording.truth["distance_m"])
+    return result
+
+
+def route_run(user="B", pace="normal", seed=1, K_by_user=None, rate_hz=20.0, walk=None) -> dict:
+    """One simulated thesis-route walk tracked by each implementation: tracks and checkpoint tables."""
+    from .simulate import simulate_walk
+    from .thesis import ThesisOptions, run_port
+    from .tracker import TrackerParams, track
+
+    walk = walk or simulate_walk(route="thesis", user=user, pace=pace, rate_hz=rate_hz, seed=seed)
+    recording = walk.recording
+    start = recording.meta.get("start", {"x": 0.0, "y": 0.0})
+    declination = float(recording.meta.get("declination_deg", 0.0))
+    x0, y0 = float(start["x"]), float(start["y"])
+    K_cal = (K_by_user or {}).get(user)
+    results = {
+        IMPLEMENTATIONS[0]: run_port(recording, ThesisOptions(start_x=x0, start_y=y0,
+                                                              heading_offset_deg=declination)),
+        IMPLEMENTATIONS[1]: track(recording, TrackerParams(start_x=x0, start_y=y0)),
+    }
+    if K_cal is not None:
+        results[IMPLEMENTATIONS[2]] = track(recording, TrackerParams(K=K_cal, start_x=x0, start_y=y0))
+    checkpoints = recording.truth["checkpoints"]
+    tables = {name: checkpoint_errors(r.track, checkpoints) for name, r in results.items()}
+    return {"walk": walk, "results": results, "tables": tables}
+
+
+def monte_carlo(seeds, users=("A", "B", "C"), paces=("slow", "normal", "fast"), K_by_user=None,
+                rate_hz=20.0) -> pd.DataFrame:
+    """Checkpoint errors of every implementation over simulated walks (seeds × users × paces).
+
+    One row per walk, implementation and checkpoint 2–5: ``error_m``, ``error_pct``, plus the
+    number of steps detected and simulated.
+    """
+    rows = []
+    for seed in seeds:
+        for user in users:
+            for pace in paces:
+                run = route_run(user, pace, int(seed), K_by_user, rate_hz)
+                n_true = len(run["walk"].recording.truth["step_times"])
+                for name, table in run["tables"].items():
+                    n_steps = len(run["results"][name].steps)
+                    for row in table.itertuples():
+                        if row.point == 1:
+                            continue
+                        rows.append({"seed": int(seed), "user": user, "pace": pace, "implementation": name,
+                                     "point": row.point, "error_m": row.error_m, "error_pct": row.error_pct,
+                                     "n_steps": n_steps, "n_true_steps": n_true})
+    return pd.DataFrame(rows)
+
+
+def monte_carlo_summary(errors: pd.DataFrame) -> pd.DataFrame:
+    """Median and 95th percentile of each checkpoint's error (m and % walked), and where the thesis's
+    single run falls (its percentile in our distribution)."""
+    rows = []
+    for (name, point), group in errors.groupby(["implementation", "point"], sort=False):
+        thesis = THESIS_ERRORS[point]
+        rows.append({"implementation": name, "point": point, "walks": len(group),
+                     "median_m": group["error_m"].median(), "p95_m": group["error_m"].quantile(0.95),
+                     "median_pct": group["error_pct"].median(), "p95_pct": group["error_pct"].quantile(0.95),
+                     "thesis_m": thesis, "thesis_percentile": percentile_of(thesis, group["error_m"])})
+    return pd.DataFrame(rows)

@@ -300,3 +300,15 @@ def run_port(recording: Recording, options: ThesisOptions = ThesisOptions()) -> 
     columns = ["t", "length_m", "heading_deg", "x", "y", "vertical_range"]
     steps = pd.DataFrame(port.steps, columns=columns)
     return PortResult(steps, float(t[0]), (options.start_x, options.start_y), port.rejected)
+
+
+#: The switches one at a time (and all together), as the notebook and DEVIATIONS.md show them.
+VARIANTS = {
+    "intended (default)": ThesisOptions(),
+    "inputs as printed: Z, X, Z position globals": ThesisOptions(inputs="printed"),
+    "y input reads Z (third line as printed)": ThesisOptions(inputs="y_from_z"),
+    "extremum labels as printed": ThesisOptions(labels="printed"),
+    "dangling else as printed": ThesisOptions(else_binding="printed"),
+    "constants in m/s² (as the comments say)": ThesisOptions(acc_units="m/s2"),
+    "everything as printed": PRINTED,
+}

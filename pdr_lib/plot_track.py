@@ -1,0 +1,103 @@
+"""Pictures of chapter 6: the pipeline (Fig 6.1.3 redrawn), routes and tracks (Fig 6.3.4), and the
+Monte Carlo distributions of the checkpoint errors. Map x east, y north, metres.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
+
+from .plotting import figure
+
+#: Boxes of the redrawn Fig 6.1.3: name → (x, y, label); the arrows follow the data.
+PIPELINE_BOXES = {
+    "device": (0.06, 0.78, "H48C + HMR3300\n(serial, 20 Hz)"),
+    "reader": (0.06, 0.45, "reader thread\n(pyserial)"),
+    "file": (0.06, 0.12, "recording CSV\nor simulator"),
+    "queue": (0.27, 0.45, "queue of chunks\n(blocking get)"),
+    "smooth": (0.48, 0.70, "moving average\nof a_z (0.40 s)"),
+    "heading": (0.48, 0.20, "heading source\ncircular mean,\ndeclination"),
+    "steps": (0.68, 0.70, "extrema with\nhysteresis → step\n(raw ranges checked)"),
+    "length": (0.68, 0.45, "Weinberg\nL = K·ΔA^¼"),
+    "position": (0.88, 0.45, "x += L·sin h\ny += L·cos h"),
+    "events": (0.88, 0.12, "step events\n(t, L, h, x, y)"),
+}
+PIPELINE_ARROWS = [("device", "reader"), ("reader", "queue"), ("file", "queue"), ("queue", "smooth"),
+                   ("queue", "heading"), ("smooth", "steps"), ("steps", "length"), ("length", "position"),
+                   ("heading", "position"), ("position", "events")]
+
+
+def draw_pipeline():
+    """Fig 6.1.3 for the new design: one pipeline fed by a queue instead of three locked threads."""
+    fig, ax = figure(figsize=(9.0, 3.8))
+    ax.set_axis_off()
+    ax.set_xlim(-0.04, 1.0)
+    ax.set_ylim(0.0, 0.95)
+    width, height = 0.15, 0.17
+    for name, (x, y, label) in PIPELINE_BOXES.items():
+        inside = name not in ("device", "reader", "file")
+        ax.add_patch(FancyBboxPatch((x - width / 2, y - height / 2), width, height, boxstyle="round,pad=0.01",
+                                    fc="#e8f0fa" if inside else "#f4f4f4", ec="0.3", lw=0.8))
+        ax.text(x, y, label, ha="center", va="center", fontsize=7.5)
+    for a, b in PIPELINE_ARROWS:
+        (xa, ya, _), (xb, yb, _) = PIPELINE_BOXES[a], PIPELINE_BOXES[b]
+        begin = _box_edge(xa, ya, xb - xa, yb - ya, width, height)
+        end = _box_edge(xb, yb, xa - xb, ya - yb, width, height)
+        ax.add_patch(FancyArrowPatch(begin, end, arrowstyle="-|>", mutation_scale=9, lw=0.8, color="0.25"))
+    ax.add_patch(FancyBboxPatch((0.385, 0.04), 0.585, 0.86, boxstyle="round,pad=0.005", fc="none",
+                                ec="C0", lw=0.8, ls="--"))
+    ax.text(0.39, 0.915, "pdr_lib.tracker.Tracker.update(chunk): numpy on the chunk, a small state carried",
+            fontsize=7.5, color="C0", va="bottom")
+    ax.set_title("Fig 6.1.3 redrawn: the system as one streaming pipeline (the thesis had three "
+                 "busy-waiting threads)", fontsize=9)
+    return fig
+
+
+def _box_edge(x, y, dx, dy, width, height, pad=0.012):
+    """Where the ray from a box's centre (x, y) along (dx, dy) leaves the box (plus a small gap)."""
+    scale = min(width / 2 / abs(dx) if dx else np.inf, height / 2 / abs(dy) if dy else np.inf)
+    norm = np.hypot(dx, dy)
+    return x + dx * scale + pad * dx / norm, y + dy * scale + pad * dy / norm
+
+
+def plot_routes(truth_path, tracks: dict, checkpoints, thesis_points=None):
+    """Fig 6.3.4: the true path, each track (name → array t, x, y), checkpoints and the thesis's DR points."""
+    fig, ax = figure(figsize=(7.0, 6.0))
+    ax.plot(truth_path["x"], truth_path["y"], color="0.2", lw=1.6, label="true path (simulated)")
+    styles = ["C1", "C0", "C2", "C4"]
+    for (name, track), color in zip(tracks.items(), styles, strict=False):
+        ax.plot(track[:, 1], track[:, 2], color=color, lw=1.0, marker=".", ms=2.5, label=name)
+    cx, cy = np.array([[c["x"], c["y"]] for c in checkpoints]).T
+    ax.plot(cx, cy, "ks", ms=6, mfc="none", label="checkpoints (Table 6.3.1)")
+    for i, (x, y) in enumerate(zip(cx, cy, strict=True)):
+        ax.annotate(str(i + 1), (x, y), textcoords="offset points", xytext=(6, 6), fontsize=9)
+    if thesis_points is not None:
+        tx, ty = np.array([thesis_points[p] for p in sorted(thesis_points)]).T
+        ax.plot(tx, ty, "r^", ms=7, mfc="none", label="thesis's DR estimates (Table 6.3.2)")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x east [m]")
+    ax.set_ylabel("y north [m]")
+    ax.legend(loc="center", fontsize=7.5)
+    ax.set_title("Fig 6.3.4: true path and dead-reckoning paths on the thesis's route")
+    return fig
+
+
+def plot_error_distributions(errors, thesis_errors: dict, implementations):
+    """One panel per checkpoint: the error distribution of each implementation, the thesis's run marked."""
+    points = sorted(thesis_errors)
+    fig, axes = figure(1, len(points), figsize=(10.0, 3.4), sharey=True)
+    top = float(np.nanpercentile(errors["error_m"], 99))
+    bins = np.linspace(0.0, max(top, max(thesis_errors.values())) * 1.05, 30)
+    for ax, point in zip(axes, points, strict=True):
+        for name, color in zip(implementations, ["C1", "C0", "C2"], strict=False):
+            values = errors.loc[(errors.point == point) & (errors.implementation == name), "error_m"]
+            ax.hist(values, bins=bins, histtype="step", color=color, lw=1.2, label=name)
+        ax.axvline(thesis_errors[point], color="C3", lw=1.5, ls="--", label="thesis's single run")
+        ax.set_title(f"point {point}")
+        ax.set_xlabel("error [m]")
+    axes[0].set_ylabel("walks")
+    axes[-1].legend(fontsize=7)
+    fig.suptitle("Checkpoint errors over simulated walks of the thesis's route (users A/B/C, 3 paces)",
+                 fontsize=9)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    return fig
