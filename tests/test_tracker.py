@@ -234,3 +234,54 @@ def test_calibrated_K_makes_the_known_walk_its_true_length():
     K = calibrate_K(recording, 30.0)
     assert track(recording, TrackerParams(K=K)).distance_m == pytest.approx(30.0)
     assert 0.5 * 30.0 / len(truth) < K < 2.0 * 30.0 / len(truth) / 0.9
+
+
+# --- the command line -----------------------------------------------------------------------------
+
+def _write_walk(tmp_path, **kwargs):
+    from pdr_lib.recording import write_recording
+
+    recording, truth = synthetic_walk(**kwargs)
+    recording.meta.update({"declination_deg": 90.0, "start": {"x": 10.0, "y": 20.0, "heading_deg": 0.0}})
+    return write_recording(recording, tmp_path / "walk.csv"), truth
+
+
+def test_pdr_track_json_uses_the_sidecar_start_and_declination(tmp_path, capsys):
+    import json
+
+    from pdr_lib.cli import main
+
+    path, truth = _write_walk(tmp_path, heading_deg=0.0, noise=0.0)
+    assert main(["track", str(path), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out) == {"n_steps", "distance_m", "track"}
+    assert out["n_steps"] == len(out["track"]) - 1 >= len(truth) - 1
+    assert out["track"][0][1:] == [10.0, 20.0]
+    end = out["track"][-1]
+    assert end[2] == pytest.approx(20.0, abs=1e-3) and end[1] > 20  # magnetic north + 90° = east
+    assert out["distance_m"] == pytest.approx(end[1] - 10.0, abs=1e-3)
+    assert main(["track", str(path), "--json", "--declination", "0", "--start", "0,0", "--K", "0.5"]) == 0
+    north = json.loads(capsys.readouterr().out)
+    assert north["track"][-1][1] == pytest.approx(0.0, abs=1e-3)
+    assert north["distance_m"] == pytest.approx(out["distance_m"] * 0.5 / 0.95, rel=1e-3)
+
+
+def test_pdr_track_faithful_and_bad_options(tmp_path, capsys):
+    import json
+
+    from pdr_lib.cli import main
+
+    path, truth = _write_walk(tmp_path, cadence_hz=1.5, heading_deg=0.0, noise=0.0)
+    assert main(["track", str(path), "--json", "--faithful", "--heading-offset", "-90"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    # Declination +90° and offset −90° cancel: the port walks north from the sidecar's start.
+    assert out["n_steps"] == len(truth) and out["track"][-1][1] == pytest.approx(10.0, abs=1e-3)
+    assert out["track"][-1][2] > 40
+    assert main(["track", str(path), "--start", "north"]) == 2
+    assert "--start" in capsys.readouterr().err
+    no_heading = tmp_path / "no_heading.csv"
+    no_heading.write_text("t,ax,ay,az\n0,0,0,9.8\n0.05,0,0,9.8\n0.1,0,0,9.8\n")
+    assert main(["track", str(no_heading)]) == 2
+    assert "no heading" in capsys.readouterr().err
+    assert main(["track", str(no_heading), "--faithful"]) == 2
+    assert "'heading'" in capsys.readouterr().err
