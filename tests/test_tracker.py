@@ -285,3 +285,20 @@ def test_pdr_track_faithful_and_bad_options(tmp_path, capsys):
     assert "no heading" in capsys.readouterr().err
     assert main(["track", str(no_heading), "--faithful"]) == 2
     assert "'heading'" in capsys.readouterr().err
+
+
+def test_pdr_track_on_a_written_simulated_walk_needs_no_options(tmp_path, capsys):
+    import json
+
+    from pdr_lib.cli import main
+    from pdr_lib.simulate import simulate_walk, write_walk
+
+    walk = simulate_walk(route="thesis", user="B", pace="normal", rate_hz=20.0, seed=1)
+    path = tmp_path / "walk.csv"
+    write_walk(walk, path)
+    assert main(["track", str(path), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["track"][0][1:] == [49.09, 21.14]  # checkpoint 1, from the sidecar
+    assert out["n_steps"] == len(walk.recording.truth["step_times"])
+    # Declination from the sidecar: back near checkpoint 5 (49.09, 17.98) within 3 m with K = 0.95.
+    assert np.hypot(out["track"][-1][1] - 49.09, out["track"][-1][2] - 17.98) < 3.0
