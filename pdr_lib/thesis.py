@@ -16,6 +16,7 @@ later. Input at another rate is resampled to 20 Hz first.
 
 Where the printed code is wrong or ambiguous, :class:`ThesisOptions` offers both readings
 (``"printed"`` and ``"intended"``); DEVIATIONS.md D-6.1–D-6.3 and D-6.5 give the measured effect
+of each:
 
 * ``inputs`` — P3 copies ``Z, X, Z`` (the *position* globals) into the new sample; ``"printed"``
   does that (the vertical input is then always 0 and no step is ever found), ``"y_from_z"`` reads
