@@ -1,0 +1,210 @@
+"""The walking simulator: route truth, determinism, frames, compass, and realism against mobgap."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from pdr_lib.cli import main
+from pdr_lib.conventions import STANDARD_GRAVITY, wrap_degrees_signed
+from pdr_lib.paths import DATA
+from pdr_lib.recording import read_recording
+from pdr_lib.simulate import (
+    THESIS_CHECKPOINTS,
+    USERS,
+    simulate_walk,
+    truth_path_file,
+    write_walk,
+)
+from pdr_lib.simulate.realism import gait_stats, real_range
+from pdr_lib.simulate.sensors import H48C_G_PER_COUNT
+
+#: Every sensor effect off: the signals are the body's motion alone.
+CLEAN = {name: False for name in ("noise", "bias", "quantisation", "tilt", "hard_iron", "soft_iron",
+                                  "disturbances", "compass_error")}
+NO_MAGNETIC_DISTORTION = {"hard_iron": False, "soft_iron": False, "disturbances": False}
+
+
+def test_thesis_route_length_and_checkpoints():
+    walk = simulate_walk(route="thesis", user="B", pace="normal", seed=1)
+    truth = walk.recording.truth
+    assert truth["distance_m"] == pytest.approx(99.41, abs=0.05)
+    assert sum(truth["step_lengths"]) == pytest.approx(truth["distance_m"], abs=1e-4)
+    points = [(c["x"], c["y"]) for c in truth["checkpoints"]]
+    assert points == [tuple(p) for p in THESIS_CHECKPOINTS]
+    times = [c["t"] for c in truth["checkpoints"]]
+    assert np.all(np.diff(times) > 5.0)
+    # The per-sample truth passes through each checkpoint at its time.
+    path = walk.truth_path
+    for c in truth["checkpoints"]:
+        x, y = np.interp(c["t"], path["t"], path["x"]), np.interp(c["t"], path["t"], path["y"])
+        assert np.hypot(x - c["x"], y - c["y"]) < 0.02
+    # Start facing point 2 (north), end at point 5.
+    assert walk.recording.meta["start"] == {"x": 49.09, "y": 21.14, "heading_deg": 0.0}
+    assert (path["x"].iloc[-1], path["y"].iloc[-1]) == pytest.approx(THESIS_CHECKPOINTS[-1], abs=1e-6)
+
+
+def test_straight_default_is_75_m_and_cli(tmp_path):
+    walk = simulate_walk(route="straight", seed=3)
+    assert walk.recording.truth["distance_m"] == pytest.approx(75.0, abs=1e-6)
+    out = tmp_path / "s.csv"
+    assert main(["simulate", "--route", "straight", "--seed", "3", "--out", str(out)]) == 0
+    assert read_recording(out).truth["distance_m"] == pytest.approx(75.0, abs=1e-6)
+    assert main(["simulate", "--route", "straight", "--length", "20", "--out", str(out)]) == 0
+    assert read_recording(out).truth["distance_m"] == pytest.approx(20.0, abs=1e-6)
+    assert main(["simulate", "--route", "0,0;10,0;10,10", "--out", str(out)]) == 0
+    assert read_recording(out).truth["distance_m"] == pytest.approx(20.0, abs=1e-6)
+
+
+def test_same_seed_same_bytes_different_seed_differs(tmp_path):
+    files = []
+    for name, seed in (("a", 7), ("b", 7), ("c", 8)):
+        path = write_walk(simulate_walk(route="straight", length_m=20, seed=seed), tmp_path / f"{name}.csv")
+        files.append([path.read_bytes(), path.with_suffix(".json").read_bytes(),
+                      truth_path_file(path).read_bytes()])
+    assert files[0] == files[1]
+    assert all(a != c for a, c in zip(files[0], files[2]))
+
+
+def test_generator_seed_is_used():
+    a = simulate_walk(route="straight", length_m=10, seed=np.random.default_rng(5))
+    b = simulate_walk(route="straight", length_m=10, seed=np.random.default_rng(5))
+    assert np.array_equal(a.recording.acc, b.recording.acc)
+
+
+def test_sidecar_has_the_agreed_fields(tmp_path):
+    path = write_walk(simulate_walk(seed=2), tmp_path / "walk.csv")
+    meta = json.loads(path.with_suffix(".json").read_text())
+    for key in ("source", "rate_hz", "units", "declination_deg", "seed", "user", "pace", "route", "effects",
+                "start"):
+        assert key in meta
+    assert meta["source"] == "simulated" and meta["rate_hz"] == 20.0 and meta["seed"] == 2
+    truth = meta["truth"]
+    assert len(truth["step_times"]) == len(truth["step_lengths"]) == len(truth["step_feet"])
+    assert set(truth["step_feet"]) == {"L", "R"}
+    assert all(a != b for a, b in zip(truth["step_feet"][:-1], truth["step_feet"][1:]))
+    recording = read_recording(path)
+    assert recording.has("t", "ax", "ay", "az", "mx", "my", "mz", "heading", "pitch", "roll")
+    assert np.allclose(np.diff(recording.t), 0.05)
+    header = truth_path_file(path).read_text().splitlines()[0]
+    assert header.startswith("t,x,y,heading_deg")
+
+
+def test_still_upright_sensor_reads_plus_g():
+    walk = simulate_walk(route="straight", length_m=10, seed=4, effects=CLEAN)
+    rec = walk.recording
+    still = rec.t < rec.truth["walk_start"] - 0.1
+    assert np.allclose(rec.acc[still], [0.0, 0.0, STANDARD_GRAVITY], atol=1e-6)
+
+
+def test_quantisation_gives_whole_h48c_counts():
+    rec = simulate_walk(route="straight", length_m=10, seed=4).recording
+    counts = rec.acc / (H48C_G_PER_COUNT * STANDARD_GRAVITY)
+    assert np.allclose(counts, np.round(counts), atol=1e-4)
+    assert np.abs(rec.acc).max() <= 3.0 * STANDARD_GRAVITY + 1e-6
+
+
+def test_compass_is_magnetic_heading_within_hmr3300_error():
+    errors = []
+    for seed in range(3):
+        walk = simulate_walk(seed=seed, effects=NO_MAGNETIC_DISTORTION)
+        rec, path = walk.recording, walk.truth_path
+        walking = (rec.t > rec.truth["walk_start"]) & (rec.t < rec.truth["walk_end"])
+        magnetic = path["sensor_heading_deg"] - rec.meta["declination_deg"]
+        errors.append(wrap_degrees_signed(rec.column("heading") - magnetic)[walking])
+    error = np.concatenate(errors)
+    assert abs(error.mean()) < 1.0  # no leftover declination (3.6°) or sign error
+    assert np.sqrt(np.mean(error**2)) < 4.5  # HMR3300: 3° RMS within ±30° tilt
+
+
+def test_a_left_turn_turns_the_field_and_the_force_the_right_way():
+    # East for 10 m, then north: a 90° turn to the left (heading 90° → 0°).
+    walk = simulate_walk(route=[(0, 0), (10, 0), (10, 10)], seed=1, effects=CLEAN)
+    rec, path = walk.recording, walk.truth_path
+    field_angle = np.degrees(np.arctan2(rec.column("my"), rec.column("mx")))
+    declination = rec.meta["declination_deg"]
+    before = (path["distance_m"] > 2) & (path["distance_m"] < 6)
+    after = (path["distance_m"] > 14) & (path["distance_m"] < 18)
+    # Level FLU sensor: the field's horizontal angle in the body is heading − declination.
+    assert np.median(wrap_degrees_signed(field_angle[before] - (90 - declination))) == pytest.approx(0, abs=5)
+    assert np.median(wrap_degrees_signed(field_angle[after] - (0 - declination))) == pytest.approx(0, abs=5)
+    # Turning left, the centripetal specific force points to the left (+y).
+    turning = (path["distance_m"] > 9) & (path["distance_m"] < 11)
+    assert rec.column("ay")[turning].mean() > 0.2
+    assert path["heading_deg"].iloc[-1] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_left_right_asymmetry_and_variability():
+    truth = simulate_walk(route="straight", length_m=200, seed=9).recording.truth
+    lengths, feet = np.array(truth["step_lengths"][3:-3]), np.array(truth["step_feet"][3:-3])
+    asymmetry = lengths[feet == "L"].mean() - lengths[feet == "R"].mean()
+    assert asymmetry == pytest.approx(USERS["B"].asymmetry_m, abs=0.015)
+    cv = np.std(np.diff(truth["step_times"])[3:-3]) / np.mean(np.diff(truth["step_times"])[3:-3])
+    assert 0.01 < cv < 0.05
+
+
+def test_not_weinberg_backwards():
+    """K = L / ΔA^¼ is not a constant of the simulated walker: it moves with pace."""
+    ks = {}
+    for pace in ("slow", "fast"):
+        walk = simulate_walk(route="straight", length_m=60, pace=pace, rate_hz=100, seed=1, effects=CLEAN)
+        stats = gait_stats(walk.recording)
+        ks[pace] = np.median(walk.recording.truth["step_lengths"][2:-2]) / np.median(stats.p2p_raw) ** 0.25
+    assert abs(ks["slow"] / ks["fast"] - 1) > 0.03
+
+
+def test_timing_faults_when_switched_on():
+    faults = {"jitter": True, "drops": True}
+    rec = simulate_walk(route="straight", length_m=30, seed=2, effects=faults).recording
+    dt = np.diff(rec.t)
+    assert np.all(dt > 0)
+    assert len(rec.t) < 1 + rec.duration * 20 - 2  # some samples lost
+    assert np.std(dt[dt < 0.075]) > 0.001  # jittered
+
+
+def test_bad_input_is_a_clear_error(capsys):
+    bad = (["--route", "0,0;oops"], ["--route", "0,0;0,0"], ["--rate", "0"],
+           ["--length", "-3", "--route", "straight"])
+    for argv in bad:
+        assert main(["simulate", *argv, "--out", "/tmp/never-written.csv"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("pdr: error:")
+    with pytest.raises(ValueError, match="unknown sensor effect"):
+        simulate_walk(effects={"magic": False})
+    with pytest.raises(ValueError, match="unknown user"):
+        simulate_walk(user="Z")
+
+
+def test_command_runs_as_a_program(tmp_path):
+    out = tmp_path / "walk.csv"
+    result = subprocess.run([sys.executable, "-m", "pdr_lib", "simulate", "--route", "thesis", "--user", "B",
+                             "--pace", "normal", "--rate", "20", "--seed", "1", "--out", str(out)],
+                            capture_output=True, text=True, check=True)
+    assert "99.42 m" in result.stdout
+    assert out.exists() and out.with_suffix(".json").exists() and truth_path_file(out).exists()
+
+
+MOBGAP = sorted((DATA / "mobgap").glob("*.csv"))
+
+
+@pytest.fixture(scope="module")
+def real_span():
+    if not MOBGAP:
+        pytest.fail("data/mobgap is missing: the realism check needs the converted recordings")
+    return real_range([gait_stats(read_recording(p)) for p in MOBGAP])
+
+
+@pytest.mark.parametrize("user", sorted(USERS))
+def test_normal_pace_is_inside_the_real_lower_back_range(user, real_span):
+    walk = simulate_walk(route="straight", user=user, pace="normal", rate_hz=100, seed=11)
+    stats = gait_stats(walk.recording)
+    low, high = real_span["cadence_hz"]
+    assert low <= stats.cadence_hz[0] <= high
+    low, high = real_span["p2p_raw_ms2"]
+    assert low <= np.median(stats.p2p_raw) <= high
+    low, high = real_span["p2p_thesis_ms2"]
+    assert low <= np.median(stats.p2p_thesis) <= high
