@@ -21,7 +21,16 @@ from ..conventions import STANDARD_GRAVITY, wrap_degrees
 from ..recording import Recording, write_recording
 from . import sensors
 from .route import Polyline, route_polyline
-from .walker import USERS, Walker, com_vertical_velocity, distance_along, plan_steps, smoothstep, step_phase
+from .walker import (
+    USERS,
+    Walker,
+    com_vertical_velocity,
+    distance_along,
+    plan_steps,
+    smoothstep,
+    step_phase,
+    wobble,
+)
 
 #: The internal grid is an integer multiple of the output rate, at least this fast.
 INTERNAL_MIN_HZ = 400.0
@@ -60,7 +69,7 @@ def _turn_profile(t, s, turns, window_s, lead):
     return change
 
 
-def body_motion(walker: Walker, pace: str, plan, route: Polyline, t: np.ndarray) -> dict:
+def body_motion(walker: Walker, pace: str, plan, route: Polyline, t: np.ndarray, rng) -> dict:
     """CoM and pelvis motion on the grid ``t``: specific force in the map frame, body angles, truth."""
     dt = t[1] - t[0]
     s = distance_along(plan, t, walker.speed_swing)
@@ -95,6 +104,11 @@ def body_motion(walker: Walker, pace: str, plan, route: Polyline, t: np.ndarray)
         acc[on, 0] += pulse * (-0.5 * np.sin(c[on]) - lateral * np.cos(c[on]))
         acc[on, 1] += pulse * (-0.5 * np.cos(c[on]) + lateral * np.sin(c[on]))
         acc[on, 2] += pulse
+    # Trunk vibration, given along the course (forward, left) and up.
+    vib = wobble(walker, plan, t, rng)
+    acc[:, 0] += vib[:, 0] * np.sin(c) - vib[:, 1] * np.cos(c)
+    acc[:, 1] += vib[:, 0] * np.cos(c) + vib[:, 1] * np.sin(c)
+    acc[:, 2] += vib[:, 2]
     force = acc + np.array([0.0, 0.0, STANDARD_GRAVITY])
     x, y = route.position(s)
     return {"s": s, "x": x, "y": y, "course": course, "trunk": trunk, "yaw": yaw, "pitch": pitch,
@@ -117,7 +131,7 @@ def simulate_walk(route="thesis", user="B", pace="normal", rate_hz: float = 20.0
     factor = int(np.ceil(INTERNAL_MIN_HZ / rate_hz))
     internal_hz = rate_hz * factor
     t_int = np.arange(int(np.ceil((duration + 1.0) * internal_hz)) + 1) / internal_hz
-    motion = body_motion(walker, pace, plan, polyline, t_int)
+    motion = body_motion(walker, pace, plan, polyline, t_int, rng)
 
     mount = sensors.mounting(rng, effects["tilt"])
     body = sensors.rotations(motion["yaw"], motion["pitch"], motion["roll"])

@@ -110,14 +110,15 @@ def plot_effects(table: pd.DataFrame):
     left.set_yticks(y, rows["effect"])
     left.set_xlabel("RMS change of az [m/s²]")
     left.invert_yaxis()
+    left.set_title("what each effect alone changes in the vertical axis", fontsize=8)
     right.barh(y, rows["heading_rms_error_deg"], color="C1")
     base = float(table.loc[table["effect"] == "none (baseline)", "heading_rms_error_deg"].iloc[0])
-    right.axvline(base, color="k", lw=0.8, ls="--", label=f"baseline {base:.1f}°")
-    right.axvline(3.0, color="C3", lw=0.8, ls=":", label="HMR3300 spec 3°")
+    right.axvline(base, color="k", lw=0.8, ls="--")
+    right.axvline(3.0, color="C3", lw=0.8, ls=":")
+    right.set_title(f"dashed: all effects off ({base:.1f}°); dotted: HMR3300 spec, 3° RMS", fontsize=8)
     right.set_yticks(y, [""] * len(rows))
     right.set_xlabel("compass RMS error while walking [deg]")
     right.invert_yaxis()
-    right.legend(loc="lower right")
     fig.tight_layout()
     return fig
 

@@ -32,6 +32,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from scipy import signal
 
 from ..conventions import STANDARD_GRAVITY
 from .route import Polyline
@@ -85,6 +86,12 @@ class Walker:
     #: fitted so that the per-step peak-to-peak vertical acceleration matches the median of the
     #: straight mobgap walks (notebook 07, section "Realism"); physically push-off plus double support.
     transition: float = 0.35
+    #: Step-to-step spread of that duration (coefficient of variation).
+    transition_cv: float = 0.15
+    #: Broadband trunk and soft-tissue vibration while walking, 3–15 Hz, RMS [m/s²] on the vertical
+    #: (half on each horizontal axis): sized so the simulated 6–12 Hz band matches the healthy
+    #: straight mobgap walks (0.44–0.48 m/s² RMS, notebook 07).
+    wobble_ms2: float = 0.4
     #: CoM speed at heel strike relative to the step's mean speed, minus one.
     speed_swing: float = 0.12
     #: Heel-strike transient: vertical amplitude at 1.25 m/s [m/s²] (∝ speed²), frequency, decay.
@@ -128,6 +135,7 @@ class StepPlan:
     positions: np.ndarray  # (n+1,) m along the route, CoM at each knot
     feet: list             # (n,) "L"/"R": the foot striking at times[j]
     double_support: np.ndarray  # (n+1,) s, after each knot (0 at the start)
+    transition_scale: np.ndarray  # (n-1,) relative duration of each step-to-step transition
 
     @property
     def lengths(self) -> np.ndarray:
@@ -170,7 +178,8 @@ def plan_steps(walker: Walker, pace: str, route: Polyline, t_start: float, rng) 
     knots = t_start + np.concatenate([[0.0], np.cumsum(times)])
     support = np.concatenate([[0.0], DOUBLE_SUPPORT.get(pace, 0.2) * times])
     support[-1] = 0.0
-    return StepPlan(knots, positions, feet, support)
+    scale = np.clip(1 + walker.transition_cv * rng.standard_normal(max(n - 1, 0)), 0.5, 1.5)
+    return StepPlan(knots, positions, feet, support, scale)
 
 
 def _hermite5(tau, h, p0, p1, v0, v1):
@@ -213,7 +222,7 @@ def com_vertical_velocity(walker: Walker, plan: StepPlan, t: np.ndarray, s: np.n
     knots, n = plan.times, len(plan.times) - 1
     leg, c = walker.leg_m, walker.pendulum_c
     centres = knots[1:-1] + plan.double_support[1:-1] / 2  # n - 1 transitions
-    widths = walker.transition * np.minimum(np.diff(knots)[:-1], np.diff(knots)[1:])
+    widths = walker.transition * plan.transition_scale * np.minimum(np.diff(knots)[:-1], np.diff(knots)[1:])
     # Stance foot of step j lies under the CoM halfway between its two transitions.
     bounds = np.concatenate([[knots[0]], centres, [knots[-1]]])
     feet_at = np.interp((bounds[:-1] + bounds[1:]) / 2, t, s)
@@ -236,3 +245,14 @@ def com_vertical_velocity(walker: Walker, plan: StepPlan, t: np.ndarray, s: np.n
         vz = np.where(out_of, (1 - w_prev) * rate(prv) + w_prev * vz, vz)
     # Standing still before and after: no vertical motion (the speed is zero there as well).
     return np.where((t < knots[0]) | (t > knots[-1]), 0.0, vz)
+
+
+def wobble(walker: Walker, plan: StepPlan, t: np.ndarray, rng) -> np.ndarray:
+    """Broadband vibration (N, 3) [m/s², forward, left, up] while walking: band-passed white noise."""
+    fs = 1.0 / (t[1] - t[0])
+    sos = signal.butter(2, [3.0, 15.0], btype="band", fs=fs, output="sos")
+    noise = signal.sosfilt(sos, rng.standard_normal((len(t), 3)), axis=0)
+    noise /= np.std(noise, axis=0)
+    p = step_phase(plan, t)
+    envelope = smoothstep(p) * smoothstep(len(plan.times) - 1 - p)
+    return walker.wobble_ms2 * noise * np.array([0.5, 0.5, 1.0]) * envelope[:, None]
