@@ -208,3 +208,44 @@ def test_normal_pace_is_inside_the_real_lower_back_range(user, real_span):
     assert low <= np.median(stats.p2p_raw) <= high
     low, high = real_span["p2p_thesis_ms2"]
     assert low <= np.median(stats.p2p_thesis) <= high
+
+
+def test_rotations_and_compass_formulas_against_conventions():
+    """Synthetic rotations: the vectorised matrices, the tilt and the tilt-compensated heading."""
+    from pdr_lib.conventions import rotation_body_to_map
+    from pdr_lib.simulate.sensors import (
+        earth_field_enu,
+        rotations,
+        tilt_compensated_heading,
+        tilt_from_specific_force,
+        to_body,
+    )
+
+    rng = np.random.default_rng(0)
+    heading, pitch, roll = rng.uniform(0, 360, 50), rng.uniform(-40, 40, 50), rng.uniform(-40, 40, 50)
+    rot = rotations(heading, pitch, roll)
+    for i in range(0, 50, 7):
+        assert np.allclose(rot[i], rotation_body_to_map(heading[i], pitch[i], roll[i]))
+    force = to_body(rot, np.array([0.0, 0.0, STANDARD_GRAVITY]))
+    p, r = tilt_from_specific_force(force)
+    assert np.allclose(p, pitch) and np.allclose(r, roll)
+    field = earth_field_enu(45.71, 54.5, 3.61)
+    assert field[1] > 0 and field[2] < 0 and field[0] > 0  # north, down, a little east
+    assert np.linalg.norm(field) == pytest.approx(45.71)
+    compass = tilt_compensated_heading(to_body(rot, field), p, r)
+    assert np.allclose(wrap_degrees_signed(compass - (heading - 3.61)), 0.0, atol=1e-9)
+
+
+def test_route_text_and_polyline():
+    from pdr_lib.simulate import Polyline, parse_route_text, route_polyline
+
+    assert parse_route_text("0,0; 3,4") == [(0.0, 0.0), (3.0, 4.0)]
+    with pytest.raises(ValueError, match="waypoint 2"):
+        parse_route_text("0,0;3")
+    line = Polyline(route_polyline([(0, 0), (0, 10), (10, 10)]))
+    assert line.length == pytest.approx(20.0)
+    assert line.turns == [(10.0, 90.0)]  # north then east: a right (clockwise) turn
+    assert line.position(15.0) == pytest.approx((5.0, 10.0))
+    assert Polyline(route_polyline("thesis")).length == pytest.approx(99.42, abs=0.005)
+    with pytest.raises(ValueError, match="unknown route"):
+        route_polyline("circle")

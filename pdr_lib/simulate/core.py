@@ -117,7 +117,19 @@ def body_motion(walker: Walker, pace: str, plan, route: Polyline, t: np.ndarray,
 
 def simulate_walk(route="thesis", user="B", pace="normal", rate_hz: float = 20.0, seed=1,
                   length_m: float = 75.0, standing_s=(2.0, 2.0), effects: dict | None = None) -> Walk:
-    """Simulate one walk; see the package docstring for the arguments and the outputs."""
+    """Simulate one walk along ``route`` and what the thesis's belt sensors record of it.
+
+    ``route``: ``"thesis"`` (Table 6.3.1), ``"straight"`` (north, ``length_m``) or a list of (x, y)
+    waypoints [m, x east, y north]. ``user``: ``"A" | "B" | "C"`` (Table 5.2.1) or a
+    :class:`~pdr_lib.simulate.walker.Walker`. ``pace``: ``"slow" | "normal" | "fast"``.
+    ``rate_hz``: output rate (the internal grid is an integer multiple ≥ 400 Hz). ``seed``: an int
+    or a ``numpy.random.Generator`` — the only source of randomness. ``standing_s``: seconds still
+    before and after walking. ``effects``: switches of :data:`~pdr_lib.simulate.sensors.DEFAULT_EFFECTS`.
+
+    Returns a :class:`Walk`: ``recording`` (samples, sidecar metadata and ``truth``),
+    ``truth_path`` (per-sample true position and headings) and ``hidden`` (the drawn mounting
+    rotation, wearer distortion, anomalies and step plan — for teaching, not for estimators).
+    """
     if not (np.isfinite(rate_hz) and 1.0 <= rate_hz <= 1000.0):
         raise ValueError(f"rate must be between 1 and 1000 Hz, got {rate_hz!r}")
     if len(standing_s) != 2 or min(standing_s) < 0:
