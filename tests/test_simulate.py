@@ -249,3 +249,18 @@ def test_route_text_and_polyline():
     assert Polyline(route_polyline("thesis")).length == pytest.approx(99.42, abs=0.005)
     with pytest.raises(ValueError, match="unknown route"):
         route_polyline("circle")
+
+
+def test_read_walk_round_trip(tmp_path):
+    from pdr_lib.recording import RecordingError
+    from pdr_lib.simulate import read_walk
+
+    walk = simulate_walk(route="straight", length_m=15, seed=6)
+    path = write_walk(walk, tmp_path / "w.csv")
+    back = read_walk(path)
+    xy = ["x", "y"]
+    assert np.allclose(back.truth_path[xy].to_numpy(), walk.truth_path[xy].to_numpy(), atol=1e-5)
+    assert back.recording.truth["step_times"] == walk.recording.truth["step_times"]
+    truth_path_file(path).unlink()
+    with pytest.raises(RecordingError, match="truth.csv"):
+        read_walk(path)

@@ -11,16 +11,19 @@
   the walker's trunk), plus ``sensor_heading_deg`` (of the sensor's x axis, with the pelvis's
   rotation), ``course_deg`` (direction of travel) and ``distance_m`` along the route.
 
-``write_walk(walk, "walk.csv")`` writes walk.csv, walk.json and walk.truth.csv. The modules:
+``write_walk(walk, "walk.csv")`` writes walk.csv, walk.json and walk.truth.csv; ``read_walk`` reads
+them back. The modules:
 :mod:`.route` (waypoints), :mod:`.walker` (gait model), :mod:`.sensors` (H48C, field, HMR3300,
 timing), :mod:`.core` (the pipeline), :mod:`.realism` (comparison with real recordings).
 """
 
-from .core import Walk, simulate_walk, truth_path_file, write_walk
+from .core import Walk, read_walk, simulate_walk, truth_path_file, write_walk
 from .route import THESIS_CHECKPOINTS, Polyline, parse_route_text, route_polyline
 from .sensors import ATHENS_FIELD, DEFAULT_EFFECTS
 from .walker import USERS, Walker, nominal_pace
 
-__all__ = ["ATHENS_FIELD", "DEFAULT_EFFECTS", "THESIS_CHECKPOINTS", "USERS", "Polyline", "Walk", "Walker",
-           "nominal_pace", "parse_route_text", "route_polyline", "simulate_walk", "truth_path_file",
-           "write_walk"]
+__all__ = [
+    "ATHENS_FIELD", "DEFAULT_EFFECTS", "THESIS_CHECKPOINTS", "USERS", "Polyline", "Walk", "Walker",
+    "nominal_pace", "parse_route_text", "read_walk", "route_polyline", "simulate_walk", "truth_path_file",
+    "write_walk",
+]

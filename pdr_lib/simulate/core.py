@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 
 from ..conventions import STANDARD_GRAVITY, wrap_degrees
-from ..recording import Recording, write_recording
+from ..recording import Recording, RecordingError, read_recording, write_recording
 from . import sensors
 from .route import Polyline, route_polyline
 from .walker import (
@@ -244,3 +244,18 @@ def write_walk(walk: Walk, path) -> Path:
     np.savetxt(truth_path_file(path), truth.to_numpy(dtype=float), fmt=formats, delimiter=",",
                header=",".join(truth.columns), comments="")
     return path
+
+
+def read_walk(path) -> Walk:
+    """Read back what :func:`write_walk` wrote (recording, sidecar and per-sample truth)."""
+    recording = read_recording(path)
+    truth_file = truth_path_file(path)
+    if not truth_file.exists():
+        raise RecordingError(truth_file, "no per-sample truth beside the recording (<name>.truth.csv)")
+    truth_path = pd.read_csv(truth_file)
+    missing = [c for c in ("t", "x", "y", "heading_deg") if c not in truth_path.columns]
+    if missing:
+        raise RecordingError(truth_file, "missing truth column", line=1, column=missing[0])
+    if len(truth_path) != len(recording.samples):
+        raise RecordingError(truth_file, f"{len(truth_path)} truth rows for {len(recording.samples)} samples")
+    return Walk(recording, truth_path)
