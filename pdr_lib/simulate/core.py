@@ -197,11 +197,12 @@ def simulate_walk(route="thesis", user="B", pace="normal", rate_hz: float = 20.0
 
 def _sidecar(walker, pace, route, rate_hz, seed, effects, plan, polyline, motion, t_int) -> dict:
     field = sensors.ATHENS_FIELD
-    passes = [float(np.interp(s_v, motion["s"][: np.searchsorted(t_int, plan.times[-1]) + 1],
-                              t_int[: np.searchsorted(t_int, plan.times[-1]) + 1]))
-              for s_v in polyline.vertex_s[1:]]
+    # While walking the distance along the route rises strictly, so it can be inverted.
+    walking = (t_int > plan.times[0]) & (t_int < plan.times[-1])
+    inner = np.interp(polyline.vertex_s[1:-1], motion["s"][walking], t_int[walking])
+    passes = [float(plan.times[0]), *map(float, inner), float(plan.times[-1])]
     checkpoints = [{"t": round(float(t), 6), "x": float(x), "y": float(y)}
-                   for t, (x, y) in zip([plan.times[0]] + passes, polyline.points)]
+                   for t, (x, y) in zip(passes, polyline.points)]
     return {
         "name": "simulated walk",
         "source": "simulated",
