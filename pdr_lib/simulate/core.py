@@ -85,7 +85,7 @@ def body_motion(walker: Walker, pace: str, plan, route: Polyline, t: np.ndarray,
     course = start_heading + _turn_profile(t, s, route.turns, walker.turn_steps * step_s, 0.0)
     trunk = start_heading + _turn_profile(t, s, route.turns, walker.turn_steps * step_s, walker.turn_lead)
     yaw = trunk + walker.pelvis_yaw_deg * side * envelope * np.cos(np.pi * p)
-    roll = walker.pelvis_roll_deg * side * envelope * np.sin(np.pi * p)
+    roll = walker.pelvis_roll_deg * side * envelope * np.sin(np.pi * (p + walker.pelvis_roll_lead))
     pitch = walker.pelvis_pitch_deg * envelope * np.cos(2 * np.pi * p)
     c = np.deg2rad(course)
     sway_speed = np.gradient(sway, dt)

@@ -5,7 +5,8 @@ there): the vertical acceleration is the specific force projected on the bout's 
 gravity (the real belt leans a few degrees), minus g. Per step (heel strike to next heel strike):
 its duration and its peak-to-peak vertical acceleration, raw and after the thesis's chain — resample
 to 20 Hz, then an 8-sample moving average (ch. 2.1, 3.1, 6.2). Per bout: cadence = 1 / median step
-time. Spectrum: Welch's power spectral density of the vertical acceleration of all bouts.
+time, and the RMS of each axis (sensor frame, all of it and above 2.5 Hz). Spectrum: Welch's power
+spectral density of the vertical acceleration of all bouts.
 
 Units: s, Hz, m/s². Inputs are :class:`pdr_lib.recording.Recording` objects whose ``truth`` has
 ``walking_bouts`` (real) or ``step_times`` (simulated, taken as one bout).
@@ -38,6 +39,8 @@ class GaitStats:
     cadence_hz: np.ndarray  # one per bout: 1 / median step duration [steps/s]
     freq_hz: np.ndarray     # Welch frequencies
     psd: np.ndarray         # Welch PSD of the vertical acceleration [(m/s²)²/Hz]
+    axis_rms: np.ndarray    # RMS of forward, lateral, vertical acceleration about its bout mean [m/s²]
+    axis_rms_high: np.ndarray  # the same above 2.5 Hz (the part the gait's harmonics leave) [m/s²]
 
 
 def bouts_of(recording) -> list[np.ndarray]:
@@ -70,8 +73,13 @@ def gait_stats(recording, name: str | None = None) -> GaitStats:
     """The per-step, per-bout and spectral numbers of a recording (see the module docstring)."""
     t, acc = recording.t, recording.acc
     rate = recording.rate_hz
-    steps, raw, thesis, cadence, pieces = [], [], [], [], []
+    steps, raw, thesis, cadence, pieces, axes = [], [], [], [], [], []
+    high = signal.butter(4, 2.5, btype="high", fs=rate, output="sos")
     for heel in bouts_of(recording):
+        bout = acc[(t >= heel[0]) & (t <= heel[-1])]
+        bout = bout - bout.mean(axis=0)
+        axes.append(np.concatenate([np.sqrt(np.mean(bout**2, axis=0)),
+                                    np.sqrt(np.mean(signal.sosfiltfilt(high, bout, axis=0) ** 2, axis=0))]))
         tv, av = vertical(t, acc, heel[0] - 0.5, heel[-1] + 0.5)
         t20, a20 = moving_average_20hz(tv, av)
         durations = np.diff(heel)
@@ -90,8 +98,16 @@ def gait_stats(recording, name: str | None = None) -> GaitStats:
     joined = np.concatenate(pieces)
     nper = min(len(joined), int(round(4 * rate)))
     freq, psd = signal.welch(joined - joined.mean(), fs=rate, nperseg=nper)
+    # Per recording: the axes' RMS of the bouts, weighted equally.
+    axis = np.median(np.array(axes), axis=0)
     return GaitStats(name or recording.name, np.array(steps), np.array(raw), np.array(thesis),
-                     np.array(cadence), freq, psd)
+                     np.array(cadence), freq, psd, axis[:3], axis[3:])
+
+
+def band_rms(stats: GaitStats, low_hz: float, high_hz: float) -> float:
+    """RMS [m/s²] of the vertical acceleration between two frequencies, from the Welch PSD."""
+    inside = (stats.freq_hz >= low_hz) & (stats.freq_hz <= high_hz)
+    return float(np.sqrt(np.trapezoid(stats.psd[inside], stats.freq_hz[inside])))
 
 
 def real_range(stats: list[GaitStats]) -> dict:
@@ -114,4 +130,9 @@ def summary_row(stats: GaitStats, data: str) -> dict:
         "p2p_raw_p95": float(np.percentile(stats.p2p_raw, 95)),
         "p2p_20hz_ma8_median": float(np.median(stats.p2p_thesis)),
         "spectral_peak_hz": float(stats.freq_hz[np.argmax(stats.psd)]),
+        "vertical_rms_6_12hz": band_rms(stats, 6.0, 12.0),
+        "forward_rms": float(stats.axis_rms[0]), "lateral_rms": float(stats.axis_rms[1]),
+        "vertical_rms": float(stats.axis_rms[2]),
+        "forward_rms_above_2_5hz": float(stats.axis_rms_high[0]),
+        "lateral_rms_above_2_5hz": float(stats.axis_rms_high[1]),
     }

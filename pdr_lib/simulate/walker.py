@@ -88,22 +88,26 @@ class Walker:
     transition: float = 0.35
     #: Step-to-step spread of that duration (coefficient of variation).
     transition_cv: float = 0.15
-    #: Broadband trunk and soft-tissue vibration while walking, 3–15 Hz, RMS [m/s²] on the vertical
-    #: (half on each horizontal axis): sized so the simulated 6–12 Hz band matches the healthy
-    #: straight mobgap walks (0.44–0.48 m/s² RMS, notebook 07).
-    wobble_ms2: float = 0.4
+    #: Broadband trunk and soft-tissue vibration while walking, 3–15 Hz, RMS [m/s²] (forward, left,
+    #: up): sized on the healthy straight mobgap walks (notebook 07, section 6) — the vertical on its
+    #: 6–12 Hz band, the horizontal axes on their power above 2.5 Hz.
+    wobble_ms2: tuple = (0.6, 0.7, 0.4)
     #: CoM speed at heel strike relative to the step's mean speed, minus one.
     speed_swing: float = 0.12
     #: Heel-strike transient: vertical amplitude at 1.25 m/s [m/s²] (∝ speed²), frequency, decay.
     heel_strike_ms2: float = 1.0
     heel_strike_hz: float = 14.0
     heel_strike_tau_s: float = 0.025
-    #: Pelvis and CoM oscillation amplitudes (Perry & Burnfield 2010: lateral CoM ±2 cm, pelvic
-    #: rotation ±4°, obliquity ±3–4°, tilt ±1–2°).
-    sway_m: float = 0.02
+    #: Pelvis and CoM oscillation amplitudes (Perry & Burnfield 2010: pelvic rotation ±4°,
+    #: obliquity ±4°, tilt ±1–2°; lateral CoM excursion 4–7 cm in all, Orendurff et al. 2004,
+    #: *J Rehabil Res Dev* 41:829 — ±3 cm here, checked against mobgap's lateral RMS in notebook 07).
+    sway_m: float = 0.03
     pelvis_yaw_deg: float = 4.0
-    pelvis_roll_deg: float = 3.0
+    pelvis_roll_deg: float = 4.0
     pelvis_pitch_deg: float = 1.5
+    #: The swing side's pelvic drop peaks in loading response, this fraction of a step before the
+    #: CoM's sideways extreme at mid-stance (Perry & Burnfield 2010).
+    pelvis_roll_lead: float = 0.3
     #: A 90° turn takes this many steps; the trunk starts turning this fraction of it early.
     turn_steps: float = 3.0
     turn_lead: float = 0.25
@@ -255,4 +259,4 @@ def wobble(walker: Walker, plan: StepPlan, t: np.ndarray, rng) -> np.ndarray:
     noise /= np.std(noise, axis=0)
     p = step_phase(plan, t)
     envelope = smoothstep(p) * smoothstep(len(plan.times) - 1 - p)
-    return walker.wobble_ms2 * noise * np.array([0.5, 0.5, 1.0]) * envelope[:, None]
+    return noise * np.asarray(walker.wobble_ms2, dtype=float)[None, :] * envelope[:, None]
