@@ -6,6 +6,7 @@ import numpy as np
 
 from ..cli import InputError, print_json
 from ..simulate import DEFAULT_EFFECTS, USERS, parse_route_text, simulate_walk, truth_path_file, write_walk
+from ..simulate.sensors import EFFECTS
 from ..simulate.walker import PACE_FROUDE
 
 NAME = "simulate"
@@ -28,14 +29,14 @@ def add_arguments(parser):
     parser.add_argument("--out", required=True,
                         help="output CSV; the .json sidecar and .truth.csv go beside it")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
-    for name, on in DEFAULT_EFFECTS.items():
+    for name, (on, what) in EFFECTS.items():
         flag = name.replace("_", "-")
         if on:
             parser.add_argument(f"--no-{flag}", dest=f"effect_{name}", action="store_false", default=True,
-                                help=f"switch off: {name}")
+                                help=f"switch off: {what}")
         else:
             parser.add_argument(f"--{flag}", dest=f"effect_{name}", action="store_true", default=False,
-                                help=f"switch on: {name}")
+                                help=f"switch on: {what}")
 
 
 def run(args) -> int:

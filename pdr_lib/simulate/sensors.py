@@ -33,21 +33,22 @@ HMR3300_RATE_HZ = 8.0
 HMR3300_RESOLUTION_DEG = 0.1
 HMR3300_LEVEL_ERROR_DEG = 1.0
 
-#: Defaults of every switchable sensor effect (True = modelled). Timing faults are off by default.
-DEFAULT_EFFECTS = {
-    "antialias": True,      # low-pass before sampling (off: samples picked from the 400 Hz signal)
-    "noise": True,          # white noise on accelerometer and magnetometer
-    "bias": True,           # constant accelerometer bias per axis
-    "quantisation": True,   # H48C counts and ±3 g clipping
-    "tilt": True,           # the belt's mounting tilt
-    "hard_iron": True,      # wearer's (and carried devices') constant field
-    "soft_iron": True,      # wearer's field-dependent distortion
-    "disturbances": True,   # steel, lifts: local anomalies placed along the route
-    "compass_error": True,  # HMR3300's own heading error and 0.1° resolution
-    "compass_hold": True,   # HMR3300 updates at 8 Hz, held between updates
-    "jitter": False,        # timestamp jitter
-    "drops": False,         # dropped samples
+#: Every switchable sensor effect: (on by default?, what it is). Timing faults are off by default.
+EFFECTS = {
+    "antialias": (True, "low-pass before sampling (off: samples picked from the 400 Hz signal)"),
+    "noise": (True, "white noise on accelerometer and magnetometer"),
+    "bias": (True, "constant accelerometer bias per axis"),
+    "quantisation": (True, "H48C counts (0.0022 g) and ±3 g clipping"),
+    "tilt": (True, "the belt's mounting tilt"),
+    "hard_iron": (True, "wearer's (and carried devices') constant field"),
+    "soft_iron": (True, "wearer's field-dependent distortion"),
+    "disturbances": (True, "steel, lifts: local magnetic anomalies along the route"),
+    "compass_error": (True, "HMR3300's own heading error and 0.1° resolution"),
+    "compass_hold": (True, "HMR3300 updates at 8 Hz, held between updates"),
+    "jitter": (False, "timestamp jitter"),
+    "drops": (False, "dropped samples"),
 }
+DEFAULT_EFFECTS = {name: on for name, (on, _) in EFFECTS.items()}
 
 #: Sizes of the effects (all switchable above); the notebook gives each its source or measurement.
 ACC_NOISE_MS2 = 0.02         # white noise σ per sample, m/s² (≈ 1 count)
