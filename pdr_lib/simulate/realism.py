@@ -136,3 +136,36 @@ def summary_row(stats: GaitStats, data: str) -> dict:
         "forward_rms_above_2_5hz": float(stats.axis_rms_high[0]),
         "lateral_rms_above_2_5hz": float(stats.axis_rms_high[1]),
     }
+
+
+def weinberg_k_per_bout(recording, name: str | None = None) -> list[dict]:
+    """Weinberg's K = step / ΔA^¼ per walking bout, ΔA after the thesis's 20 Hz + MA8 chain [m/s²].
+
+    The step length is half the bout's median reference stride (mobgap) or the median true step
+    (simulated); bouts with fewer than 4 steps or 3 strides are skipped.
+    """
+    truth, rows = recording.truth, []
+    if "walking_bouts" in truth:
+        bouts = [(np.asarray(b["step_times"], float),
+                  [s / 2 for s in b["stride_lengths"] if s is not None]) for b in truth["walking_bouts"]]
+    else:
+        bouts = [(np.asarray(truth["step_times"], float), truth["step_lengths"][2:-2])]
+    for heel, lengths in bouts:
+        if len(heel) < 4 or len(lengths) < 3:
+            continue
+        tv, av = vertical(recording.t, recording.acc, heel[0] - 0.5, heel[-1] + 0.5)
+        t20, a20 = moving_average_20hz(tv, av)
+        durations, swings = np.diff(heel), []
+        for start, end in zip(heel[:-1], heel[1:]):
+            inside = (t20 >= start) & (t20 < end)
+            if end - start < MAX_STEP_S and inside.sum() >= 2:
+                swings.append(np.ptp(a20[inside]))
+        if len(swings) < 3:
+            continue
+        step = float(np.median(lengths))
+        cadence = float(1.0 / np.median(durations[durations < MAX_STEP_S]))
+        rows.append({"recording": name or recording.name, "steps": len(heel), "step_m": step,
+                     "cadence_hz": cadence, "speed_ms": step * cadence,
+                     "p2p_20hz_ma8": float(np.median(swings)),
+                     "K": step / float(np.median(swings)) ** 0.25})
+    return rows

@@ -161,3 +161,23 @@ def plot_realism(real_example, sim_example, real_stats, sim_stats):
     ax.legend()
     fig.tight_layout()
     return fig
+
+
+def plot_weinberg(real: pd.DataFrame, simulated: pd.DataFrame, thesis_k=(0.50, 0.55, 0.57)):
+    """Weinberg's K against walking speed: real mobgap bouts and simulated walks (one point each)."""
+    fig, ax = figure(1, 1, figsize=(7.0, 3.8))
+    straight = real["recording"].str.contains("Test5")
+    ax.plot(real.speed_ms[~straight], real.K[~straight], "o", color="C0", alpha=0.6,
+            label="real: mobgap bout, daily-living course")
+    ax.plot(real.speed_ms[straight], real.K[straight], "s", color="C0", label="real: mobgap straight walk")
+    for (user, rows), marker in zip(simulated.groupby("user"), "^vD"):
+        ax.plot(rows.speed_ms, rows.K, marker + "-", color="C1", label=f"simulated user {user} (slow → fast)")
+    for k in thesis_k:
+        ax.axhline(k, color="0.5", lw=0.7, ls=":")
+    ax.text(0.25, thesis_k[-1] + 0.01, "thesis Table 5.2.1: K = 0.50 / 0.55 / 0.57 (units not stated)",
+            fontsize=7, color="0.35")
+    ax.set_xlabel("walking speed [m/s] (step length × cadence)")
+    ax.set_ylabel("K = step / ΔA^¼  (ΔA: 20 Hz + MA8, m/s²)")
+    ax.legend(loc="lower right", fontsize=7)
+    fig.tight_layout()
+    return fig
