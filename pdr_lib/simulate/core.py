@@ -1,9 +1,9 @@
 """``simulate_walk``: a walker on a route, seen by the thesis's belt sensors, with exact truth.
 
 Pipeline (each stage a function of :mod:`.walker`, :mod:`.sensors`): plan heel strikes along the
-route → CoM motion on an internal grid of ≥ 400 Hz (distance along the route, pendulum height,
-sway, pelvis angles, heading through turns) → specific force and field in the sensor frame →
-anti-aliasing and sampling at ``rate_hz`` → H48C, magnetometer and HMR3300 models.
+route → CoM motion on an internal grid of ≥ 400 Hz (distance along the route, pendulum vertical
+velocity, sway, pelvis angles, heading through turns, trunk vibration) → specific force and field
+in the sensor frame → anti-aliasing and sampling at ``rate_hz`` → H48C, magnetometer and HMR3300.
 
 Units: s, m, m/s², µT; headings in degrees clockwise from north (true north in the truth, magnetic
 north in the compass column); map x east, y north; sensor frame FLU.

@@ -2,11 +2,12 @@
 
 Nothing here uses a step-length estimator. The vertical motion comes from the inverted pendulum
 (Zijlstra & Hof 1997, *Gait Posture* 6:249; 2003, *Gait Posture* 18:1): during single support the
-centre of mass (CoM) vaults over the stance foot on an arc of radius ``leg_m``; the load passes
-from the trailing to the leading leg during double support. So the vertical excursion is set by
-step length and leg length, ``h = l − sqrt(l² − (s/2c)²)``, with Zijlstra & Hof's empirical
-correction ``c`` (their step length was ``c·2·sqrt(2lh − h²)``, ``c ≈ 1.25``), and the vertical
-acceleration by the speed and the double-support time — only approximately Weinberg's fourth root.
+centre of mass (CoM) vaults over the stance foot on an arc of radius ``leg_m``; between two arcs
+its vertical velocity is redirected upward in a step-to-step transition (push-off and collision,
+Kuo, Donelan & Ruina 2005) centred on double support. So the vertical excursion is set by step
+length and leg length, ``h = l − sqrt(l² − (s/2c)²)``, with Zijlstra & Hof's empirical correction
+``c`` (their step length was ``c·2·sqrt(2lh − h²)``, ``c ≈ 1.25``), and the vertical acceleration by
+the speed and the transition's duration — only approximately Weinberg's fourth root.
 
 Other parts of the model, each a parameter of :class:`Walker`:
 
@@ -14,7 +15,7 @@ Other parts of the model, each a parameter of :class:`Walker`:
   number ``v²/(g l)`` per pace, stride length ``2.3 l Fr^0.3``;
 * forward speed highest at double support and lowest at mid-stance (the pendulum's exchange of
   kinetic and potential energy), via the CoM speed at heel strike ``(1 + speed_swing)`` × mean;
-* heel-strike transients: a damped oscillation at each initial contact;
+* heel-strike transients: a damped oscillation at each initial contact; broadband trunk vibration;
 * lateral sway of the CoM at stride frequency toward the stance foot, and the pelvis's rotation
   (yaw), obliquity (roll) and tilt (pitch) (amplitudes after Perry & Burnfield, *Gait Analysis*,
   2nd ed. 2010);
