@@ -1,9 +1,9 @@
 """``simulate_walk``: a walker on a route, seen by the thesis's belt sensors, with exact truth.
 
 Pipeline (each stage a function of :mod:`.walker`, :mod:`.sensors`): plan heel strikes along the
-route → CoM motion on an internal grid of ≥ 400 Hz (distance along the route, pendulum height,
-sway, pelvis angles, heading through turns) → specific force and field in the sensor frame →
-anti-aliasing and sampling at ``rate_hz`` → H48C, magnetometer and HMR3300 models.
+route → CoM motion on an internal grid of ≥ 400 Hz (distance along the route, pendulum vertical
+velocity, sway, pelvis angles, heading through turns, trunk vibration) → specific force and field
+in the sensor frame → anti-aliasing and sampling at ``rate_hz`` → H48C, magnetometer and HMR3300.
 
 Units: s, m, m/s², µT; headings in degrees clockwise from north (true north in the truth, magnetic
 north in the compass column); map x east, y north; sensor frame FLU.
@@ -18,10 +18,19 @@ import numpy as np
 import pandas as pd
 
 from ..conventions import STANDARD_GRAVITY, wrap_degrees
-from ..recording import Recording, write_recording
+from ..recording import Recording, RecordingError, read_recording, write_recording
 from . import sensors
 from .route import Polyline, route_polyline
-from .walker import USERS, Walker, com_vertical_velocity, distance_along, plan_steps, smoothstep, step_phase
+from .walker import (
+    USERS,
+    Walker,
+    com_vertical_velocity,
+    distance_along,
+    plan_steps,
+    smoothstep,
+    step_phase,
+    wobble,
+)
 
 #: The internal grid is an integer multiple of the output rate, at least this fast.
 INTERNAL_MIN_HZ = 400.0
@@ -60,7 +69,7 @@ def _turn_profile(t, s, turns, window_s, lead):
     return change
 
 
-def body_motion(walker: Walker, pace: str, plan, route: Polyline, t: np.ndarray) -> dict:
+def body_motion(walker: Walker, pace: str, plan, route: Polyline, t: np.ndarray, rng) -> dict:
     """CoM and pelvis motion on the grid ``t``: specific force in the map frame, body angles, truth."""
     dt = t[1] - t[0]
     s = distance_along(plan, t, walker.speed_swing)
@@ -76,7 +85,7 @@ def body_motion(walker: Walker, pace: str, plan, route: Polyline, t: np.ndarray)
     course = start_heading + _turn_profile(t, s, route.turns, walker.turn_steps * step_s, 0.0)
     trunk = start_heading + _turn_profile(t, s, route.turns, walker.turn_steps * step_s, walker.turn_lead)
     yaw = trunk + walker.pelvis_yaw_deg * side * envelope * np.cos(np.pi * p)
-    roll = walker.pelvis_roll_deg * side * envelope * np.sin(np.pi * p)
+    roll = walker.pelvis_roll_deg * side * envelope * np.sin(np.pi * (p + walker.pelvis_roll_lead))
     pitch = walker.pelvis_pitch_deg * envelope * np.cos(2 * np.pi * p)
     c = np.deg2rad(course)
     sway_speed = np.gradient(sway, dt)
@@ -95,6 +104,11 @@ def body_motion(walker: Walker, pace: str, plan, route: Polyline, t: np.ndarray)
         acc[on, 0] += pulse * (-0.5 * np.sin(c[on]) - lateral * np.cos(c[on]))
         acc[on, 1] += pulse * (-0.5 * np.cos(c[on]) + lateral * np.sin(c[on]))
         acc[on, 2] += pulse
+    # Trunk vibration, given along the course (forward, left) and up.
+    vib = wobble(walker, plan, t, rng)
+    acc[:, 0] += vib[:, 0] * np.sin(c) - vib[:, 1] * np.cos(c)
+    acc[:, 1] += vib[:, 0] * np.cos(c) + vib[:, 1] * np.sin(c)
+    acc[:, 2] += vib[:, 2]
     force = acc + np.array([0.0, 0.0, STANDARD_GRAVITY])
     x, y = route.position(s)
     return {"s": s, "x": x, "y": y, "course": course, "trunk": trunk, "yaw": yaw, "pitch": pitch,
@@ -103,7 +117,19 @@ def body_motion(walker: Walker, pace: str, plan, route: Polyline, t: np.ndarray)
 
 def simulate_walk(route="thesis", user="B", pace="normal", rate_hz: float = 20.0, seed=1,
                   length_m: float = 75.0, standing_s=(2.0, 2.0), effects: dict | None = None) -> Walk:
-    """Simulate one walk; see the package docstring for the arguments and the outputs."""
+    """Simulate one walk along ``route`` and what the thesis's belt sensors record of it.
+
+    ``route``: ``"thesis"`` (Table 6.3.1), ``"straight"`` (north, ``length_m``) or a list of (x, y)
+    waypoints [m, x east, y north]. ``user``: ``"A" | "B" | "C"`` (Table 5.2.1) or a
+    :class:`~pdr_lib.simulate.walker.Walker`. ``pace``: ``"slow" | "normal" | "fast"``.
+    ``rate_hz``: output rate (the internal grid is an integer multiple ≥ 400 Hz). ``seed``: an int
+    or a ``numpy.random.Generator`` — the only source of randomness. ``standing_s``: seconds still
+    before and after walking. ``effects``: switches of :data:`~pdr_lib.simulate.sensors.DEFAULT_EFFECTS`.
+
+    Returns a :class:`Walk`: ``recording`` (samples, sidecar metadata and ``truth``),
+    ``truth_path`` (per-sample true position and headings) and ``hidden`` (the drawn mounting
+    rotation, wearer distortion, anomalies and step plan — for teaching, not for estimators).
+    """
     if not (np.isfinite(rate_hz) and 1.0 <= rate_hz <= 1000.0):
         raise ValueError(f"rate must be between 1 and 1000 Hz, got {rate_hz!r}")
     if len(standing_s) != 2 or min(standing_s) < 0:
@@ -117,7 +143,7 @@ def simulate_walk(route="thesis", user="B", pace="normal", rate_hz: float = 20.0
     factor = int(np.ceil(INTERNAL_MIN_HZ / rate_hz))
     internal_hz = rate_hz * factor
     t_int = np.arange(int(np.ceil((duration + 1.0) * internal_hz)) + 1) / internal_hz
-    motion = body_motion(walker, pace, plan, polyline, t_int)
+    motion = body_motion(walker, pace, plan, polyline, t_int, rng)
 
     mount = sensors.mounting(rng, effects["tilt"])
     body = sensors.rotations(motion["yaw"], motion["pitch"], motion["roll"])
@@ -171,11 +197,12 @@ def simulate_walk(route="thesis", user="B", pace="normal", rate_hz: float = 20.0
 
 def _sidecar(walker, pace, route, rate_hz, seed, effects, plan, polyline, motion, t_int) -> dict:
     field = sensors.ATHENS_FIELD
-    passes = [float(np.interp(s_v, motion["s"][: np.searchsorted(t_int, plan.times[-1]) + 1],
-                              t_int[: np.searchsorted(t_int, plan.times[-1]) + 1]))
-              for s_v in polyline.vertex_s[1:]]
+    # While walking the distance along the route rises strictly, so it can be inverted.
+    walking = (t_int > plan.times[0]) & (t_int < plan.times[-1])
+    inner = np.interp(polyline.vertex_s[1:-1], motion["s"][walking], t_int[walking])
+    passes = [float(plan.times[0]), *map(float, inner), float(plan.times[-1])]
     checkpoints = [{"t": round(float(t), 6), "x": float(x), "y": float(y)}
-                   for t, (x, y) in zip([plan.times[0]] + passes, polyline.points)]
+                   for t, (x, y) in zip(passes, polyline.points)]
     return {
         "name": "simulated walk",
         "source": "simulated",
@@ -218,3 +245,18 @@ def write_walk(walk: Walk, path) -> Path:
     np.savetxt(truth_path_file(path), truth.to_numpy(dtype=float), fmt=formats, delimiter=",",
                header=",".join(truth.columns), comments="")
     return path
+
+
+def read_walk(path) -> Walk:
+    """Read back what :func:`write_walk` wrote (recording, sidecar and per-sample truth)."""
+    recording = read_recording(path)
+    truth_file = truth_path_file(path)
+    if not truth_file.exists():
+        raise RecordingError(truth_file, "no per-sample truth beside the recording (<name>.truth.csv)")
+    truth_path = pd.read_csv(truth_file)
+    missing = [c for c in ("t", "x", "y", "heading_deg") if c not in truth_path.columns]
+    if missing:
+        raise RecordingError(truth_file, "missing truth column", line=1, column=missing[0])
+    if len(truth_path) != len(recording.samples):
+        raise RecordingError(truth_file, f"{len(truth_path)} truth rows for {len(recording.samples)} samples")
+    return Walk(recording, truth_path)

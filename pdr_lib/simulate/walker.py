@@ -2,11 +2,12 @@
 
 Nothing here uses a step-length estimator. The vertical motion comes from the inverted pendulum
 (Zijlstra & Hof 1997, *Gait Posture* 6:249; 2003, *Gait Posture* 18:1): during single support the
-centre of mass (CoM) vaults over the stance foot on an arc of radius ``leg_m``; the load passes
-from the trailing to the leading leg during double support. So the vertical excursion is set by
-step length and leg length, ``h = l − sqrt(l² − (s/2c)²)``, with Zijlstra & Hof's empirical
-correction ``c`` (their step length was ``c·2·sqrt(2lh − h²)``, ``c ≈ 1.25``), and the vertical
-acceleration by the speed and the double-support time — only approximately Weinberg's fourth root.
+centre of mass (CoM) vaults over the stance foot on an arc of radius ``leg_m``; between two arcs
+its vertical velocity is redirected upward in a step-to-step transition (push-off and collision,
+Kuo, Donelan & Ruina 2005) centred on double support. So the vertical excursion is set by step
+length and leg length, ``h = l − sqrt(l² − (s/2c)²)``, with Zijlstra & Hof's empirical correction
+``c`` (their step length was ``c·2·sqrt(2lh − h²)``, ``c ≈ 1.25``), and the vertical acceleration by
+the speed and the transition's duration — only approximately Weinberg's fourth root.
 
 Other parts of the model, each a parameter of :class:`Walker`:
 
@@ -14,7 +15,7 @@ Other parts of the model, each a parameter of :class:`Walker`:
   number ``v²/(g l)`` per pace, stride length ``2.3 l Fr^0.3``;
 * forward speed highest at double support and lowest at mid-stance (the pendulum's exchange of
   kinetic and potential energy), via the CoM speed at heel strike ``(1 + speed_swing)`` × mean;
-* heel-strike transients: a damped oscillation at each initial contact;
+* heel-strike transients: a damped oscillation at each initial contact; broadband trunk vibration;
 * lateral sway of the CoM at stride frequency toward the stance foot, and the pelvis's rotation
   (yaw), obliquity (roll) and tilt (pitch) (amplitudes after Perry & Burnfield, *Gait Analysis*,
   2nd ed. 2010);
@@ -32,6 +33,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from scipy import signal
 
 from ..conventions import STANDARD_GRAVITY
 from .route import Polyline
@@ -85,18 +87,28 @@ class Walker:
     #: fitted so that the per-step peak-to-peak vertical acceleration matches the median of the
     #: straight mobgap walks (notebook 07, section "Realism"); physically push-off plus double support.
     transition: float = 0.35
+    #: Step-to-step spread of that duration (coefficient of variation).
+    transition_cv: float = 0.15
+    #: Broadband trunk and soft-tissue vibration while walking, 3–15 Hz, RMS [m/s²] (forward, left,
+    #: up): sized on the healthy straight mobgap walks (notebook 07, section 6) — the vertical on its
+    #: 6–12 Hz band, the horizontal axes on their power above 2.5 Hz.
+    wobble_ms2: tuple = (0.6, 0.7, 0.4)
     #: CoM speed at heel strike relative to the step's mean speed, minus one.
     speed_swing: float = 0.12
     #: Heel-strike transient: vertical amplitude at 1.25 m/s [m/s²] (∝ speed²), frequency, decay.
     heel_strike_ms2: float = 1.0
     heel_strike_hz: float = 14.0
     heel_strike_tau_s: float = 0.025
-    #: Pelvis and CoM oscillation amplitudes (Perry & Burnfield 2010: lateral CoM ±2 cm, pelvic
-    #: rotation ±4°, obliquity ±3–4°, tilt ±1–2°).
-    sway_m: float = 0.02
+    #: Pelvis and CoM oscillation amplitudes (Perry & Burnfield 2010: pelvic rotation ±4°,
+    #: obliquity ±4°, tilt ±1–2°; lateral CoM excursion 4–7 cm in all, Orendurff et al. 2004,
+    #: *J Rehabil Res Dev* 41:829 — ±3 cm here, checked against mobgap's lateral RMS in notebook 07).
+    sway_m: float = 0.03
     pelvis_yaw_deg: float = 4.0
-    pelvis_roll_deg: float = 3.0
+    pelvis_roll_deg: float = 4.0
     pelvis_pitch_deg: float = 1.5
+    #: The swing side's pelvic drop peaks in loading response, this fraction of a step before the
+    #: CoM's sideways extreme at mid-stance (Perry & Burnfield 2010).
+    pelvis_roll_lead: float = 0.3
     #: A 90° turn takes this many steps; the trunk starts turning this fraction of it early.
     turn_steps: float = 3.0
     turn_lead: float = 0.25
@@ -128,6 +140,7 @@ class StepPlan:
     positions: np.ndarray  # (n+1,) m along the route, CoM at each knot
     feet: list             # (n,) "L"/"R": the foot striking at times[j]
     double_support: np.ndarray  # (n+1,) s, after each knot (0 at the start)
+    transition_scale: np.ndarray  # (n-1,) relative duration of each step-to-step transition
 
     @property
     def lengths(self) -> np.ndarray:
@@ -170,7 +183,8 @@ def plan_steps(walker: Walker, pace: str, route: Polyline, t_start: float, rng) 
     knots = t_start + np.concatenate([[0.0], np.cumsum(times)])
     support = np.concatenate([[0.0], DOUBLE_SUPPORT.get(pace, 0.2) * times])
     support[-1] = 0.0
-    return StepPlan(knots, positions, feet, support)
+    scale = np.clip(1 + walker.transition_cv * rng.standard_normal(max(n - 1, 0)), 0.5, 1.5)
+    return StepPlan(knots, positions, feet, support, scale)
 
 
 def _hermite5(tau, h, p0, p1, v0, v1):
@@ -213,7 +227,7 @@ def com_vertical_velocity(walker: Walker, plan: StepPlan, t: np.ndarray, s: np.n
     knots, n = plan.times, len(plan.times) - 1
     leg, c = walker.leg_m, walker.pendulum_c
     centres = knots[1:-1] + plan.double_support[1:-1] / 2  # n - 1 transitions
-    widths = walker.transition * np.minimum(np.diff(knots)[:-1], np.diff(knots)[1:])
+    widths = walker.transition * plan.transition_scale * np.minimum(np.diff(knots)[:-1], np.diff(knots)[1:])
     # Stance foot of step j lies under the CoM halfway between its two transitions.
     bounds = np.concatenate([[knots[0]], centres, [knots[-1]]])
     feet_at = np.interp((bounds[:-1] + bounds[1:]) / 2, t, s)
@@ -236,3 +250,14 @@ def com_vertical_velocity(walker: Walker, plan: StepPlan, t: np.ndarray, s: np.n
         vz = np.where(out_of, (1 - w_prev) * rate(prv) + w_prev * vz, vz)
     # Standing still before and after: no vertical motion (the speed is zero there as well).
     return np.where((t < knots[0]) | (t > knots[-1]), 0.0, vz)
+
+
+def wobble(walker: Walker, plan: StepPlan, t: np.ndarray, rng) -> np.ndarray:
+    """Broadband vibration (N, 3) [m/s², forward, left, up] while walking: band-passed white noise."""
+    fs = 1.0 / (t[1] - t[0])
+    sos = signal.butter(2, [3.0, 15.0], btype="band", fs=fs, output="sos")
+    noise = signal.sosfilt(sos, rng.standard_normal((len(t), 3)), axis=0)
+    noise /= np.std(noise, axis=0)
+    p = step_phase(plan, t)
+    envelope = smoothstep(p) * smoothstep(len(plan.times) - 1 - p)
+    return noise * np.asarray(walker.wobble_ms2, dtype=float)[None, :] * envelope[:, None]
