@@ -1,0 +1,34 @@
+"""Step detection: one interface (:mod:`pdr_lib.steps.base`), five methods of thesis ch. 2.
+
+``DETECTORS`` maps the command-line names to the detector classes; each is built with its
+defaults by ``DETECTORS[name]()`` and configured in physical units (s, Hz, m/s²)::
+
+    from pdr_lib.steps import DETECTORS
+    events = DETECTORS["peak"]().detect(recording)          # StepEvents: times [s], a_max, a_min, duration
+    stream = DETECTORS["peak"]().stream(fs=100.0, vertical="auto")
+    for chunk in chunks: steps = stream.update(chunk)      # chunk: (n, 3) raw accelerations
+"""
+
+from __future__ import annotations
+
+from .base import Step, StepDetector, StepEvents, StepStream
+from .combined import CombinedDetector
+from .pan_tompkins import PanTompkinsDetector
+from .peak import PeakDetector
+from .template import TemplateDetector
+from .zero_crossing import ZeroCrossingDetector
+
+#: Command-line name → detector class (thesis sections 2.1–2.5, in order).
+DETECTORS: dict[str, type[StepDetector]] = {
+    "peak": PeakDetector,
+    "zero-crossing": ZeroCrossingDetector,
+    "pan-tompkins": PanTompkinsDetector,
+    "template": TemplateDetector,
+    "combined": CombinedDetector,
+}
+#: The thesis section of each method.
+SECTIONS = {"peak": "2.1", "zero-crossing": "2.2", "pan-tompkins": "2.3", "template": "2.4",
+            "combined": "2.5"}
+
+__all__ = ["DETECTORS", "SECTIONS", "Step", "StepDetector", "StepEvents", "StepStream", "CombinedDetector",
+           "PanTompkinsDetector", "PeakDetector", "TemplateDetector", "ZeroCrossingDetector"]

@@ -1,0 +1,200 @@
+"""The step-detector interface shared by the five methods of thesis ch. 2.
+
+Units: time s, acceleration m/s², rates Hz. Input is the vertical acceleration with gravity removed
+(:mod:`pdr_lib.vertical`), 1-D and uniformly sampled; the foot method (2.5) takes two columns
+(forward, vertical).
+
+A detector is a small frozen dataclass of parameters in physical units. It has two forms that give
+the same steps (a test proves it on real recordings):
+
+* ``detector.detect(signal_or_recording, fs) -> StepEvents`` on a whole recording;
+* ``stream = detector.stream(fs)``; ``stream.update(chunk) -> list[Step]`` for chunks of any length
+  (1 sample, 100, everything); ``stream.flush()`` at the end.
+
+The batch form *is* the stream fed one chunk, so the two cannot drift apart; each method's core is
+vectorised over the chunk and carries a small state (the last samples, the current candidate).
+
+Every event carries what the step-length models of ch. 5 need: the maximum and minimum of the
+vertical acceleration over the step (the input signal, unsmoothed, from the previous step to this
+one — as the appendix code tracks raw extremes, P4), and the step's duration (time since the
+previous step; NaN for the first step).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from ..recording import Recording, ensure_uniform
+from ..vertical import VerticalStream, vertical_acceleration
+
+#: Longest step considered when annotating extremes [s]: an isolated step looks back this far.
+MAX_STEP_S = 2.0
+
+
+class Step(NamedTuple):
+    time: float  # s
+    index: int  # sample index in the detector's input
+    a_max: float  # m/s², max of vertical acceleration over the step
+    a_min: float  # m/s², min of vertical acceleration over the step
+    duration: float  # s since the previous step (NaN for the first)
+
+
+@dataclass
+class StepEvents:
+    """Detected steps: times [s] and, per step, vertical-acceleration extremes [m/s²] and duration [s]."""
+
+    times: np.ndarray
+    index: np.ndarray
+    a_max: np.ndarray
+    a_min: np.ndarray
+    duration: np.ndarray
+
+    @classmethod
+    def from_steps(cls, steps) -> StepEvents:
+        columns = list(zip(*steps, strict=True)) if steps else [[]] * 5
+        return cls(np.asarray(columns[0], float), np.asarray(columns[1], int),
+                   *(np.asarray(c, float) for c in columns[2:]))
+
+    def __len__(self) -> int:
+        return len(self.times)
+
+    def at_times(self, t: np.ndarray) -> StepEvents:
+        """The same events with times read from a time axis ``t`` (one value per input sample)."""
+        return StepEvents(np.asarray(t)[self.index], self.index, self.a_max, self.a_min, self.duration)
+
+
+class Core:
+    """A method's chunk processor: ``process(x, start) -> step indices``; ``flush() -> indices``."""
+
+    #: Samples by which a step is reported after it happened (bounds the annotation buffer).
+    latency: int = 0
+
+    def process(self, x: np.ndarray, start: int) -> list[int]:
+        raise NotImplementedError
+
+    def flush(self) -> list[int]:
+        return []
+
+
+class StepStream:
+    """Feed chunks, get steps. ``vertical`` (a :class:`VerticalStream`) lets chunks be raw (n, 3)."""
+
+    def __init__(self, core: Core, fs: float, t0: float = 0.0, vertical: VerticalStream | None = None,
+                 foot: bool = False):
+        self.core, self.fs, self.t0, self.vertical, self.foot = core, float(fs), float(t0), vertical, foot
+        self.n = 0  # samples consumed
+        self._keep = int(core.latency + MAX_STEP_S * fs) + 2
+        self._buffer = np.empty(0)
+        self._buffer_start = 0
+        self._last_step: int | None = None
+
+    def _prepare(self, chunk) -> tuple[np.ndarray, np.ndarray]:
+        chunk = np.asarray(chunk, dtype=float)
+        if self.vertical is not None:
+            v = self.vertical.update(chunk)
+            x = np.column_stack([chunk[:, 0], v]) if self.foot else v
+        else:
+            x = chunk
+            v = x[:, 1] if self.foot else x
+        return x, v
+
+    def update(self, chunk) -> list[Step]:
+        x, v = self._prepare(chunk)
+        if len(x) == 0:
+            return []
+        self._buffer = np.concatenate([self._buffer, v])
+        indices = self.core.process(x, self.n)
+        self.n += len(x)
+        steps = self._annotate(indices)
+        excess = len(self._buffer) - 2 * self._keep
+        if excess > 0:  # amortised trimming: keep the last `_keep` samples
+            cut = len(self._buffer) - self._keep
+            self._buffer = self._buffer[cut:]
+            self._buffer_start += cut
+        return steps
+
+    def flush(self) -> list[Step]:
+        return self._annotate(self.core.flush())
+
+    def _annotate(self, indices) -> list[Step]:
+        steps = []
+        longest = int(MAX_STEP_S * self.fs)
+        for k in indices:
+            previous = self._last_step
+            begin = k - longest if previous is None or k - previous > longest else previous
+            lo = max(begin - self._buffer_start, 0)
+            segment = self._buffer[lo:k - self._buffer_start + 1]
+            duration = (k - previous) / self.fs if previous is not None else float("nan")
+            steps.append(Step(self.t0 + k / self.fs, int(k), float(segment.max()), float(segment.min()),
+                              duration))
+            self._last_step = k
+        return steps
+
+
+@dataclass(frozen=True)
+class StepDetector:
+    """Base of the five detectors: parameters in physical units, ``detect`` and ``stream``."""
+
+    #: Registry name, e.g. "peak".
+    name = "detector"
+    #: "vertical" (1-D vertical acceleration) or "foot" (two columns: forward, vertical).
+    input_kind = "vertical"
+
+    def core(self, fs: float) -> Core:
+        raise NotImplementedError
+
+    def stream(self, fs: float, t0: float = 0.0, vertical: str | None = None) -> StepStream:
+        """A streaming detector. With ``vertical`` ("auto" or "z") chunks are raw (n, 3) accelerations."""
+        projector = VerticalStream(fs, vertical) if vertical else None
+        return StepStream(self.core(fs), fs, t0, projector, foot=self.input_kind == "foot")
+
+    def detect(self, data, fs: float | None = None, vertical: str = "auto") -> StepEvents:
+        """Steps of a whole recording (:class:`Recording`, any orientation) or of an input array."""
+        if isinstance(data, Recording):
+            x, fs, t = self.input_from_recording(data, vertical)
+        else:
+            if fs is None:
+                raise ValueError("an array needs its sampling rate fs [Hz]")
+            x, t = np.asarray(data, dtype=float), None
+        stream = self.stream(fs)
+        events = StepEvents.from_steps(stream.update(x) + stream.flush())
+        return events.at_times(t) if t is not None else events
+
+    def input_from_recording(self, recording: Recording, vertical: str = "auto"):
+        """``(x, fs, t)``: the method's input on a uniform grid (resampled if the recording is not)."""
+        uniform = ensure_uniform(recording)
+        fs = float(uniform.rate_hz)
+        v = vertical_acceleration(uniform.acc, fs, vertical)
+        if self.input_kind == "foot":
+            return np.column_stack([uniform.acc[:, 0], v]), fs, uniform.t
+        return v, fs, uniform.t
+
+
+class ExtremaFinder:
+    """Local maxima and minima from the sign of x(t) − x(t−1) (thesis 2.1), chunk by chunk.
+
+    A flat run keeps the previous slope's sign, so a plateau yields one extremum at its end.
+    ``find(x, start)`` returns ``(is_max, index, value)`` arrays for the extrema completed so far.
+    """
+
+    def __init__(self):
+        self._last_value = None
+        self._last_sign = 0.0
+
+    def find(self, x: np.ndarray, start: int):
+        if self._last_value is None:
+            self._last_value = x[0]
+        values = np.concatenate([[self._last_value], x])
+        sign = np.sign(np.diff(values))
+        # Carry the last non-zero slope across flat runs (forward fill of the sign).
+        known = np.where(sign != 0, np.arange(len(sign)), -1)
+        np.maximum.accumulate(known, out=known)
+        filled = np.where(known >= 0, sign[np.maximum(known, 0)], self._last_sign)
+        previous = np.concatenate([[self._last_sign], filled[:-1]])
+        change = np.flatnonzero((filled != previous) & (previous != 0))
+        self._last_value, self._last_sign = x[-1], filled[-1]
+        # The extremum is the sample before the slope changed: values[j] is x[j - 1].
+        return previous[change] > 0, start + change - 1, values[change]

@@ -1,0 +1,70 @@
+"""Zero-crossing detection at the waist (thesis 2.2): the smoothed vertical acceleration rises through 0.
+
+Gravity is removed first (:mod:`pdr_lib.vertical`), so walking makes the signal oscillate about 0.
+The signal is smoothed as in 2.1 (causal moving average of ``smoothing_s``). An upward crossing
+(v(t−1) < 0 ≤ v(t)) is a step when checks like those of 2.1 pass: since the previous step the
+signal went at least ``min_swing`` [m/s²] below and above zero (one full oscillation, a hysteresis
+that keeps sensor noise from crossing), and at least ``min_step_interval_s`` has passed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..filters import MovingAverageStream, window_samples
+from .base import Core, StepDetector
+
+
+@dataclass(frozen=True)
+class ZeroCrossingDetector(StepDetector):
+    smoothing_s: float = 0.2
+    min_swing: float = 0.25
+    min_step_interval_s: float = 0.3
+    name = "zero-crossing"
+
+    def core(self, fs: float) -> Core:
+        return _ZeroCrossingCore(self, fs)
+
+
+class _ZeroCrossingCore(Core):
+    latency = 1
+
+    def __init__(self, p: ZeroCrossingDetector, fs: float):
+        self.smooth = MovingAverageStream(window_samples(p.smoothing_s, fs))
+        self.min_swing = p.min_swing
+        self.min_step = p.min_step_interval_s * fs
+        self.last_value = None
+        self.low, self.high = np.inf, -np.inf  # extremes since the previous step
+        self.last_step = -np.inf
+
+    def smoothed(self, x):
+        return self.smooth.update(x)
+
+    def process(self, x, start):
+        y = self.smooth.update(x)
+        if self.last_value is None:
+            self.last_value = y[0]
+        previous = np.concatenate([[self.last_value], y[:-1]])
+        crossings = np.flatnonzero((previous < 0) & (y >= 0))
+        self.last_value = y[-1]
+        steps = []
+        if len(crossings) == 0:
+            self.low, self.high = min(self.low, y.min()), max(self.high, y.max())
+            return steps
+        bounds = np.unique(np.concatenate([[0], crossings]))
+        lows = np.minimum.reduceat(y, bounds).tolist()
+        highs = np.maximum.reduceat(y, bounds).tolist()
+        low, high, last_step = self.low, self.high, self.last_step
+        if crossings[0] == 0:  # the first segment is the crossing's own: nothing precedes it here
+            lows, highs = [np.inf] + lows, [-np.inf] + highs
+        for i, c in enumerate(crossings.tolist()):
+            low, high = min(low, lows[i]), max(high, highs[i])
+            k = start + c
+            if low <= -self.min_swing and high >= self.min_swing and k - last_step >= self.min_step:
+                steps.append(k)
+                last_step, low, high = k, np.inf, -np.inf
+        self.low, self.high = min(low, lows[-1]), max(high, highs[-1])
+        self.last_step = last_step
+        return steps
