@@ -118,3 +118,47 @@ def score_in_bouts(detected, bouts, tolerance_s: float = TOLERANCE_S) -> Match:
     kept = inside_bouts(np.asarray(detected, float) - lag, bouts, tolerance_s)
     match = match_steps(kept, reference, tolerance_s, remove_lag=False)
     return Match(match.n_detected, match.n_reference, match.true_positives, lag)
+
+
+def reference_scope(recording) -> tuple[str, list[dict]]:
+    """Where a recording's reference steps are complete, as bouts ``{"start", "end", "step_times"}``.
+
+    * ``"bouts"``: mobgap — the reference exists only inside its walking bouts;
+    * ``"span"``: gaitmap — the reference lists complete strides, from its first to its last step;
+    * ``"file"``: Oxford — the foot-switch counted the whole file.
+    """
+    truth = recording.truth
+    steps = list(truth.get("step_times", []))
+    if "walking_bouts" in truth:
+        return "bouts", truth["walking_bouts"]
+    if "other_foot_step_times" in truth and steps:
+        return "span", [{"start": min(steps), "end": max(steps), "step_times": steps}]
+    return "file", [{"start": -np.inf, "end": np.inf, "step_times": steps}]
+
+
+def score_recording(times, recording, tolerance_s: float = TOLERANCE_S) -> Match:
+    """Score detected step times against a recording's reference, in its :func:`reference_scope`."""
+    _, bouts = reference_scope(recording)
+    return score_in_bouts(times, bouts, tolerance_s)
+
+
+def still_segments(acc, fs: float, window_s: float = 1.0, max_std: float = 0.1,
+                   min_duration_s: float = 3.0) -> list[tuple[int, int]]:
+    """Sample ranges ``(start, stop)`` where the sensor is at rest: the standard deviation of |a| over
+    ``window_s`` stays below ``max_std`` [m/s²] for at least ``min_duration_s``."""
+    magnitude = np.linalg.norm(np.asarray(acc, float), axis=1)
+    n = max(2, int(round(window_s * fs)))
+    if len(magnitude) < n:
+        return []
+    cumulative = np.concatenate([[0.0], np.cumsum(magnitude)])
+    squares = np.concatenate([[0.0], np.cumsum(magnitude**2)])
+    mean = (cumulative[n:] - cumulative[:-n]) / n
+    std = np.sqrt(np.maximum((squares[n:] - squares[:-n]) / n - mean**2, 0.0))
+    quiet = np.concatenate([[False], std < max_std, [False]])
+    edges = np.flatnonzero(np.diff(quiet.astype(int)))
+    segments = []
+    for begin, end in zip(edges[::2], edges[1::2], strict=True):
+        stop = end + n - 1  # window k covers samples k .. k + n − 1
+        if (stop - begin) / fs >= min_duration_s:
+            segments.append((int(begin), int(stop)))
+    return segments

@@ -15,10 +15,14 @@ e. fiducial points: the slope sign of the integrated signal, +1 rising and −1 
    pair is a hump. Humps lower than ``min_energy`` [m²/s⁶] (stillness) or not falling below
    ``fall_fraction`` of their height before the next rise (a ripple) do not count;
 f. the step: the maximum of the low-passed vertical acceleration inside each hump's interval (from
-   the trough before it to the trough after it), at least ``min_step_interval_s`` after the last.
+   the trough before it to the trough after it, moved back by the derivative's and integrator's
+   delays), at least ``min_step_interval_s`` after the last.
 
-On the "second pair": with a foot sensor a stride gives two humps (swing, heel strike) and the
-thesis takes the second; at the waist each step gives one hump, and every hump is a step here.
+On the "pairs": the squared derivative of one oscillation has two humps (the rising and the falling
+flank), so a cycle is a pair of (+1, −1) pairs, as the thesis says. The acceleration maximum sits on
+the boundary of the two humps; both humps find it and the second is dropped by
+``min_step_interval_s``, so each cycle gives one step without having to count pairs (which a merged
+or a missing hump would throw out of phase).
 """
 
 from __future__ import annotations
@@ -64,7 +68,7 @@ class PanTompkinsDetector(StepDetector):
     lowpass_hz: float = 3.0
     window_s: float = 0.2
     min_energy: float = 10.0
-    fall_fraction: float = 0.5
+    fall_fraction: float = 0.7
     min_step_interval_s: float = 0.3
     name = "pan-tompkins"
 
@@ -88,7 +92,10 @@ class _PanTompkinsCore(Core):
     def __init__(self, p: PanTompkinsDetector, fs: float):
         self.lowpass_taps, self.both_taps = stage_taps(fs, p.lowpass_hz)
         self.zi_lowpass = self.zi_both = None
-        self.integrate = MovingAverageStream(window_samples(p.window_s, fs))
+        n = window_samples(p.window_s, fs)
+        self.integrate = MovingAverageStream(n)
+        # The energy lags the low-passed signal by the derivative's and the integrator's delays.
+        self.delay = int(round(2 + (n - 1) / 2))
         self.extrema = ExtremaFinder()
         self.min_energy, self.fall = p.min_energy, p.fall_fraction
         self.min_step = p.min_step_interval_s * fs
@@ -120,8 +127,8 @@ class _PanTompkinsCore(Core):
                 continue
             if e > self.fall * self.peak[1]:
                 continue  # a ripple on the hump's flank: the hump goes on
-            lo = max(self.hump_start - self.history_start, 0)
-            hi = k - self.history_start + 1
+            lo = max(self.hump_start - self.delay - self.history_start, 0)
+            hi = max(k - self.delay - self.history_start + 1, lo + 1)
             step = self.history_start + lo + int(np.argmax(self.history[lo:hi]))
             if step - self.last_step >= self.min_step:
                 steps.append(step)
@@ -132,7 +139,7 @@ class _PanTompkinsCore(Core):
 
     def _trim(self, end: int):
         # Keep the low-passed samples from the current hump's start, at most max_hump of them.
-        keep_from = max(self.hump_start, end - self.max_hump)
+        keep_from = max(self.hump_start - self.delay, end - self.max_hump)
         cut = keep_from - self.history_start
         if cut > self.max_hump:
             self.history = self.history[cut:]
