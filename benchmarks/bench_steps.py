@@ -53,13 +53,14 @@ def main() -> int:
     inputs["vertical"] = (tiled(v, BATCH_SAMPLES), waist.rate_hz)
     fv = vertical_acceleration(foot.acc, foot.rate_hz)
     pair = np.column_stack([foot.acc[:, 0], fv])
-    inputs["foot"] = (np.vstack([pair] * int(np.ceil(BATCH_SAMPLES / len(pair))))[:BATCH_SAMPLES], foot.rate_hz)
+    repeats = int(np.ceil(BATCH_SAMPLES / len(pair)))
+    inputs["foot"] = (np.vstack([pair] * repeats)[:BATCH_SAMPLES], foot.rate_hz)
     missed = []
     print(f"{'detector':14s} {'batch samples/s':>16s} {'stream samples/s':>17s}  (chunks of {CHUNK})")
     for name, cls in DETECTORS.items():
         detector = cls()
         x, fs = inputs[detector.input_kind]
-        batch = median_rate(lambda: detector.detect(x, fs), len(x))
+        batch = median_rate(lambda detector=detector, x=x, fs=fs: detector.detect(x, fs), len(x))
         part = x[:STREAM_SAMPLES]
 
         def stream_all(part=part, detector=detector, fs=fs):
@@ -75,7 +76,8 @@ def main() -> int:
         if streaming < STREAM_TARGET:
             flags.append(f"stream < {STREAM_TARGET:.0e}")
         missed += [f"{name}: {f}" for f in flags]
-        print(f"{name:14s} {batch:16,.0f} {streaming:17,.0f}  {'MISSED ' + '; '.join(flags) if flags else 'ok'}")
+        verdict = "MISSED " + "; ".join(flags) if flags else "ok"
+        print(f"{name:14s} {batch:16,.0f} {streaming:17,.0f}  {verdict}")
     acc = np.vstack([waist.acc] * int(np.ceil(BATCH_SAMPLES / len(waist.acc))))[:BATCH_SAMPLES]
     projection = median_rate(lambda: vertical_acceleration(acc, waist.rate_hz), len(acc))
     print(f"{'gravity projection (3 axes, batch)':36s} {projection:14,.0f} samples/s (not a target)")

@@ -36,6 +36,15 @@ class PeakDetector(StepDetector):
     def core(self, fs: float) -> Core:
         return _PeakCore(self, fs)
 
+    def trace(self, v, fs: float) -> dict:
+        """The smoothed signal, every maximum and minimum, and the accepted steps (Fig 2.1.2)."""
+        smoothed = MovingAverageStream(window_samples(self.smoothing_s, fs)).update(v)
+        is_max, index, _ = ExtremaFinder().find(smoothed, 0)
+        index = index[index >= 0]
+        is_max = is_max[-len(index):] if len(index) else is_max[:0]
+        return {"smoothed": smoothed, "maxima": index[is_max], "minima": index[~is_max],
+                "steps": self.detect(v, fs).index}
+
 
 class _PeakCore(Core):
     latency = 2

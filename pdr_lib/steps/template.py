@@ -77,6 +77,21 @@ class TemplateDetector(StepDetector):
     def core(self, fs: float) -> Core:
         return _TemplateCore(self, fs)
 
+    def trace(self, v, fs: float) -> dict:
+        """Low-passed signal, R_N over the whole signal, each block's template and the steps (Fig 2.4.2)."""
+        v = np.asarray(v, float)
+        core = _TemplateCore(self, fs)
+        core.record = []
+        steps = core.process(v, 0) + core.flush()
+        lowpassed = SosStream(butter_sos(fs, min(self.lowpass_hz, 0.45 * fs), "lowpass", 2)).update(v)
+        r = np.full(len(v), np.nan)
+        centre = core.m // 2
+        for lag, block_r, _ in core.record:  # R_N[k] belongs to the template centred at k + centre
+            r[lag + centre:lag + centre + len(block_r)] = block_r[:max(0, len(v) - lag - centre)]
+        return {"lowpass": lowpassed, "correlation": r, "templates": [t for _, _, t in core.record],
+                "block_starts": [lag for lag, _, _ in core.record], "steps": np.asarray(steps, int),
+                "template_centre": core.m // 2}
+
 
 class _TemplateCore(Core):
     def __init__(self, p: TemplateDetector, fs: float):
@@ -93,6 +108,7 @@ class _TemplateCore(Core):
         self.next_lag = 0  # first template position not yet correlated
         self.open = None  # (best R_N, lag) of an interval still above threshold
         self.last_step = -np.inf
+        self.record = None  # a list to collect (first lag, R_N, template) per block, for figures
 
     def process(self, x, start):
         self.buffer = np.concatenate([self.buffer, self.lowpass.update(x)])
@@ -113,6 +129,8 @@ class _TemplateCore(Core):
         lo = self.next_lag - self.buffer_start
         segment = self.buffer[lo:lo + n_lags + self.m - 1]
         r = normalised_correlation(segment, self.template, self.p.min_rms)
+        if self.record is not None:
+            self.record.append((self.next_lag, r.copy(), self.template.copy()))
         steps, scores = [], []
         above = r > self.p.threshold
         # Interval edges within this block; an interval open from the previous block continues.

@@ -29,6 +29,11 @@ class ZeroCrossingDetector(StepDetector):
     def core(self, fs: float) -> Core:
         return _ZeroCrossingCore(self, fs)
 
+    def trace(self, v, fs: float) -> dict:
+        """The smoothed signal and the accepted steps (Fig 2.2.1)."""
+        smoothed = MovingAverageStream(window_samples(self.smoothing_s, fs)).update(v)
+        return {"smoothed": smoothed, "steps": self.detect(v, fs).index}
+
 
 class _ZeroCrossingCore(Core):
     latency = 1
