@@ -3,7 +3,8 @@
 Input: the vertical acceleration of a real recording (mobgap HA-001 Test11, lower back, 100 Hz)
 repeated to BATCH_SAMPLES; the foot detector gets its (forward, vertical) pair from gaitmap's left
 foot. Batch = ``detect(signal, fs)``; streaming = ``stream.update`` on chunks of CHUNK samples
-(1 s at 100 Hz), vertical input. The gravity projection (3-axis input) is timed separately.
+(1 s at 100 Hz), vertical input, and again from raw (n, 3) accelerations with the gravity projection
+in the stream (``stream(fs, vertical="auto")``); the target applies to both.
 Each figure is the median of REPEATS runs. Targets: batch ≥ 5 M samples/s for peak and zero
 crossing, streaming ≥ 200 k samples/s for every detector. Exit status 1 if a target is missed.
 """
@@ -56,7 +57,10 @@ def main() -> int:
     repeats = int(np.ceil(BATCH_SAMPLES / len(pair)))
     inputs["foot"] = (np.vstack([pair] * repeats)[:BATCH_SAMPLES], foot.rate_hz)
     missed = []
-    print(f"{'detector':14s} {'batch samples/s':>16s} {'stream samples/s':>17s}  (chunks of {CHUNK})")
+    raw = {kind: np.vstack([rec.acc] * int(np.ceil(STREAM_SAMPLES / len(rec.acc))))[:STREAM_SAMPLES]
+           for kind, rec in (("vertical", waist), ("foot", foot))}
+    print(f"{'detector':14s} {'batch samples/s':>16s} {'stream samples/s':>17s} {'stream from raw':>16s}"
+          f"  (chunks of {CHUNK})")
     for name, cls in DETECTORS.items():
         detector = cls()
         x, fs = inputs[detector.input_kind]
@@ -70,14 +74,22 @@ def main() -> int:
             stream.flush()
 
         streaming = median_rate(stream_all, len(part))
+
+        def stream_raw(acc=raw[detector.input_kind], detector=detector, fs=fs):
+            stream = detector.stream(fs, vertical="auto")
+            for i in range(0, len(acc), CHUNK):
+                stream.update(acc[i:i + CHUNK])
+            stream.flush()
+
+        from_raw = median_rate(stream_raw, STREAM_SAMPLES)
         flags = []
         if batch < BATCH_TARGET.get(name, 0):
             flags.append(f"batch < {BATCH_TARGET[name]:.0e}")
-        if streaming < STREAM_TARGET:
+        if min(streaming, from_raw) < STREAM_TARGET:
             flags.append(f"stream < {STREAM_TARGET:.0e}")
         missed += [f"{name}: {f}" for f in flags]
         verdict = "MISSED " + "; ".join(flags) if flags else "ok"
-        print(f"{name:14s} {batch:16,.0f} {streaming:17,.0f}  {verdict}")
+        print(f"{name:14s} {batch:16,.0f} {streaming:17,.0f} {from_raw:16,.0f}  {verdict}")
     acc = np.vstack([waist.acc] * int(np.ceil(BATCH_SAMPLES / len(waist.acc))))[:BATCH_SAMPLES]
     projection = median_rate(lambda: vertical_acceleration(acc, waist.rate_hz), len(acc))
     print(f"{'gravity projection (3 axes, batch)':36s} {projection:14,.0f} samples/s (not a target)")
