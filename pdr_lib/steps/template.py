@@ -68,7 +68,7 @@ class TemplateDetector(StepDetector):
     lowpass_hz: float = 5.0
     block_s: float = 10.0
     template_s: float = 0.5
-    threshold: float = 0.6
+    threshold: float = 0.5
     update_below: float = 0.55
     min_rms: float = 0.3
     min_step_interval_s: float = 0.3
