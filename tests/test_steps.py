@@ -56,7 +56,9 @@ def test_waist_detectors_find_every_synthetic_step_at_every_rate(name, fs):
     assert abs(match.n_detected - len(truth)) <= 2, (match.n_detected, len(truth))
     assert match.f1 > 0.95
     assert np.nanmedian(events.duration) == pytest.approx(0.55, abs=0.03)
-    assert np.all(events.a_max > events.a_min)
+    # Each step spans one oscillation of amplitude 2 m/s²: its extremes are the input's ±2 (+ noise).
+    assert np.median(events.a_max[1:]) == pytest.approx(2.0, abs=0.2)
+    assert np.median(events.a_min[1:]) == pytest.approx(-2.0, abs=0.2)
 
 
 @pytest.mark.parametrize("fs", [50.0, 102.4, 204.8])

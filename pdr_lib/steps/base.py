@@ -128,8 +128,8 @@ class StepStream:
             lo = max(begin - self._buffer_start, 0)
             segment = self._buffer[lo:k - self._buffer_start + 1]
             duration = (k - previous) / self.fs if previous is not None else float("nan")
-            steps.append(Step(self.t0 + k / self.fs, int(k), float(segment.max()), float(segment.min()),
-                              duration))
+            high, low = (float(segment.max()), float(segment.min())) if segment.size else (np.nan, np.nan)
+            steps.append(Step(self.t0 + k / self.fs, int(k), high, low, duration))
             self._last_step = k
         return steps
 
