@@ -32,7 +32,7 @@ figures: $(STAMP) ## Execute every notebook in order on a fresh kernel, writing 
 	done
 	@$(BIN)/python -m pdr_lib.notebook_tools strip $(NOTEBOOKS)
 
-lint: $(STAMP) ## ruff on the library, tests, scripts and notebooks
+lint: $(STAMP) ## ruff on the library, tests, benchmarks and notebooks
 	$(BIN)/ruff check pdr_lib tests benchmarks notebooks
 
 unit: $(STAMP) ## pytest on tests/

@@ -1,7 +1,8 @@
 """Keep executed notebooks byte-stable: drop per-run metadata after ``make figures``.
 
-``python -m pdr_lib.notebook_tools strip NB.ipynb ...`` removes execution timings and normalises
-the kernel metadata, so re-running the notebooks on the same machine leaves ``git diff`` empty.
+``python -m pdr_lib.notebook_tools strip NB.ipynb ...`` removes execution timings, normalises the
+kernel metadata and empties the outputs of cells tagged ``run-dependent`` (wall-clock timings), so
+re-running the notebooks on the same machine leaves ``git diff`` empty.
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ import json
 import sys
 from pathlib import Path
 
+RUN_DEPENDENT = "run-dependent"
 KERNELSPEC = {"display_name": "Python 3 (ipykernel)", "language": "python", "name": "python3"}
 
 
@@ -22,6 +24,9 @@ def strip(path: Path) -> bool:
     for cell in notebook.get("cells", []):
         cell.get("metadata", {}).pop("execution", None)
         cell.get("metadata", {}).pop("ExecuteTime", None)
+        # Outputs that differ on every run (wall-clock times) are not kept: git diff stays empty.
+        if RUN_DEPENDENT in cell.get("metadata", {}).get("tags", []):
+            cell["outputs"], cell["execution_count"] = [], None
     changed = json.dumps(notebook, sort_keys=True) != before
     text = json.dumps(notebook, indent=1, ensure_ascii=False) + "\n"
     path.write_text(text, encoding="utf-8")

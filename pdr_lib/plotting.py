@@ -14,7 +14,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from .paths import FIGURES, figure_path, table_path  # noqa: E402
+from .paths import FIGURES, REPO, figure_path, table_path  # noqa: E402
 
 STYLE = {
     "figure.figsize": (8.0, 3.6),
@@ -49,7 +49,7 @@ def save_figure(fig, number: str, source: str):
     path = figure_path(number)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, metadata=PNG_METADATA, bbox_inches="tight", pad_inches=0.1)
-    return path
+    return _shown(path)
 
 
 def save_table(table: pd.DataFrame, number: str, float_format: str = "%.3f"):
@@ -57,7 +57,15 @@ def save_table(table: pd.DataFrame, number: str, float_format: str = "%.3f"):
     path = table_path(number)
     FIGURES.mkdir(parents=True, exist_ok=True)
     table.to_csv(path, index=False, float_format=float_format, lineterminator="\n")
-    return path
+    return _shown(path)
+
+
+def _shown(path):
+    """The path relative to the repository, so a notebook's output is the same on every machine."""
+    try:
+        return path.relative_to(REPO)
+    except ValueError:
+        return path
 
 
 def mark_times(ax, times, color="C3", label=None, **kwargs):
