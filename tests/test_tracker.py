@@ -300,5 +300,11 @@ def test_pdr_track_on_a_written_simulated_walk_needs_no_options(tmp_path, capsys
     out = json.loads(capsys.readouterr().out)
     assert out["track"][0][1:] == [49.09, 21.14]  # checkpoint 1, from the sidecar
     assert out["n_steps"] == len(walk.recording.truth["step_times"])
-    # Declination from the sidecar: back near checkpoint 5 (49.09, 17.98) within 3 m with K = 0.95.
-    assert np.hypot(out["track"][-1][1] - 49.09, out["track"][-1][2] - 17.98) < 3.0
+    # The same track as the library with the sidecar's start and declination (CSV rounding aside).
+    from pdr_lib.evaluate_track import IMPLEMENTATIONS, route_run
+
+    expected = route_run(walk=walk)["results"][IMPLEMENTATIONS[1]].track[-1]
+    assert out["track"][-1] == pytest.approx(expected.tolist(), abs=0.05)
+    assert main(["track", str(path), "--json", "--declination", "0"]) == 0
+    undeclined = json.loads(capsys.readouterr().out)["track"][-1]
+    assert np.hypot(undeclined[1] - expected[1], undeclined[2] - expected[2]) > 0.5  # 3.61° turned
