@@ -169,3 +169,27 @@ def weinberg_k_per_bout(recording, name: str | None = None) -> list[dict]:
                      "p2p_20hz_ma8": float(np.median(swings)),
                      "K": step / float(np.median(swings)) ** 0.25})
     return rows
+
+
+def vertical_excursion(recording, skip_steps: int = 3) -> float:
+    """Median per-step vertical excursion [m] of the sensor: the vertical acceleration integrated twice.
+
+    Each integration is followed by a zero-phase high-pass at 0.3 × the step frequency, which
+    removes the drift and leaves the step-periodic motion; the first and last ``skip_steps`` steps
+    (starting, stopping) are left out.
+    """
+    heel = bouts_of(recording)[0]
+    tv, av = vertical(recording.t, recording.acc, heel[0], heel[-1])
+    fs = recording.rate_hz
+    cadence = 1.0 / np.median(np.diff(heel))
+    sos = signal.butter(2, 0.3 * cadence, btype="high", fs=fs, output="sos")
+    speed = signal.sosfiltfilt(sos, np.cumsum(av) / fs)
+    height = signal.sosfiltfilt(sos, np.cumsum(speed) / fs)
+    inner = heel[skip_steps:-skip_steps]
+    swings = [np.ptp(height[(tv >= a) & (tv < b)]) for a, b in zip(inner[:-1], inner[1:])]
+    return float(np.median(swings))
+
+
+def pendulum_correction(step_m: float, leg_m: float, excursion_m: float) -> float:
+    """Zijlstra & Hof's factor c = true step / inverted-pendulum step ``2·sqrt(2lh − h²)``."""
+    return step_m / (2.0 * np.sqrt(2.0 * leg_m * excursion_m - excursion_m**2))

@@ -4,10 +4,11 @@ Nothing here uses a step-length estimator. The vertical motion comes from the in
 (Zijlstra & Hof 1997, *Gait Posture* 6:249; 2003, *Gait Posture* 18:1): during single support the
 centre of mass (CoM) vaults over the stance foot on an arc of radius ``leg_m``; between two arcs
 its vertical velocity is redirected upward in a step-to-step transition (push-off and collision,
-Kuo, Donelan & Ruina 2005) centred on double support. So the vertical excursion is set by step
-length and leg length, ``h = l − sqrt(l² − (s/2c)²)``, with Zijlstra & Hof's empirical correction
-``c`` (their step length was ``c·2·sqrt(2lh − h²)``, ``c ≈ 1.25``), and the vertical acceleration by
-the speed and the transition's duration — only approximately Weinberg's fourth root.
+Kuo, Donelan & Ruina 2005) centred on double support. So the vertical motion is set by step
+length and leg length — the arc over a foot drops by ``l − sqrt(l² − (s/2)²)``; the transition
+makes the real excursion smaller, which is why Zijlstra & Hof's step estimate ``2·sqrt(2lh − h²)``
+needs their correction factor ≈ 1.25 — and the vertical acceleration by the speed and the
+transition's duration: only approximately Weinberg's fourth root.
 
 Other parts of the model, each a parameter of :class:`Walker`:
 
@@ -81,18 +82,20 @@ class Walker:
     length_cv: float = 0.03
     duration_cv: float = 0.025
     length_cadence_corr: float = 0.6
-    #: Zijlstra & Hof's correction factor between pendulum and real step length.
-    pendulum_c: float = 1.25
+    #: Scale of the pendulum arc's horizontal argument: 1 is the plain compass-gait pendulum. Zijlstra &
+    #: Hof's correction (real step / pendulum step ≈ 1.25) is not put in: it emerges from the
+    #: transition (the simulated walk, read back their way, gives ≈ 1.3; notebook 07, section 2).
+    pendulum_c: float = 1.0
     #: Duration of the step-to-step transition between pendulum arcs, as a fraction of a step:
     #: fitted so that the per-step peak-to-peak vertical acceleration matches the median of the
     #: straight mobgap walks (notebook 07, section "Realism"); physically push-off plus double support.
-    transition: float = 0.35
+    transition: float = 0.6
     #: Step-to-step spread of that duration (coefficient of variation).
     transition_cv: float = 0.15
     #: Broadband trunk and soft-tissue vibration while walking, 3–15 Hz, RMS [m/s²] (forward, left,
     #: up): sized on the healthy straight mobgap walks (notebook 07, section 6) — the vertical on its
     #: 6–12 Hz band, the horizontal axes on their power above 2.5 Hz.
-    wobble_ms2: tuple = (0.6, 0.7, 0.4)
+    wobble_ms2: tuple = (0.6, 0.7, 0.6)
     #: CoM speed at heel strike relative to the step's mean speed, minus one.
     speed_swing: float = 0.12
     #: Heel-strike transient: vertical amplitude at 1.25 m/s [m/s²] (∝ speed²), frequency, decay.
