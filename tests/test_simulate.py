@@ -264,3 +264,19 @@ def test_read_walk_round_trip(tmp_path):
     truth_path_file(path).unlink()
     with pytest.raises(RecordingError, match="truth.csv"):
         read_walk(path)
+
+
+def test_vertical_excursion_of_a_known_motion():
+    """A sensor bobbing ±2 cm once per step (1.8 Hz) has a 4 cm excursion; Zijlstra & Hof's c inverts."""
+    from pdr_lib.recording import from_arrays
+    from pdr_lib.simulate.realism import pendulum_correction, vertical_excursion
+
+    rate, f, amplitude = 100.0, 1.8, 0.02
+    t = np.arange(0, 20, 1 / rate)
+    up = STANDARD_GRAVITY + amplitude * (2 * np.pi * f) ** 2 * np.cos(2 * np.pi * f * t)
+    rec = from_arrays(t, np.column_stack([np.zeros_like(t), np.zeros_like(t), up]),
+                      meta={"rate_hz": rate, "truth": {"step_times": list(np.arange(1, 19, 1 / f))}})
+    assert vertical_excursion(rec) == pytest.approx(2 * amplitude, rel=0.03)
+    leg, h = 1.0, 0.04
+    pendulum_step = 2 * np.sqrt(2 * leg * h - h * h)
+    assert pendulum_correction(1.25 * pendulum_step, leg, h) == pytest.approx(1.25)
