@@ -204,13 +204,13 @@ def _read_samples(path: Path, repair: bool) -> _Samples:
     backwards = np.flatnonzero(dt < 0)
     if len(backwards):
         i = int(backwards[0])
-        raise RecordingError(path, f"time goes backwards: {t[i + 1]!r} s after {t[i]!r} s",
+        raise RecordingError(path, f"time goes backwards: {float(t[i + 1]):g} s after {float(t[i]):g} s",
                              line=int(lines[i + 1]), column="t")
     repeated = np.flatnonzero(dt == 0)
     if len(repeated):
         if not repair:
             i = int(repeated[0])
-            raise RecordingError(path, f"duplicated timestamp {t[i]!r} s ({len(repeated)} in the file; "
+            raise RecordingError(path, f"duplicated timestamp {float(t[i]):g} s ({len(repeated)} in the file; "
                                  "--repair keeps the first of each)", line=int(lines[i + 1]), column="t")
         keep = np.ones(len(frame), dtype=bool)
         keep[repeated + 1] = False

@@ -38,11 +38,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-import numpy as np
 import pandas as pd
 
 from .conventions import STANDARD_GRAVITY, wrap_degrees
 from .recording import Recording, resample_uniform
+from .tracker import TrackResult
 
 #: Appendix P2.
 MIN_ACC_DIFF = 0.20
@@ -269,20 +269,10 @@ class ThesisPort:
 
 
 @dataclass
-class PortResult:
-    steps: pd.DataFrame
-    start_t: float
-    start: tuple[float, float]
-    rejected: int
+class PortResult(TrackResult):
+    """The tracker's result shape, plus the number of steps the main loop's checks rejected."""
 
-    @property
-    def track(self) -> np.ndarray:
-        head = np.array([[self.start_t, *self.start]])
-        return np.vstack((head, self.steps[["t", "x", "y"]].to_numpy())) if len(self.steps) else head
-
-    @property
-    def distance_m(self) -> float:
-        return float(self.steps["length_m"].sum()) if len(self.steps) else 0.0
+    rejected: int = 0
 
 
 def run_port(recording: Recording, options: ThesisOptions = ThesisOptions()) -> PortResult:

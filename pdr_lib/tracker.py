@@ -225,7 +225,7 @@ class TrackResult:
 
     @property
     def distance_m(self) -> float:
-        return float(self.steps["length_m"].sum())
+        return float(self.steps["length_m"].sum()) if len(self.steps) else 0.0
 
 
 def events_frame(events: list[StepEvent]) -> pd.DataFrame:
