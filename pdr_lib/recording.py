@@ -210,8 +210,9 @@ def _read_samples(path: Path, repair: bool) -> _Samples:
     if len(repeated):
         if not repair:
             i = int(repeated[0])
-            raise RecordingError(path, f"duplicated timestamp {float(t[i]):g} s ({len(repeated)} in the file; "
-                                 "--repair keeps the first of each)", line=int(lines[i + 1]), column="t")
+            message = (f"duplicated timestamp {float(t[i]):g} s ({len(repeated)} in the file; "
+                       "--repair keeps the first of each)")
+            raise RecordingError(path, message, line=int(lines[i + 1]), column="t")
         keep = np.ones(len(frame), dtype=bool)
         keep[repeated + 1] = False
         repairs.append(f"dropped {len(repeated)} rows repeating the previous timestamp "

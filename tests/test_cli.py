@@ -18,14 +18,15 @@ def run_pdr(*args):
 def test_info_on_every_shipped_recording(path, capsys):
     assert main(["info", str(path), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
-    assert summary["samples"] > 1000 and summary["duration_s"] > 5
+    assert summary["samples"] > 300 and summary["duration_s"] > 5
     assert summary["truth"], "every shipped recording carries ground truth"
-    assert summary["n_true_steps"] > 5
+    # reference steps, or (ms-indoor) surveyed positions
+    assert (summary["n_true_steps"] or 0) > 5 or "checkpoints" in summary["truth"]
 
 
 def test_there_are_shipped_recordings():
     names = {p.parent.name for p in shipped_recordings()}
-    assert names >= {"mobgap", "oxford", "gaitmap"}
+    assert names == {"mobgap", "oxford", "gaitmap", "ms-indoor"}
 
 
 FAILING = sorted(p.name for p in BAD_FILES.glob("*.csv") if p.stem != "irregular_rate")

@@ -13,7 +13,7 @@ from pathlib import Path
 from ..recording import Recording, write_recording
 
 #: Precision kept in the shipped CSVs: 7 significant digits (the sensors resolve far less).
-CONVERTERS = ("mobgap", "oxford", "gaitmap")
+CONVERTERS = ("mobgap", "oxford", "gaitmap", "magcal", "ms_indoor")
 
 
 def write_set(out_dir: Path, recordings: list[Recording], names: list[str], card: str,

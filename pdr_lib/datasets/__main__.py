@@ -23,7 +23,8 @@ def main(argv=None) -> int:
     for name in args.sets or CONVERTERS:
         module = importlib.import_module(f"{__package__}.{name}")
         written = module.convert(args.source, args.out)
-        print(f"{name}: {len(written)} recordings → {args.out / name}")
+        folder = written[0].parent if written else args.out
+        print(f"{name}: {len(written)} files → {folder}")
     return 0
 
 

@@ -7,8 +7,8 @@
 * :func:`indoor_field_deviations` — how far an indoor field's magnitude strays from its median
   along surveyed paths (the Microsoft indoor-location sample, phone magnetometer, µT).
 
-Units: degrees, m/s², µT, ratios. The two magnetometer sets are read from the original public
-files beside the repository (:data:`pdr_lib.paths.SHARED_DATA`).
+Units: degrees, m/s², µT, ratios. The two magnetometer sets are read from their shipped copies in
+``data/magcal/circles/`` and ``data/ms-indoor/`` (converted by ``python -m pdr_lib.datasets``).
 """
 
 from __future__ import annotations
@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..paths import SHARED_DATA
+from ..paths import DATA
+from ..recording import read_recording
 
 
 def _standing(recording) -> np.ndarray:
@@ -43,15 +44,15 @@ def still_noise(recording) -> float:
 
 def ellipse_distortions(folder: Path | None = None) -> pd.DataFrame:
     """Per calibration circle: samples, centre offset / mean radius, x/y axis ratio (5–95 % extents)."""
-    folder = Path(folder or SHARED_DATA / "magcal-bugplus" / "application")
+    folder = Path(folder or DATA / "magcal" / "circles")
     rows = []
-    for raw in sorted(folder.glob("calib_*/raw.csv")):
+    for raw in sorted(folder.glob("calib_*.csv")):
         data = pd.read_csv(raw)
         lo_x, hi_x = np.percentile(data["mag_x"], [5, 95])
         lo_y, hi_y = np.percentile(data["mag_y"], [5, 95])
         radius_x, radius_y = (hi_x - lo_x) / 2, (hi_y - lo_y) / 2
         offset = np.hypot((hi_x + lo_x) / 2, (hi_y + lo_y) / 2)
-        rows.append({"circle": raw.parent.name, "samples": len(data),
+        rows.append({"circle": raw.stem, "samples": len(data),
                      "offset_per_radius": offset / ((radius_x + radius_y) / 2),
                      "axis_ratio": max(radius_x, radius_y) / min(radius_x, radius_y)})
     return pd.DataFrame(rows)
@@ -59,16 +60,10 @@ def ellipse_distortions(folder: Path | None = None) -> pd.DataFrame:
 
 def indoor_field_deviations(folder: Path | None = None) -> pd.DataFrame:
     """Per indoor path: median |B| [µT] and the largest deviation of |B| from it [µT]."""
-    folder = Path(folder or SHARED_DATA / "ms-indoor-site2-f4" / "path_data_files")
+    folder = Path(folder or DATA / "ms-indoor")
     rows = []
-    for path in sorted(folder.glob("*.txt")):
-        values = []
-        with open(path, encoding="utf-8") as handle:
-            for line in handle:
-                parts = line.rstrip("\n").split("\t")
-                if len(parts) > 4 and parts[1] == "TYPE_MAGNETIC_FIELD":
-                    values.append([float(v) for v in parts[2:5]])
-        magnitude = np.linalg.norm(np.array(values), axis=1)
+    for path in sorted(folder.glob("*.csv")):
+        magnitude = np.linalg.norm(read_recording(path).samples[["mx", "my", "mz"]].to_numpy(), axis=1)
         median = float(np.median(magnitude))
         rows.append({"path": path.stem, "samples": len(magnitude), "median_uT": median,
                      "max_deviation_uT": float(np.max(np.abs(magnitude - median)))})
