@@ -166,11 +166,12 @@ def test_timing_faults_when_switched_on():
     assert np.std(dt[dt < 0.075]) > 0.001  # jittered
 
 
-def test_bad_input_is_a_clear_error(capsys):
+def test_bad_input_is_a_clear_error(capsys, tmp_path):
     bad = (["--route", "0,0;oops"], ["--route", "0,0;0,0"], ["--rate", "0"],
            ["--length", "-3", "--route", "straight"])
     for argv in bad:
-        assert main(["simulate", *argv, "--out", "/tmp/never-written.csv"]) == 2
+        assert main(["simulate", *argv, "--out", str(tmp_path / "never-written.csv")]) == 2
+        assert not (tmp_path / "never-written.csv").exists()
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith("pdr: error:")
     with pytest.raises(ValueError, match="unknown sensor effect"):
