@@ -10,6 +10,7 @@ A step time is the sample at which a cumulative count increments (one sample ≈
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -70,11 +71,10 @@ def convert(source: Path, out: Path) -> list[Path]:
     root = Path(source) / "oxford-step-validation"
     converted = [convert_file(p) for p in sorted((root / "validation").glob("*.csv"))]
     recordings, names = [r for r, _ in converted], [n for _, n in converted]
-    licence = out / "oxford-LICENSE.md"
-    licence.parent.mkdir(parents=True, exist_ok=True)
-    licence.write_text((root / "validation" / "README.md").read_text(encoding="utf-8"), encoding="utf-8")
-    written = write_set(Path(out) / "oxford", recordings, names, DATACARD, [licence])
-    licence.unlink()
+    target = Path(out) / "oxford"
+    written = write_set(target, recordings, names, DATACARD, [])
+    # The set's licence is stated in its README; shipped under a name that says what it is.
+    shutil.copyfile(root / "validation" / "README.md", target / "oxford-LICENSE.md")
     return written
 
 
