@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .conventions import STANDARD_GRAVITY
+from .conventions import STANDARD_GRAVITY, heading_from_east_north
 
 REQUIRED_COLUMNS = ("t", "ax", "ay", "az")
 OPTIONAL_COLUMNS = ("gx", "gy", "gz", "mx", "my", "mz", "heading", "pitch", "roll")
@@ -282,7 +282,7 @@ def resample_uniform(recording: Recording, rate_hz: float | None = None) -> Reco
             radians = np.deg2rad(values)
             east = np.interp(grid, t, np.sin(radians))
             north = np.interp(grid, t, np.cos(radians))
-            columns[name] = np.mod(np.rad2deg(np.arctan2(east, north)), 360.0)
+            columns[name] = heading_from_east_north(east, north)
         else:
             columns[name] = np.interp(grid, t, values)
     note = (f"resampled {len(t)} irregular samples (jitter {timing['jitter']:.1%}, "

@@ -104,3 +104,23 @@ def test_source_choice():
     assert isinstance(source_for(["t", "mx", "my", "mz"], 20.0), MagnetometerHeading)
     with pytest.raises(ValueError, match="no heading"):
         source_for(["t", "ax"], 20.0)
+
+
+def test_simulated_compass_formula_agrees_with_the_library_heading():
+    """The simulator's HMR3300 levels the field with pitch/roll; pdr_lib.heading with a gravity
+    vector. Two formulations of one tilt compensation: on random tilts they must agree."""
+    from pdr_lib.heading import heading_from_magnetometer
+    from pdr_lib.simulate.sensors import tilt_compensated_heading, tilt_from_specific_force
+
+    rng = np.random.default_rng(7)
+    field_map = np.array([0.0, 26.5, -37.2])  # east, north, up [µT]: a northern-hemisphere field
+    for _ in range(50):
+        heading, pitch, roll = rng.uniform(0, 360), rng.uniform(-40, 40), rng.uniform(-40, 40)
+        rotation = rotation_body_to_map(heading, pitch, roll)
+        mag = (rotation.T @ field_map)[None, :]
+        gravity = (rotation.T @ np.array([0.0, 0.0, 9.81]))[None, :]
+        p, r = tilt_from_specific_force(gravity)
+        simulated = tilt_compensated_heading(mag, p, r)[0]
+        library = heading_from_magnetometer(mag, gravity)[0]
+        assert abs((simulated - library + 180) % 360 - 180) < 1e-9
+        assert abs((library - heading + 180) % 360 - 180) < 1e-9
