@@ -1,0 +1,128 @@
+"""The Kalman filter of chapter 3.2: Bayesian fusion of Gaussian measurements, grown into a linear filter.
+
+Conventions: states and measurements are numpy arrays in SI units (whatever the caller's state
+means); covariances are symmetric positive semi-definite matrices of the same units squared.
+
+The chapter reads the filter as fusion of two measurements z1, z2 with variances σ1², σ2²:
+
+    μ = σ2²/(σ1²+σ2²)·z1 + σ1²/(σ1²+σ2²)·z2,     1/σ² = 1/σ1² + 1/σ2²
+
+and its recursive form x̂(t2) = x̂(t1) + K[z2 − x̂(t1)] with K = σ1²/(σ1²+σ2²). :func:`fuse` is the
+closed form, :func:`fuse_recursive` the recursive one; :class:`KalmanFilter` is the general linear
+filter (predict with F, Q; update with H, R) that the recursive form becomes once the state moves
+between measurements. Chapter 4 (heading fusion) and the landmark fixes of chapter 6.4 use it; a
+non-linear motion model is passed to :meth:`KalmanFilter.predict` as the predicted state and its
+Jacobian (the extended filter), and an angle measurement as its own residual function.
+
+References: Maybeck, *Stochastic Models, Estimation and Control* vol. 1 (1979), ch. 1 — the
+two-measurement derivation the thesis follows; Welch & Bishop, *An Introduction to the Kalman
+Filter*, TR 95-041 (2006) — the predict/update equations used here.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+
+def fuse(z1: float, var1: float, z2: float, var2: float) -> tuple[float, float]:
+    """Closed form of 3.2: the mean and variance of two Gaussian measurements of one quantity."""
+    if var1 < 0 or var2 < 0 or var1 + var2 == 0:
+        raise ValueError("variances must be non-negative and not both zero")
+    mean = var2 / (var1 + var2) * z1 + var1 / (var1 + var2) * z2
+    variance = var1 * var2 / (var1 + var2)
+    return mean, variance
+
+
+def fuse_recursive(estimate: float, var: float, z: float, var_z: float) -> tuple[float, float, float]:
+    """Recursive form of 3.2: x̂ ← x̂ + K (z − x̂), σ² ← (1 − K) σ²; returns (x̂, σ², K)."""
+    gain = var / (var + var_z)
+    return estimate + gain * (z - estimate), (1.0 - gain) * var, gain
+
+
+class KalmanFilter:
+    """Linear Kalman filter x_k = F x_{k−1} + B u + w (w ~ N(0, Q)), z_k = H x_k + v (v ~ N(0, R)).
+
+    ``predict`` and ``update`` may be called in any order and number (no measurement at a step:
+    predict only; two sensors at one time: two updates), which is what streaming use needs. Every
+    matrix given to the constructor can be overridden per call (a time-varying model).
+    The covariance update uses the Joseph form, which stays symmetric and positive semi-definite
+    in floating point.
+    """
+
+    def __init__(self, x0, P0, F=None, Q=None, H=None, R=None):
+        self.x = np.array(x0, dtype=float).reshape(-1)
+        n = self.x.size
+        self.P = np.array(P0, dtype=float).reshape(n, n)
+        self.F = np.eye(n) if F is None else np.asarray(F, dtype=float)
+        self.Q = np.zeros((n, n)) if Q is None else np.asarray(Q, dtype=float)
+        self.H = None if H is None else np.atleast_2d(np.asarray(H, dtype=float))
+        self.R = None if R is None else np.atleast_2d(np.asarray(R, dtype=float))
+        #: The last update's innovation y = z − H x⁻ and its covariance S (for gating and tests).
+        self.innovation = None
+        self.innovation_cov = None
+
+    def predict(self, F=None, Q=None, B=None, u=None, x_pred=None):
+        """x ← F x (+ B u), P ← F P Fᵀ + Q. For a non-linear model pass ``x_pred`` = f(x) and F = ∂f/∂x."""
+        F = self.F if F is None else np.asarray(F, dtype=float)
+        Q = self.Q if Q is None else np.asarray(Q, dtype=float)
+        if x_pred is not None:
+            self.x = np.asarray(x_pred, dtype=float).reshape(-1).copy()
+        else:
+            self.x = F @ self.x
+            if B is not None and u is not None:
+                self.x = self.x + np.asarray(B, dtype=float) @ np.atleast_1d(u)
+        self.P = F @ self.P @ F.T + Q
+        return self.x
+
+    def update(self, z, H=None, R=None, residual: Callable | None = None):
+        """Fuse a measurement z = H x + v. ``residual(z, Hx)`` replaces z − Hx (e.g. wrap an angle)."""
+        H = self.H if H is None else np.atleast_2d(np.asarray(H, dtype=float))
+        R = self.R if R is None else np.atleast_2d(np.asarray(R, dtype=float))
+        if H is None or R is None:
+            raise ValueError("update needs H and R (given here or to the constructor)")
+        z = np.atleast_1d(np.asarray(z, dtype=float))
+        predicted = H @ self.x
+        y = residual(z, predicted) if residual is not None else z - predicted
+        S = H @ self.P @ H.T + R
+        gain = np.linalg.solve(S.T, (self.P @ H.T).T).T  # K = P Hᵀ S⁻¹ without forming S⁻¹
+        self.x = self.x + gain @ y
+        identity_minus_KH = np.eye(self.x.size) - gain @ H
+        self.P = identity_minus_KH @ self.P @ identity_minus_KH.T + gain @ R @ gain.T
+        self.innovation, self.innovation_cov = y, S
+        return self.x
+
+    def mahalanobis2(self, z, H=None, R=None, residual: Callable | None = None) -> float:
+        """Squared Mahalanobis distance of a measurement before it is used (χ² gating of outliers)."""
+        H = self.H if H is None else np.atleast_2d(np.asarray(H, dtype=float))
+        R = self.R if R is None else np.atleast_2d(np.asarray(R, dtype=float))
+        z = np.atleast_1d(np.asarray(z, dtype=float))
+        predicted = H @ self.x
+        y = residual(z, predicted) if residual is not None else z - predicted
+        S = H @ self.P @ H.T + R
+        return float(y @ np.linalg.solve(S, y))
+
+    def filter(self, measurements) -> tuple[np.ndarray, np.ndarray]:
+        """Batch: predict then update for each row of ``measurements`` (NaN row: predict only).
+
+        Returns the filtered states (N, n) and covariances (N, n, n); the same as calling
+        ``predict``/``update`` in a loop, which is what the streaming use does.
+        """
+        if self.H is None:
+            raise ValueError("filter needs H and R given to the constructor")
+        measurements = np.asarray(measurements, dtype=float)
+        measurements = measurements.reshape(len(measurements), self.H.shape[0])
+        states = np.empty((len(measurements), self.x.size))
+        covariances = np.empty((len(measurements), self.x.size, self.x.size))
+        for k, z in enumerate(measurements):
+            self.predict()
+            if np.all(np.isfinite(z)):
+                self.update(z)
+            states[k], covariances[k] = self.x, self.P
+        return states, covariances
+
+
+def wrap_angle_residual(z, predicted):
+    """Residual of angles in radians, wrapped to (−π, π]: 359° measured vs 1° predicted is −2°."""
+    return np.angle(np.exp(1j * (np.asarray(z) - np.asarray(predicted))))
