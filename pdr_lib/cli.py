@@ -13,6 +13,7 @@ import pkgutil
 import sys
 
 from . import __version__, commands
+from .profile import ProfileError
 from .recording import RecordingError
 
 
@@ -25,6 +26,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"pdr {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
+        if info.name.startswith("_"):  # helpers of a command, not commands
+            continue
         module = importlib.import_module(f"{commands.__name__}.{info.name}")
         command = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)
         module.add_arguments(command)
@@ -44,13 +47,16 @@ def print_json(obj) -> None:
 
 def main(argv=None) -> int:
     parser = build_parser()
+    from .commands.calibrate import normalise_argv
+
+    argv = normalise_argv(list(sys.argv[1:] if argv is None else argv))
     args = parser.parse_args(argv)
     if not getattr(args, "run", None):
         parser.print_help()
         return 0
     try:
         return int(args.run(args) or 0)
-    except (RecordingError, InputError) as error:
+    except (RecordingError, InputError, ProfileError) as error:
         print(f"pdr: error: {error}", file=sys.stderr)
         return 2
     except FileNotFoundError as error:
