@@ -7,31 +7,71 @@ traceback. Repairs made while reading (see :mod:`pdr_lib.recording`) are reporte
 from __future__ import annotations
 
 import argparse
+import ast
 import importlib
 import json
 import pkgutil
+import re
 import sys
+from pathlib import Path
 
 from . import __version__, commands
-from .profile import ProfileError
-from .recording import RecordingError
 
 
 class InputError(Exception):
     """A user-facing problem with the input or options (exit status 2)."""
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="pdr", description="Pedestrian dead reckoning after a 2009 thesis.")
-    parser.add_argument("--version", action="version", version=f"pdr {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+class PdrArgumentParser(argparse.ArgumentParser):
+    """argparse with one-line errors (exit 2) and ``-1e-3`` read as a number, not an option."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        # argparse's own pattern misses exponents: '--declination -1e-3' was "expected one argument".
+        self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+
+    def error(self, message):
+        print(f"pdr: error: {' '.join(message.split())} (see {self.prog} --help)", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def _command_modules() -> dict[str, tuple[str, str, str]]:
+    """Command modules without importing them: module → (NAME, HELP) read from the source's literals,
+    so ``pdr --help`` starts without loading numpy, pandas or scipy."""
+    found = {}
     for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
         if info.name.startswith("_"):  # helpers of a command, not commands
             continue
-        module = importlib.import_module(f"{commands.__name__}.{info.name}")
-        command = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)
-        module.add_arguments(command)
-        command.set_defaults(run=module.run)
+        constants = {}
+        try:
+            tree = ast.parse(Path(commands.__path__[0], f"{info.name}.py").read_text(encoding="utf-8"))
+            for node in tree.body:
+                if isinstance(node, ast.Assign) and len(node.targets) == 1 \
+                        and isinstance(node.targets[0], ast.Name) and node.targets[0].id in ("NAME", "HELP"):
+                    constants[node.targets[0].id] = ast.literal_eval(node.value)
+        except (OSError, SyntaxError, ValueError):
+            constants = {}
+        if {"NAME", "HELP"} <= constants.keys():
+            found[info.name] = (constants["NAME"], constants["HELP"])
+        else:  # not plain literals: import it to learn them
+            module = importlib.import_module(f"{commands.__name__}.{info.name}")
+            found[info.name] = (module.NAME, module.HELP)
+    return found
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser; only ``command``'s module is imported (all of them when ``command`` is None)."""
+    parser = PdrArgumentParser(prog="pdr", description="Pedestrian dead reckoning after a 2009 thesis.")
+    parser.add_argument("--version", action="version", version=f"pdr {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    lazy = command is not None
+    for module_name, (name, help_text) in _command_modules().items():
+        sub_parser = sub.add_parser(name, help=help_text, description=help_text)
+        if lazy and name != command:
+            continue  # never run: its options are not needed
+        module = importlib.import_module(f"{commands.__name__}.{module_name}")
+        module.add_arguments(sub_parser)
+        sub_parser.set_defaults(run=module.run)
     return parser
 
 
@@ -45,19 +85,32 @@ def print_json(obj) -> None:
     sys.stdout.write("\n")
 
 
+def _command_in(argv: list[str]) -> str:
+    """The subcommand named in ``argv`` (the first word not an option), or '' for none."""
+    return next((word for word in argv if not word.startswith("-")), "")
+
+
 def main(argv=None) -> int:
-    parser = build_parser()
     from .commands.calibrate import normalise_argv
 
     argv = normalise_argv(list(sys.argv[1:] if argv is None else argv))
+    parser = build_parser(_command_in(argv))
     args = parser.parse_args(argv)
     if not getattr(args, "run", None):
         parser.print_help()
         return 0
+    from .profile import ProfileError
+    from .recording import RecordingError
+    from .validate import ValidationError
+
     try:
         return int(args.run(args) or 0)
     except (RecordingError, InputError, ProfileError) as error:
-        print(f"pdr: error: {error}", file=sys.stderr)
+        print(f"pdr: error: {one_line(error)}", file=sys.stderr)
+        return 2
+    except ValidationError as error:
+        where = f"{error.field}: " if error.field else ""
+        print(f"pdr: error: {where}{one_line(error)}", file=sys.stderr)
         return 2
     except FileNotFoundError as error:
         print(f"pdr: error: {error.filename}: no such file", file=sys.stderr)
@@ -69,3 +122,14 @@ def main(argv=None) -> int:
         return 130
     except BrokenPipeError:
         return 0
+    except OSError as error:  # a directory, a full disk, a symlink loop …: say which file
+        name = error.filename if error.filename is not None else ""
+        print(f"pdr: error: {name}: {error.strerror or error}", file=sys.stderr)
+        return 2
+
+
+def one_line(error) -> str:
+    """An error's message on one line with control bytes escaped (never NULs on a terminal)."""
+    from .validate import printable
+
+    return printable(" ".join(str(error).split()), 400)

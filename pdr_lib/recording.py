@@ -34,13 +34,25 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from .conventions import STANDARD_GRAVITY, heading_from_east_north
+from .conventions import heading_from_east_north
+from .files import atomic_write, write_text_atomic
+from .validate import (
+    ValidationError,
+    check_columns,
+    check_rate,
+    check_resample_size,
+    check_sidecar,
+    measured_rate,
+    printable,
+)
 
 REQUIRED_COLUMNS = ("t", "ax", "ay", "az")
 OPTIONAL_COLUMNS = ("gx", "gy", "gz", "mx", "my", "mz", "heading", "pitch", "roll")
@@ -109,7 +121,7 @@ class Recording:
         nominal = self.meta.get("rate_hz")
         if nominal:
             return float(nominal)
-        return 1.0 / float(np.median(np.diff(self.t)))
+        return measured_rate(float(np.median(np.diff(self.t))))
 
     def timing(self) -> dict:
         """Interval statistics: median interval, jitter (MAD/median), gaps, regularity."""
@@ -119,7 +131,7 @@ class Recording:
         gap_index = np.flatnonzero(dt > GAP_FACTOR * median)
         return {
             "median_interval_s": median,
-            "measured_rate_hz": 1.0 / median,
+            "measured_rate_hz": measured_rate(median),
             "jitter": jitter,
             "regular": jitter <= IRREGULAR_JITTER and len(gap_index) == 0,
             "gaps": [(float(self.t[i]), float(dt[i])) for i in gap_index],
@@ -132,135 +144,256 @@ def sidecar_path(csv_path: Path) -> Path:
 
 def read_recording(path, *, repair: bool = False) -> Recording:
     """Read and validate ``path`` (CSV) and its sidecar; see the module docstring for the rules."""
-    path = Path(path)
-    if not path.exists():
-        raise RecordingError(path, "no such file")
-    samples = _read_samples(path, repair)
+    path = _existing_file(path)
     meta = _read_sidecar(sidecar_path(path))
+    samples = _read_samples(path, repair)
     recording = Recording(samples=samples.frame, meta=meta, path=path, repairs=samples.repairs)
-    _check_units(recording)
+    _check_units(recording, samples.lines)
     return recording
+
+
+def _existing_file(path) -> Path:
+    """The path of a readable regular file, or a one-line :class:`RecordingError` saying why not."""
+    if str(path).strip() == "":
+        raise RecordingError("''", "no file named: give the path of a recording CSV")
+    path = Path(path)
+    try:
+        path.stat()
+    except OSError as error:  # ELOOP (symlink loop), ENOTDIR, ENAMETOOLONG, EACCES …
+        if isinstance(error, FileNotFoundError):
+            raise RecordingError(path, "no such file") from None
+        raise RecordingError(path, f"cannot open: {error.strerror}") from None
+    if path.is_dir():
+        raise RecordingError(path, "is a directory, not a recording CSV")
+    if not path.is_file():
+        raise RecordingError(path, "is not a regular file")
+    return path
 
 
 @dataclass
 class _Samples:
     frame: pd.DataFrame
     repairs: list[str]
+    lines: object  # sample index -> file line (callable), for messages after validation
 
 
-def _read_samples(path: Path, repair: bool) -> _Samples:
+#: Cell texts read as a missing value (repairable with ``repair=True``).
+MISSING_TEXT = ("", "nan", "NaN", "NAN", "na", "NA", "null", "NULL", "Null")
+#: Rows parsed per chunk by the C parser: bounds its buffers (≈ 30 MB at 10 columns).
+_CHUNK_ROWS = 262_144
+_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?|[+-]?(inf|infinity)", re.IGNORECASE)
+
+
+def _read_header(path: Path) -> list[str]:
+    with open(path, "rb") as handle:
+        head = handle.read(4096)
+    if head.startswith((b"\xff\xfe", b"\xfe\xff")):
+        raise RecordingError(path, "the file is UTF-16 text: save it as UTF-8 (or ASCII) CSV")
+    if b"\x00" in head:
+        raise RecordingError(path, "not a text CSV file (NUL bytes: UTF-16 without a byte-order mark, "
+                                   "or binary): save it as UTF-8 CSV")
+    if head.startswith(b"\x1f\x8b"):
+        raise RecordingError(path, "the file is gzip-compressed: decompress it first (gunzip)")
     try:
         with open(path, newline="", encoding="utf-8-sig") as handle:
             header = next(csv.reader(handle), None)
     except UnicodeDecodeError as error:
-        raise RecordingError(path, f"not a text CSV file ({error.reason})") from None
+        raise RecordingError(path, f"not a text CSV file ({error.reason}): save it as UTF-8") from None
+    except csv.Error as error:
+        raise RecordingError(path, f"malformed CSV header: {error}", line=1) from None
     if not header:
         raise RecordingError(path, "the file is empty: expected a header row 't,ax,ay,az,...'", line=1)
     header = [name.strip() for name in header]
     for name in REQUIRED_COLUMNS:
         if name not in header:
-            raise RecordingError(path, f"missing required column (header is {','.join(header)})",
-                                 line=1, column=name)
+            shown = printable(",".join(header), 60)
+            raise RecordingError(path, f"missing required column (header is {shown})", line=1, column=name)
     duplicates = sorted({n for n in header if header.count(n) > 1})
     if duplicates:
-        raise RecordingError(path, "column named twice in the header", line=1, column=duplicates[0])
+        raise RecordingError(path, "column named twice in the header", line=1,
+                             column=printable(duplicates[0]))
+    return header
+
+
+def _parse_floats(path: Path, header: list[str]) -> np.ndarray:
+    """All cells as float64 (missing text as NaN), in one array filled chunk by chunk.
+
+    The array is sized for the most rows the file's bytes can hold (a row is at least two bytes
+    per field); untouched pages of it are never resident, so memory follows the data actually read.
+    """
+    capacity = max(16, os.path.getsize(path) // (2 * len(header)) + 1)
+    values = np.empty((capacity, len(header)))
+    n = 0
+    reader = pd.read_csv(path, header=0, names=header, dtype=np.float64, engine="c", skipinitialspace=True,
+                         encoding="utf-8-sig", na_values=list(MISSING_TEXT), keep_default_na=False,
+                         chunksize=_CHUNK_ROWS, index_col=False)
+    with reader:
+        for chunk in reader:
+            block = chunk.to_numpy(dtype=np.float64)
+            if n + len(block) > len(values):  # short rows can beat the estimate: grow
+                values = np.concatenate((values[:n], np.empty((max(len(values), len(block)), len(header)))))
+            values[n:n + len(block)] = block
+            n += len(block)
+    return values[:n]
+
+
+def _locate_unreadable(path: Path, header: list[str], parser_message: str) -> RecordingError:
+    """Why the C parser refused the file, with the line and column: re-read it line by line."""
+    width = len(header)
+    with open(path, newline="", encoding="utf-8-sig") as handle:
+        reader = csv.reader(handle, skipinitialspace=True)
+        try:
+            next(reader)
+            for row in reader:
+                if not row or (len(row) == 1 and not row[0].strip()):
+                    continue  # blank line
+                line = reader.line_num
+                if len(row) != width:
+                    return RecordingError(path, f"malformed CSV: {len(row)} fields, the header has {width}",
+                                          line=line)
+                for name, cell in zip(header, row):
+                    text = cell.strip()
+                    if text not in MISSING_TEXT and text.lower() not in ("nan", "na", "null") \
+                            and not _NUMBER.fullmatch(text):
+                        return RecordingError(path, f"not a number: {printable(repr(cell), 40)}", line=line,
+                                              column=name)
+        except csv.Error as error:
+            return RecordingError(path, f"malformed CSV: {error}", line=reader.line_num)
+    first = printable(parser_message.strip().splitlines()[-1] if parser_message.strip() else "unknown", 100)
+    return RecordingError(path, f"malformed CSV: {first}")
+
+
+def _data_line_numbers(path: Path, rows) -> dict[int, int]:
+    """File line (1 = header) of the given 0-based data rows, counting blank lines as pandas skips them."""
+    wanted, found, row = set(int(r) for r in rows), {}, -1
+    with open(path, newline="", encoding="utf-8-sig") as handle:
+        reader = csv.reader(handle)
+        next(reader, None)
+        for fields in reader:
+            if not fields or (len(fields) == 1 and not fields[0].strip()):
+                continue
+            row += 1
+            if row in wanted:
+                found[row] = reader.line_num
+                if len(found) == len(wanted):
+                    break
+    return found
+
+
+class _Lines:
+    """Sample index → file line, after rows were dropped; computed on demand (only for messages)."""
+
+    def __init__(self, path: Path, kept: np.ndarray | None = None):
+        self.path, self.kept = path, kept
+
+    def __call__(self, index: int) -> int:
+        row = int(self.kept[index]) if self.kept is not None else int(index)
+        return _data_line_numbers(self.path, [row]).get(row, row + 2)
+
+    def keep(self, mask: np.ndarray) -> _Lines:
+        rows = self.kept if self.kept is not None else np.arange(len(mask))
+        return _Lines(self.path, rows[mask])
+
+
+def _read_samples(path: Path, repair: bool) -> _Samples:
+    header = _read_header(path)
     try:
-        raw = pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True,
-                          encoding="utf-8-sig")
-    except pd.errors.ParserError as error:
-        raise RecordingError(path, f"malformed CSV: {error}") from None
-    raw.columns = header
-    if len(raw) == 0:
+        values = _parse_floats(path, header)
+    except (ValueError, pd.errors.ParserError, csv.Error) as error:
+        raise _locate_unreadable(path, header, str(error)) from None
+    except UnicodeDecodeError as error:
+        raise RecordingError(path, f"not a text CSV file ({error.reason}): save it as UTF-8") from None
+    if len(values) == 0:
         raise RecordingError(path, "no samples after the header", line=2)
-    frame = pd.DataFrame(index=raw.index)
-    bad_rows = np.zeros(len(raw), dtype=bool)
-    for name in header:
-        text = raw[name].str.strip()
-        values = pd.to_numeric(text, errors="coerce")
-        empty = text.eq("") | text.str.lower().isin(["nan", "na", "null"])
-        not_numeric = values.isna() & ~empty
-        if not_numeric.any():
-            row = int(np.flatnonzero(not_numeric.to_numpy())[0])
-            raise RecordingError(path, f"not a number: {raw[name].iloc[row]!r}", line=row + 2, column=name)
-        infinite = np.isinf(values.to_numpy())
-        if infinite.any():
-            row = int(np.flatnonzero(infinite)[0])
-            raise RecordingError(path, "infinite value", line=row + 2, column=name)
-        if empty.any():
-            if not repair or name == "t":
-                row = int(np.flatnonzero(empty.to_numpy())[0])
-                hint = "" if name == "t" else " (read with repair=True / --repair to drop such rows)"
-                raise RecordingError(path, f"missing value (NaN or empty){hint}", line=row + 2, column=name)
-            bad_rows |= empty.to_numpy()
-        frame[name] = values.astype(float)
+    lines = _Lines(path)
+    missing = np.isnan(values)
+    infinite = np.isinf(values)
+    if infinite.any():
+        row, col = np.argwhere(infinite)[0]
+        raise RecordingError(path, "infinite value", line=lines(row), column=header[col])
     repairs = []
-    lines = np.arange(len(frame)) + 2  # file line of each row, for messages after dropping rows
-    if bad_rows.any():
+    if missing.any():
+        t_missing = missing[:, header.index("t")]
+        if not repair or t_missing.any():
+            row, col = (np.flatnonzero(t_missing)[0], header.index("t")) if t_missing.any() \
+                else np.argwhere(missing)[0]
+            hint = "" if header[col] == "t" else " (read with repair=True / --repair to drop such rows)"
+            raise RecordingError(path, f"missing value (NaN or empty){hint}", line=lines(row),
+                                 column=header[col])
+        bad_rows = missing.any(axis=1)
         repairs.append(f"dropped {int(bad_rows.sum())} rows with missing values "
-                       f"(first at line {int(lines[bad_rows][0])})")
-        frame, lines = frame[~bad_rows].reset_index(drop=True), lines[~bad_rows]
-    t = frame["t"].to_numpy()
+                       f"(first at line {lines(np.flatnonzero(bad_rows)[0])})")
+        values, lines = values[~bad_rows], lines.keep(~bad_rows)
+    t = values[:, header.index("t")]
     dt = np.diff(t)
     backwards = np.flatnonzero(dt < 0)
     if len(backwards):
         i = int(backwards[0])
         raise RecordingError(path, f"time goes backwards: {float(t[i + 1]):g} s after {float(t[i]):g} s",
-                             line=int(lines[i + 1]), column="t")
+                             line=lines(i + 1), column="t")
     repeated = np.flatnonzero(dt == 0)
     if len(repeated):
         if not repair:
             i = int(repeated[0])
             message = (f"duplicated timestamp {float(t[i]):g} s ({len(repeated)} in the file; "
                        "--repair keeps the first of each)")
-            raise RecordingError(path, message, line=int(lines[i + 1]), column="t")
-        keep = np.ones(len(frame), dtype=bool)
+            raise RecordingError(path, message, line=lines(i + 1), column="t")
+        keep = np.ones(len(values), dtype=bool)
         keep[repeated + 1] = False
         repairs.append(f"dropped {len(repeated)} rows repeating the previous timestamp "
-                       f"(first at line {int(lines[repeated[0] + 1])})")
-        frame = frame[keep].reset_index(drop=True)
-    if len(frame) < 2:
+                       f"(first at line {lines(repeated[0] + 1)})")
+        values, lines = values[keep], lines.keep(keep)
+    if len(values) < 2:
         raise RecordingError(path, "fewer than two samples: no rate can be measured")
-    return _Samples(frame, repairs)
+    # One float64 block, no copy: the columns are views of ``values``.
+    frame = pd.DataFrame(values, columns=header, copy=False)
+    return _Samples(frame, repairs, lines)
 
 
 def _read_sidecar(path: Path) -> dict:
-    if not path.exists():
+    if not os.path.lexists(path):
         return {}
+    if path.is_dir():
+        raise RecordingError(path, "the sidecar is a directory, not a JSON file")
     try:
-        meta = json.loads(path.read_text(encoding="utf-8"))
+        text = path.read_bytes().decode("utf-8-sig")
+    except UnicodeDecodeError as error:
+        raise RecordingError(path, f"the sidecar is not UTF-8 text ({error.reason})") from None
+    except OSError as error:
+        raise RecordingError(path, f"cannot read the sidecar: {error.strerror}") from None
+    try:
+        meta = json.loads(text, parse_constant=_refuse_constant)
     except json.JSONDecodeError as error:
         raise RecordingError(path, f"malformed JSON: {error.msg}", line=error.lineno) from None
-    if not isinstance(meta, dict):
-        raise RecordingError(path, "the sidecar must hold a JSON object")
-    truth = meta.get("truth", {})
-    if not isinstance(truth, dict):
-        raise RecordingError(path, "'truth' must be an object", column="truth")
-    for key in ("step_times", "step_lengths", "stride_lengths"):
-        if key in truth:
-            values = truth[key]
-            if not isinstance(values, list) or not all(isinstance(v, (int, float)) for v in values):
-                raise RecordingError(path, "must be a list of numbers", column=f"truth.{key}")
-    for i, checkpoint in enumerate(truth.get("checkpoints", [])):
-        if not isinstance(checkpoint, dict) or not {"t", "x", "y"} <= checkpoint.keys():
-            raise RecordingError(path, f"checkpoint {i} needs keys t, x, y", column="truth.checkpoints")
+    except ValidationError as error:
+        raise RecordingError(path, str(error)) from None
+    except RecursionError:
+        raise RecordingError(path, "malformed JSON: nested too deeply") from None
+    try:
+        check_sidecar(meta)
+    except ValidationError as error:
+        raise RecordingError(path, str(error), column=error.field) from None
     return meta
 
 
-def _check_units(recording: Recording) -> None:
-    """Acceleration plainly in g (|a| ≈ 1 instead of ≈ 9.81) is an error, not a guess."""
-    magnitude = np.linalg.norm(recording.acc, axis=1)
-    median = float(np.median(magnitude))
-    if 0.3 < median < 3.0:
-        raise RecordingError(
-            recording.path,
-            f"median |a| is {median:.2f}: the acceleration looks like it is in g, but the format "
-            f"wants m/s² (multiply ax, ay, az by {STANDARD_GRAVITY})", column="ax")
-    if "heading" in recording.samples:
-        heading = recording.samples["heading"].to_numpy()
-        outside = np.flatnonzero((heading < -360) | (heading > 720))
-        if len(outside):
-            raise RecordingError(recording.path, f"heading {heading[outside[0]]} is not in degrees",
-                                 line=int(outside[0]) + 2, column="heading")
+def _refuse_constant(name):
+    raise ValidationError(f"{name} is not a JSON number (NaN and Infinity are not allowed)")
+
+
+def _check_units(recording: Recording, lines=None) -> None:
+    """Time in seconds at a plausible rate that agrees with the sidecar; physical units per column."""
+    dt = np.diff(recording.t)
+    try:
+        check_rate(float(np.median(dt)), recording.meta.get("rate_hz"))
+    except ValidationError as error:
+        where = sidecar_path(recording.path) if error.field == "rate_hz" else recording.path
+        raise RecordingError(where, str(error), column=error.field) from None
+    columns = {name: recording.samples[name].to_numpy() for name in recording.samples.columns}
+    try:
+        check_columns(columns, recording.meta)
+    except ValidationError as error:
+        line = lines(error.line) if (error.line is not None and lines is not None) else None
+        raise RecordingError(recording.path, str(error), line=line, column=error.field) from None
 
 
 def resample_uniform(recording: Recording, rate_hz: float | None = None) -> Recording:
@@ -272,7 +405,12 @@ def resample_uniform(recording: Recording, rate_hz: float | None = None) -> Reco
     timing = recording.timing()
     rate_hz = float(rate_hz or round(timing["measured_rate_hz"], 6))
     t = recording.t
-    grid = t[0] + np.arange(int(math.floor((t[-1] - t[0]) * rate_hz + 1e-9)) + 1) / rate_hz
+    n_grid = math.floor((t[-1] - t[0]) * rate_hz + 1e-9) + 1
+    try:  # the grid's size follows from the timestamps: bound it before allocating
+        check_resample_size(len(t), n_grid, rate_hz, float(t[-1] - t[0]))
+    except ValidationError as error:
+        raise RecordingError(recording.path, str(error), column=error.field) from None
+    grid = t[0] + np.arange(n_grid) / rate_hz
     columns = {"t": grid}
     for name in recording.samples.columns:
         if name == "t":
@@ -304,7 +442,8 @@ def write_recording(recording: Recording, path) -> Path:
     ordered = [c for c in KNOWN_COLUMNS if c in columns] + [c for c in columns if c not in KNOWN_COLUMNS]
     formats = ["%.6f" if c == "t" else "%.7g" for c in ordered]
     values = recording.samples[ordered].to_numpy(dtype=float)
-    np.savetxt(path, values, fmt=formats, delimiter=",", header=",".join(ordered), comments="")
+    with atomic_write(path) as stream:  # a reader (or a second writer) never sees half a file
+        np.savetxt(stream, values, fmt=formats, delimiter=",", header=",".join(ordered), comments="")
     if recording.meta:
         write_sidecar(recording.meta, sidecar_path(path))
     return path
@@ -312,7 +451,7 @@ def write_recording(recording: Recording, path) -> Path:
 
 def write_sidecar(meta: dict, path) -> Path:
     path = Path(path)
-    path.write_text(json.dumps(meta, indent=1, ensure_ascii=False, allow_nan=False) + "\n", encoding="utf-8")
+    write_text_atomic(path, json.dumps(meta, indent=1, ensure_ascii=False, allow_nan=False) + "\n")
     return path
 
 

@@ -22,7 +22,7 @@ BAD = {
     "time_backwards.csv": (6, "t", "time goes backwards"),
     "duplicate_time.csv": (5, "t", "duplicated timestamp"),
     "in_g.csv": (None, "ax", "looks like it is in g"),
-    "malformed.csv": (None, None, "malformed CSV"),
+    "malformed.csv": (3, None, "malformed CSV"),
     "empty.csv": (1, None, "the file is empty"),
     "header_only.csv": (2, None, "no samples"),
     "heading_not_degrees.csv": (5, "heading", "not in degrees"),

@@ -8,6 +8,7 @@ from ..cli import InputError, print_json
 from ..simulate import DEFAULT_EFFECTS, USERS, parse_route_text, simulate_walk, truth_path_file, write_walk
 from ..simulate.sensors import EFFECTS
 from ..simulate.walker import PACE_FROUDE
+from ..validate import finite_float, output_csv_path
 
 NAME = "simulate"
 HELP = "Simulate a walk along a route: accelerometer, magnetometer and HMR3300 compass, with exact truth."
@@ -16,17 +17,19 @@ HELP = "Simulate a walk along a route: accelerometer, magnetometer and HMR3300 c
 def add_arguments(parser):
     parser.add_argument("--route", default="thesis", help="'thesis' (Table 6.3.1, 99.41 m), 'straight', "
                         "or waypoints 'x1,y1;x2,y2;...' [m, x east, y north]")
-    parser.add_argument("--length", type=float, default=75.0, help="length of the straight route [m] (75)")
+    parser.add_argument("--length", type=finite_float, default=75.0,
+                        help="length of the straight route [m] (75)")
     parser.add_argument("--user", default="B", choices=sorted(USERS),
                         help="Table 5.2.1 user (leg 0.94/1.06/1.08 m)")
     parser.add_argument("--pace", default="normal", choices=list(PACE_FROUDE))
-    parser.add_argument("--rate", type=float, default=20.0,
+    parser.add_argument("--rate", type=finite_float, default=20.0,
                         help="output sampling rate [Hz] (20, as the thesis)")
     parser.add_argument("--seed", type=int, default=1,
                         help="random seed: the same seed gives identical files")
-    parser.add_argument("--standing", type=float, nargs=2, default=(2.0, 2.0), metavar=("BEFORE", "AFTER"),
+    parser.add_argument("--standing", type=finite_float, nargs=2, default=(2.0, 2.0),
+                        metavar=("BEFORE", "AFTER"),
                         help="seconds standing still before and after walking")
-    parser.add_argument("--out", required=True,
+    parser.add_argument("--out", required=True, type=output_csv_path,
                         help="output CSV; the .json sidecar and .truth.csv go beside it")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     for name, (on, what) in EFFECTS.items():

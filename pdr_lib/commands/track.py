@@ -12,10 +12,11 @@ from __future__ import annotations
 import math
 
 from ..cli import InputError, print_json, report_repairs
-from ..recording import read_recording
+from ..recording import ensure_uniform, read_recording, resample_uniform
 from ..step_length import UNITS
 from ..thesis import ThesisOptions, run_port
 from ..tracker import TrackerParams, track
+from ..validate import finite_float, float_in, rates_match
 
 NAME = "track"
 HELP = "Dead-reckon a recording: steps, Weinberg lengths, compass heading; print the track."
@@ -27,11 +28,12 @@ def add_arguments(parser):
     parser.add_argument("--faithful", action="store_true", help="run the port of the thesis's program")
     parser.add_argument("--start", metavar="X,Y",
                         help="start position [m] (default: sidecar start, else 0,0)")
-    parser.add_argument("--heading-offset", type=float, default=0.0, metavar="DEG",
+    parser.add_argument("--heading-offset", type=finite_float, default=0.0, metavar="DEG",
                         help="degrees added to every heading (e.g. a known mounting offset)")
-    parser.add_argument("--declination", type=float, metavar="DEG",
+    parser.add_argument("--declination", type=float_in(-180.0, 180.0), metavar="DEG",
                         help="magnetic declination, east positive (default: sidecar declination_deg, else 0)")
-    parser.add_argument("--K", type=float, default=0.95, help="Weinberg constant (default 0.95)")
+    parser.add_argument("--K", type=float_in(0.0, 10.0, low_open=True), default=0.95,
+                        help="Weinberg constant, in (0, 10] (default 0.95)")
     parser.add_argument("--K-units", choices=UNITS, default="g", help="unit of ΔA that K belongs to")
     parser.add_argument("--heading", choices=("compass", "magnetometer"), default="compass",
                         help="heading source of the corrected tracker (default: the compass column)")
@@ -54,7 +56,14 @@ def parse_start(text, meta) -> tuple[float, float]:
 
 def run(args) -> int:
     recording = read_recording(args.recording, repair=args.repair)
+    regular = recording.timing()["regular"]
+    if args.faithful and not (rates_match(recording.rate_hz, 20.0, 1e-9) and regular):
+        recording = resample_uniform(recording, 20.0)  # the port runs at the thesis's 20 Hz
+    elif not args.faithful:
+        recording = ensure_uniform(recording)  # what track() would do; done here so it is reported
     report_repairs(recording)
+    if args.heading == "magnetometer" and not args.faithful and not recording.has("mx", "my", "mz"):
+        raise InputError(f"{recording.path}: --heading magnetometer needs the columns mx, my, mz")
     if len(recording.samples) < 2:
         raise InputError(f"{recording.path}: too few samples to track ({len(recording.samples)})")
     if not (math.isfinite(args.K) and args.K > 0):

@@ -18,7 +18,9 @@ import numpy as np
 import pandas as pd
 
 from ..conventions import STANDARD_GRAVITY, wrap_degrees
+from ..files import atomic_write, directory_lock
 from ..recording import Recording, RecordingError, read_recording, write_recording
+from ..validate import MIN_RATE_HZ
 from . import sensors
 from .route import Polyline, route_polyline
 from .walker import (
@@ -34,6 +36,9 @@ from .walker import (
 
 #: The internal grid is an integer multiple of the output rate, at least this fast.
 INTERNAL_MIN_HZ = 400.0
+#: Bounds of one run (the work and memory grow with them): a 10 km route, an hour standing.
+MAX_ROUTE_M = 10_000.0
+MAX_STANDING_S = 3600.0
 
 
 @dataclass
@@ -130,14 +135,19 @@ def simulate_walk(route="thesis", user="B", pace="normal", rate_hz: float = 20.0
     ``truth_path`` (per-sample true position and headings) and ``hidden`` (the drawn mounting
     rotation, wearer distortion, anomalies and step plan — for teaching, not for estimators).
     """
-    if not (np.isfinite(rate_hz) and 1.0 <= rate_hz <= 1000.0):
-        raise ValueError(f"rate must be between 1 and 1000 Hz, got {rate_hz!r}")
-    if len(standing_s) != 2 or min(standing_s) < 0:
-        raise ValueError("standing_s must be two non-negative durations (before, after)")
+    if not (np.isfinite(rate_hz) and MIN_RATE_HZ <= rate_hz <= 1000.0):
+        raise ValueError(f"rate must be between {MIN_RATE_HZ:g} and 1000 Hz (slower, no step can be "
+                         f"detected), got {rate_hz!r}")
+    if len(standing_s) != 2 or not all(np.isfinite(s) and 0 <= s <= MAX_STANDING_S for s in standing_s):
+        raise ValueError(f"standing_s must be two durations between 0 and {MAX_STANDING_S:g} s "
+                         f"(before, after), got {tuple(standing_s)!r}")
     rng = _generator(seed)
     walker = _walker(user)
     effects = sensors.effects_with(effects)
     polyline = Polyline(route_polyline(route, length_m))
+    if polyline.length > MAX_ROUTE_M:  # the work grows with the route: bound it before planning
+        raise ValueError(f"the route is {polyline.length:.4g} m long; the simulator walks at most "
+                         f"{MAX_ROUTE_M:g} m in one run")
     plan = plan_steps(walker, pace, polyline, float(standing_s[0]), rng)
     duration = float(plan.times[-1] + standing_s[1])
     factor = int(np.ceil(INTERNAL_MIN_HZ / rate_hz))
@@ -239,11 +249,17 @@ def truth_path_file(csv_path) -> Path:
 
 def write_walk(walk: Walk, path) -> Path:
     """Write the recording (CSV + JSON sidecar) and ``<name>.truth.csv``; byte-identical per seed."""
-    path = write_recording(walk.recording, path)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
     truth = walk.truth_path
     formats = ["%.6f" if c == "t" else "%.5f" for c in truth.columns]
-    np.savetxt(truth_path_file(path), truth.to_numpy(dtype=float), fmt=formats, delimiter=",",
-               header=",".join(truth.columns), comments="")
+    # Each file is replaced whole (atomic_write); the folder lock keeps two runs writing the same
+    # walk from leaving one's CSV beside the other's truth.
+    with directory_lock(path.parent):
+        path = write_recording(walk.recording, path)
+        with atomic_write(truth_path_file(path)) as stream:
+            np.savetxt(stream, truth.to_numpy(dtype=float), fmt=formats, delimiter=",",
+                       header=",".join(truth.columns), comments="")
     return path
 
 
