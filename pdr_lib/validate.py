@@ -139,13 +139,13 @@ def check_rate(median_interval_s: float, nominal=None) -> float:
     """
     rate = measured_rate(median_interval_s)
     if rate < MIN_RATE_HZ:
+        slow = (f"median interval {median_interval_s:g} gives {rate:g} Hz, below the {MIN_RATE_HZ:g} Hz that "
+                "step detection needs")
         for factor, unit, fix in _UNITS:
             if MIN_RATE_HZ <= rate * factor <= MAX_RATE_HZ:
-                raise ValidationError(
-                    f"median interval {median_interval_s:g} gives {rate:g} Hz: t looks like it is in {unit}, "
-                    f"the format wants seconds ({fix})", "t")
-        raise ValidationError(f"median interval {median_interval_s:g} s gives {rate:g} Hz, below the "
-                              f"{MIN_RATE_HZ:g} Hz that step detection needs (is t in seconds?)", "t")
+                raise ValidationError(f"{slow}: t looks like it is in {unit} ({rate * factor:g} Hz if so), "
+                                      f"the format wants seconds ({fix})", "t")
+        raise ValidationError(f"{slow} (is t in seconds?)", "t")
     if rate > MAX_RATE_HZ:
         raise ValidationError(f"median interval {median_interval_s:g} s gives {rate:g} Hz, above any "
                               f"body-worn sensor's {MAX_RATE_HZ:g} Hz: t must be in seconds", "t")
