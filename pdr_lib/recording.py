@@ -36,6 +36,7 @@ import json
 import math
 import os
 import re
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -191,7 +192,8 @@ def _read_header(path: Path) -> list[str]:
         raise RecordingError(path, "the file is UTF-16 text: save it as UTF-8 (or ASCII) CSV")
     if b"\x00" in head:
         raise RecordingError(path, "not a text CSV file (NUL bytes: UTF-16 without a byte-order mark, "
-                                   "or binary): save it as UTF-8 CSV")
+                                   "or binary): save it as UTF-8 CSV",
+                             line=head[:head.index(b"\x00")].count(b"\n") + 1)
     if head.startswith(b"\x1f\x8b"):
         raise RecordingError(path, "the file is gzip-compressed: decompress it first (gunzip)")
     try:
@@ -227,7 +229,9 @@ def _parse_floats(path: Path, header: list[str]) -> np.ndarray:
     reader = pd.read_csv(path, header=0, names=header, dtype=np.float64, engine="c", skipinitialspace=True,
                          encoding="utf-8-sig", na_values=list(MISSING_TEXT), keep_default_na=False,
                          chunksize=_CHUNK_ROWS, index_col=False)
-    with reader:
+    with reader, warnings.catch_warnings():
+        # pandas only warns when the first row is wider than the header, and drops the extra cells
+        warnings.simplefilter("error", pd.errors.ParserWarning)
         for chunk in reader:
             block = chunk.to_numpy(dtype=np.float64)
             if n + len(block) > len(values):  # short rows can beat the estimate: grow
@@ -299,7 +303,7 @@ def _read_samples(path: Path, repair: bool) -> _Samples:
     header = _read_header(path)
     try:
         values = _parse_floats(path, header)
-    except (ValueError, pd.errors.ParserError, csv.Error) as error:
+    except (ValueError, pd.errors.ParserError, pd.errors.ParserWarning, csv.Error) as error:
         raise _locate_unreadable(path, header, str(error)) from None
     except UnicodeDecodeError as error:
         raise RecordingError(path, f"not a text CSV file ({error.reason}): save it as UTF-8") from None
@@ -366,7 +370,9 @@ def _read_sidecar(path: Path) -> dict:
     except json.JSONDecodeError as error:
         raise RecordingError(path, f"malformed JSON: {error.msg}", line=error.lineno) from None
     except ValidationError as error:
-        raise RecordingError(path, str(error)) from None
+        constant = re.search(r"-?\b(NaN|Infinity)\b", text)
+        line = text.count("\n", 0, constant.start()) + 1 if constant else None
+        raise RecordingError(path, str(error), line=line) from None
     except RecursionError:
         raise RecordingError(path, "malformed JSON: nested too deeply") from None
     try:
