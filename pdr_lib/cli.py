@@ -81,8 +81,8 @@ def report_repairs(recording) -> None:
 
 
 def print_json(obj) -> None:
-    json.dump(obj, sys.stdout, indent=None, allow_nan=False)
-    sys.stdout.write("\n")
+    # dumps, not dump: only the one-shot encoder is the C one (×10 on a 24 h track), same bytes
+    sys.stdout.write(json.dumps(obj, indent=None, allow_nan=False) + "\n")
 
 
 def _command_in(argv: list[str]) -> str:

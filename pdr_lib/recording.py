@@ -180,8 +180,8 @@ class _Samples:
 
 #: Cell texts read as a missing value (repairable with ``repair=True``).
 MISSING_TEXT = ("", "nan", "NaN", "NAN", "na", "NA", "null", "NULL", "Null")
-#: Rows parsed per chunk by the C parser: bounds its buffers (≈ 30 MB at 10 columns).
-_CHUNK_ROWS = 262_144
+#: Rows parsed per chunk by the C parser: bounds its buffers (≈ 10 MB at 10 columns).
+_CHUNK_ROWS = 65_536
 _NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?|[+-]?(inf|infinity)", re.IGNORECASE)
 
 
@@ -218,14 +218,15 @@ def _read_header(path: Path) -> list[str]:
 
 
 def _parse_floats(path: Path, header: list[str]) -> np.ndarray:
-    """All cells as float64 (missing text as NaN), in one array filled chunk by chunk.
+    """All cells as float64 (missing text as NaN) in one array filled chunk by chunk, and whether
+    every cell is finite.
 
     The array is sized for the most rows the file's bytes can hold (a row is at least two bytes
     per field); untouched pages of it are never resident, so memory follows the data actually read.
     """
     capacity = max(16, os.path.getsize(path) // (2 * len(header)) + 1)
-    values = np.empty((capacity, len(header)))
-    n = 0
+    values = np.empty((len(header), capacity))  # column-major: each column one contiguous array
+    n, finite = 0, True
     reader = pd.read_csv(path, header=0, names=header, dtype=np.float64, engine="c", skipinitialspace=True,
                          encoding="utf-8-sig", na_values=list(MISSING_TEXT), keep_default_na=False,
                          chunksize=_CHUNK_ROWS, index_col=False)
@@ -233,12 +234,16 @@ def _parse_floats(path: Path, header: list[str]) -> np.ndarray:
         # pandas only warns when the first row is wider than the header, and drops the extra cells
         warnings.simplefilter("error", pd.errors.ParserWarning)
         for chunk in reader:
-            block = chunk.to_numpy(dtype=np.float64)
-            if n + len(block) > len(values):  # short rows can beat the estimate: grow
-                values = np.concatenate((values[:n], np.empty((max(len(values), len(block)), len(header)))))
-            values[n:n + len(block)] = block
-            n += len(block)
-    return values[:n]
+            m = len(chunk)
+            if n + m > values.shape[1]:  # short rows can beat the estimate: grow
+                grown = np.empty((len(header), max(values.shape[1], m)))
+                values = np.concatenate((values[:, :n], grown), axis=1)
+            for j, name in enumerate(header):
+                column = chunk[name].to_numpy(dtype=np.float64)
+                finite = finite and bool(np.isfinite(column).all())  # per chunk: no full-size masks
+                values[j, n:n + m] = column
+            n += m
+    return values[:, :n].T, finite  # (rows, columns) view; DataFrame(values) keeps the columns contiguous
 
 
 def _locate_unreadable(path: Path, header: list[str], parser_message: str) -> RecordingError:
@@ -302,7 +307,7 @@ class _Lines:
 def _read_samples(path: Path, repair: bool) -> _Samples:
     header = _read_header(path)
     try:
-        values = _parse_floats(path, header)
+        values, finite = _parse_floats(path, header)
     except (ValueError, pd.errors.ParserError, pd.errors.ParserWarning, csv.Error) as error:
         raise _locate_unreadable(path, header, str(error)) from None
     except UnicodeDecodeError as error:
@@ -310,13 +315,12 @@ def _read_samples(path: Path, repair: bool) -> _Samples:
     if len(values) == 0:
         raise RecordingError(path, "no samples after the header", line=2)
     lines = _Lines(path)
-    missing = np.isnan(values)
-    infinite = np.isinf(values)
-    if infinite.any():
-        row, col = np.argwhere(infinite)[0]
+    missing = np.isnan(values) if not finite else None
+    if not finite and np.isinf(values).any():
+        row, col = np.argwhere(np.isinf(values))[0]
         raise RecordingError(path, "infinite value", line=lines(row), column=header[col])
     repairs = []
-    if missing.any():
+    if not finite and missing.any():
         t_missing = missing[:, header.index("t")]
         if not repair or t_missing.any():
             row, col = (np.flatnonzero(t_missing)[0], header.index("t")) if t_missing.any() \

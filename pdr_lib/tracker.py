@@ -31,6 +31,7 @@ steps (ch. 2: steps come at most ~3 Hz) instead of 4 samples between extrema, an
 
 from __future__ import annotations
 
+import itertools
 import queue as queue_module
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
@@ -42,6 +43,9 @@ from .heading import THESIS_WINDOW_S, HeadingSource, source_for
 from .recording import Recording, ensure_uniform
 from .step_length import weinberg
 from .streaming import MovingSum, samples_for
+
+#: Samples per update in the batch form :func:`track`.
+BATCH_CHUNK = 65_536
 
 
 @dataclass(frozen=True)
@@ -64,7 +68,7 @@ class TrackerParams:
         return TrackerParams(**{**self.__dict__, "rate_hz": float(rate_hz)})
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)  # slots: a day's 155 k events take 37 MB, not 51
 class StepEvent:
     """One accepted step: time [s], sample index, length [m], heading [deg], position after it [m]."""
 
@@ -230,7 +234,10 @@ class TrackResult:
 
 def events_frame(events: list[StepEvent]) -> pd.DataFrame:
     columns = ["t", "index", "length_m", "heading_deg", "x", "y", "vertical_range"]
-    return pd.DataFrame([e.__dict__ for e in events], columns=columns)
+    if not events:
+        return pd.DataFrame([], columns=columns)
+    # column lists, not one dict per event: a day's 155 k steps would need 56 MB of dicts
+    return pd.DataFrame({c: [getattr(e, c) for e in events] for c in columns}, columns=columns)
 
 
 def columns_of(recording: Recording) -> dict[str, np.ndarray]:
@@ -256,7 +263,10 @@ def track(recording: Recording, params: TrackerParams | None = None,
     """Batch tracking of a whole recording (made uniform first if its sampling is irregular)."""
     recording = ensure_uniform(recording)
     tracker = make_tracker(recording, params, heading_source, declination_deg, heading)
-    events = tracker.update(columns_of(recording)) + tracker.flush()
+    # Fed in chunks (bit-identical to one update, see the streaming tests): the temporaries stay
+    # the size of a chunk, not of the recording (a day at 20 Hz: 1.7 M samples).
+    chunks = iter_chunks(columns_of(recording), itertools.repeat(BATCH_CHUNK))
+    events = [event for chunk in chunks for event in tracker.update(chunk)] + tracker.flush()
     start = (tracker.params.start_x, tracker.params.start_y)
     return TrackResult(events_frame(events), float(recording.t[0]), start)
 

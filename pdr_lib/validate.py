@@ -175,7 +175,14 @@ def check_resample_size(n_samples: int, n_grid: int, rate_hz: float, span_s: flo
 def check_columns(columns: dict, meta: dict | None = None) -> None:
     """Per-column physical plausibility; raises :class:`ValidationError` with ``field`` and ``line``
     (the 0-based sample index, which the reader turns into a file line)."""
-    magnitude = np.hypot(np.hypot(columns["ax"], columns["ay"]), columns["az"])  # no overflow at 1e308
+    ax, ay, az = (columns[c] for c in ("ax", "ay", "az"))
+    if max(max(-float(np.min(c)), float(np.max(c))) for c in (ax, ay, az)) < 1e150:  # squares stay finite
+        magnitude = ax * ax  # in place below: two temporaries, not five
+        magnitude += ay * ay
+        magnitude += az * az
+        np.sqrt(magnitude, out=magnitude)
+    else:  # hypot cannot overflow at 1e308
+        magnitude = np.hypot(np.hypot(ax, ay), az)
     median = float(np.median(magnitude))
     low, high = GRAVITY_MEDIAN_RANGE
     if 0.3 < median < 3.0:

@@ -85,7 +85,7 @@ def run(args) -> int:
             result = track(recording, params, declination_deg=declination, heading=args.heading)
         except ValueError as error:
             raise InputError(f"{recording.path}: {error}") from None
-    rows = [[round(float(t), 4), round(float(x), 4), round(float(y), 4)] for t, x, y in result.track]
+    rows = [[round(t, 4), round(x, 4), round(y, 4)] for t, x, y in result.track.tolist()]
     summary = {"n_steps": len(result.steps), "distance_m": round(result.distance_m, 4), "track": rows}
     if args.json:
         print_json(summary)
