@@ -27,7 +27,7 @@ env: $(STAMP) ## Create .venv from python3 and install the exact versions of req
 figures: $(STAMP) ## Execute every notebook in order on a fresh kernel, writing figures/
 	@for nb in $(NOTEBOOKS); do \
 	  echo "executing $$nb"; \
-	  $(BIN)/jupyter nbconvert --log-level=WARN --to notebook --execute --inplace \
+	  PDR_WRITE_FIGURES=1 $(BIN)/jupyter nbconvert --log-level=WARN --to notebook --execute --inplace \
 	    --ExecutePreprocessor.timeout=1800 --ExecutePreprocessor.record_timing=False "$$nb" || exit 1; \
 	done
 	@$(BIN)/python -m pdr_lib.notebook_tools strip $(NOTEBOOKS)
@@ -43,8 +43,9 @@ notebooks: $(STAMP) ## Execute every notebook under nbval (result cells assert t
 
 test: lint unit notebooks ## ruff, pytest on tests/, and nbval on every notebook
 
+# Figures inline (the Agg default above is for batch runs); root (containers) needs --allow-root.
 lab: $(STAMP) ## Open JupyterLab in the project environment
-	$(BIN)/jupyter lab notebooks/
+	env -u MPLBACKEND $(BIN)/jupyter lab $(if $(filter 0,$(shell id -u)),--allow-root) notebooks/
 
 bench: $(STAMP) ## Speed and memory benchmarks (figures printed, targets checked)
 	@for b in $(sort $(wildcard benchmarks/bench_*.py)); do \

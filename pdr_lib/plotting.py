@@ -1,20 +1,45 @@
 """Figure style and the plotting helpers the notebooks share, so a notebook shows only the idea.
 
-Figures are byte-stable on the same library versions: Agg backend, fixed size and DPI, and PNG
-metadata without timestamps. Every figure says where its data came from (``source`` argument:
-"real: <recording>" or "simulated: <what>"), as the deviations record promises.
+Figures are byte-stable on the same library versions: fixed size and DPI, and PNG metadata without
+timestamps. Every figure says where its data came from (``source`` argument: "real: <recording>" or
+"simulated: <what>"), as the deviations record promises.
+
+Showing and writing are separate. ``save_figure`` always shows the figure inline when it runs in a
+notebook (the PNG bytes shown are the bytes a file would get, so executed notebooks stay byte-stable
+too), and writes ``figures/fig-<number>.png`` only when writing is switched on: by the environment
+variable ``PDR_WRITE_FIGURES=1`` (``make figures`` sets it) or by ``write_figures(True)``. So a
+student re-running a notebook with other parameters never overwrites the tracked figures.
+Outside a notebook (scripts, the command line) the Agg backend is used, so no display is needed.
 """
 
 from __future__ import annotations
 
+import io
+import os
+import sys
+
 import matplotlib
 
-matplotlib.use("Agg")
+
+def _in_notebook() -> bool:
+    """True inside a Jupyter kernel (where figures are shown inline)."""
+    ipython = sys.modules.get("IPython")
+    shell = ipython.get_ipython() if ipython is not None else None
+    return shell is not None and getattr(shell, "kernel", None) is not None
+
+
+if not _in_notebook():
+    # Scripts and the command line draw off screen; a notebook keeps its own (inline) backend.
+    matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from .paths import FIGURES, REPO, figure_path, table_path  # noqa: E402
+from .paths import FIGURES, figure_path, table_path  # noqa: E402
+
+#: Environment variable that switches writing into figures/ on (``make figures`` sets it to 1).
+WRITE_ENV = "PDR_WRITE_FIGURES"
+_write_override: bool | None = None
 
 STYLE = {
     "figure.figsize": (8.0, 3.6),
@@ -42,30 +67,66 @@ def figure(nrows=1, ncols=1, **kwargs):
     return plt.subplots(nrows, ncols, **kwargs)
 
 
-def save_figure(fig, number: str, source: str):
-    """Stamp the data source under the figure and write figures/fig-<number>.png; returns the path."""
+def write_figures(on: bool | None = True) -> None:
+    """Switch writing into figures/ on or off for this process (``None``: back to the environment)."""
+    global _write_override
+    _write_override = on
+
+
+def writing_figures() -> bool:
+    """Whether ``save_figure``/``save_table`` write files: ``write_figures`` or ``PDR_WRITE_FIGURES=1``."""
+    if _write_override is not None:
+        return _write_override
+    return os.environ.get(WRITE_ENV, "") not in ("", "0")
+
+
+def png_bytes(fig) -> bytes:
+    """The figure as PNG bytes, with the project's fixed metadata and tight bounding box."""
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", metadata=PNG_METADATA, bbox_inches="tight", pad_inches=0.1)
+    return buffer.getvalue()
+
+
+def stamp_source(fig, source: str) -> None:
+    """Write the data source ("real: …" / "simulated: …") under the figure."""
     # Below the axes, outside them: bbox_inches="tight" grows the canvas to include it.
     fig.text(0.99, -0.01, source, ha="right", va="top", fontsize=7, color="0.35")
-    path = figure_path(number)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, metadata=PNG_METADATA, bbox_inches="tight", pad_inches=0.1)
-    return _shown(path)
 
 
-def save_table(table: pd.DataFrame, number: str, float_format: str = "%.3f"):
-    """Write figures/table-<number>.csv with a fixed float format; returns the path."""
+def show(fig) -> None:
+    """Show the figure inline in a notebook (no file written) and release it from pyplot."""
+    _display_png(png_bytes(fig))
+    plt.close(fig)
+
+
+def save_figure(fig, number: str, source: str) -> None:
+    """Stamp the source, show the figure inline, and write figures/fig-<number>.png if writing is on."""
+    stamp_source(fig, source)
+    png = png_bytes(fig)
+    if writing_figures():
+        path = figure_path(number)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        # Same bytes as shown: the file and the notebook's image cannot disagree.
+        path.write_bytes(png)
+    _display_png(png)
+    # Closed, so the inline backend does not draw it a second time at the end of the cell.
+    plt.close(fig)
+
+
+def save_table(table: pd.DataFrame, number: str, float_format: str = "%.3f") -> None:
+    """Write figures/table-<number>.csv with a fixed float format, if writing is on."""
+    if not writing_figures():
+        return
     path = table_path(number)
     FIGURES.mkdir(parents=True, exist_ok=True)
     table.to_csv(path, index=False, float_format=float_format, lineterminator="\n")
-    return _shown(path)
 
 
-def _shown(path):
-    """The path relative to the repository, so a notebook's output is the same on every machine."""
-    try:
-        return path.relative_to(REPO)
-    except ValueError:
-        return path
+def _display_png(png: bytes) -> None:
+    if _in_notebook():
+        from IPython.display import Image, display
+
+        display(Image(data=png, format="png"))
 
 
 def mark_times(ax, times, color="C3", label=None, **kwargs):
