@@ -265,10 +265,15 @@ def track(recording: Recording, params: TrackerParams | None = None,
     tracker = make_tracker(recording, params, heading_source, declination_deg, heading)
     # Fed in chunks (bit-identical to one update, see the streaming tests): the temporaries stay
     # the size of a chunk, not of the recording (a day at 20 Hz: 1.7 M samples).
+    # Each chunk's events become a frame at once, so no day's worth of event objects is ever held.
     chunks = iter_chunks(columns_of(recording), itertools.repeat(BATCH_CHUNK))
-    events = [event for chunk in chunks for event in tracker.update(chunk)] + tracker.flush()
+    frames = [events_frame(events) for events in map(tracker.update, chunks) if events]
+    last = tracker.flush()
+    if last:
+        frames.append(events_frame(last))
+    steps = pd.concat(frames, ignore_index=True) if frames else events_frame([])
     start = (tracker.params.start_x, tracker.params.start_y)
-    return TrackResult(events_frame(events), float(recording.t[0]), start)
+    return TrackResult(steps, float(recording.t[0]), start)
 
 
 def iter_chunks(columns: Mapping[str, np.ndarray], sizes) -> Iterator[dict[str, np.ndarray]]:

@@ -340,3 +340,15 @@ def test_two_concurrent_simulations_of_one_file_never_splice(tmp_path):
 def test_recording_error_for_a_file_that_vanishes(tmp_path):
     with pytest.raises(RecordingError, match="no such file"):
         read_recording(tmp_path / "gone.csv")
+
+
+def test_batch_tracking_in_chunks_equals_one_update(monkeypatch, walk):
+    """track() feeds the tracker in BATCH_CHUNK pieces to bound memory; the steps are the same bits."""
+    from pdr_lib import tracker as tracker_module
+
+    recording = read_recording(walk)
+    one = tracker_module.make_tracker(recording)
+    whole = tracker_module.events_frame(one.update(tracker_module.columns_of(recording)) + one.flush())
+    monkeypatch.setattr(tracker_module, "BATCH_CHUNK", 37)
+    chunked = tracker_module.track(recording).steps
+    assert len(whole) == 144 and chunked.equals(whole)
