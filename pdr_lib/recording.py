@@ -27,6 +27,12 @@ line (1 = header) and the column. Two repairs exist and are never silent — eac
 * ``repair=True`` drops rows holding NaN/empty cells and rows whose time repeats the previous one;
 * :func:`resample_uniform` puts an irregularly sampled recording (phones) on a uniform grid.
 Time going backwards and acceleration apparently in g are always errors: no repair is safe.
+
+Beyond the format, :mod:`pdr_lib.validate` checks the sidecar's schema, that ``t`` is in seconds
+at a plausible rate agreeing with ``rate_hz``, and each column's physical range; a unit that looks
+wrong is refused with the fix named, never converted (``docs/input-validation.md``). The cells are
+parsed by pandas' C parser in chunks into one float64 array; only a file it refuses is re-read line
+by line, to name the line and column.
 """
 
 from __future__ import annotations
@@ -262,8 +268,7 @@ def _locate_unreadable(path: Path, header: list[str], parser_message: str) -> Re
                                           line=line)
                 for name, cell in zip(header, row):
                     text = cell.strip()
-                    if text not in MISSING_TEXT and text.lower() not in ("nan", "na", "null") \
-                            and not _NUMBER.fullmatch(text):
+                    if text not in MISSING_TEXT and not _NUMBER.fullmatch(text):
                         return RecordingError(path, f"not a number: {printable(repr(cell), 40)}", line=line,
                                               column=name)
         except csv.Error as error:
