@@ -128,6 +128,15 @@ def main(argv=None) -> int:
         return 2
 
 
+def rounded_rows(array, digits: int = 4, block: int = 8192) -> list[list[float]]:
+    """Rows of a 2-D array as lists of Python floats rounded with ``round`` (JSON output), converted
+    a block at a time so a day's track is never held twice."""
+    rows = []
+    for start in range(0, len(array), block):
+        rows += [[round(v, digits) for v in row] for row in array[start:start + block].tolist()]
+    return rows
+
+
 def one_line(error) -> str:
     """An error's message on one line with control bytes escaped (never NULs on a terminal)."""
     from .validate import printable

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from ..cli import InputError, print_json, report_repairs
+from ..cli import InputError, print_json, report_repairs, rounded_rows
 from ..recording import ensure_uniform, read_recording, resample_uniform
 from ..step_length import UNITS
 from ..thesis import ThesisOptions, run_port
@@ -85,7 +85,7 @@ def run(args) -> int:
             result = track(recording, params, declination_deg=declination, heading=args.heading)
         except ValueError as error:
             raise InputError(f"{recording.path}: {error}") from None
-    rows = [[round(t, 4), round(x, 4), round(y, 4)] for t, x, y in result.track.tolist()]
+    rows = rounded_rows(result.track, 4)
     summary = {"n_steps": len(result.steps), "distance_m": round(result.distance_m, 4), "track": rows}
     if args.json:
         print_json(summary)
