@@ -205,7 +205,7 @@ def check_columns(columns: dict, meta: dict | None = None) -> None:
             if len(outside):
                 i = int(outside[0])
                 raise ValidationError(f"{values[i]:g} is outside the physical range ±{limit:g} "
-                                      f"({len(outside)} such cells)", name, line=i)
+                                      f"({len(outside)} cells out of range)", name, line=i)
     if "heading" in columns:
         check_heading(columns["heading"], meta or {})
 

@@ -352,3 +352,24 @@ def test_batch_tracking_in_chunks_equals_one_update(monkeypatch, walk):
     monkeypatch.setattr(tracker_module, "BATCH_CHUNK", 37)
     chunked = tracker_module.track(recording).steps
     assert len(whole) == 144 and chunked.equals(whole)
+
+
+GALLERY = {  # tests/bad_files/ added with the validation layer → (line, column, words)
+    "time_in_ms.csv": (None, "t", "milliseconds (20 Hz if so)"),
+    "acc_in_mg.csv": (None, "ax", "mg or cm/s²"),
+    "no_gravity.csv": (None, "ax", "no gravity"),
+    "heading_in_radians.csv": (None, "heading", "looks like radians"),
+    "rate_1hz.csv": (None, "t", "below the 5 Hz"),
+    "huge_cell.csv": (32, "ay", "outside the physical range"),
+    "utf16_no_bom.csv": (1, None, "UTF-16 without a byte-order mark"),
+    "sidecar_rate_wrong.csv": (None, "rate_hz", "contradicts the timestamps' 20 Hz"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(GALLERY))
+def test_gallery_files_name_line_and_column(bad_file, name):
+    line, column, words = GALLERY[name]
+    with pytest.raises(RecordingError) as caught:
+        read_recording(bad_file(name))
+    assert words in str(caught.value)
+    assert (caught.value.line, caught.value.column) == (line, column)
