@@ -45,9 +45,6 @@ def weinberg(delta_a, K: float = K_CODE, units: str = "g"):
     ``units`` says which unit ``K`` belongs to; ``delta_a`` is always given in m/s².
     """
     _check_units(units)
-    if type(delta_a) is float:  # one step (the tracker): plain floats, same IEEE operations, ×20 faster
-        delta = max(delta_a, 0.0) / STANDARD_GRAVITY if units == "g" else max(delta_a, 0.0)
-        return K * delta ** 0.25
     delta = np.maximum(np.asarray(delta_a, dtype=float), 0.0)
     if units == "g":
         delta = delta / STANDARD_GRAVITY

@@ -68,7 +68,7 @@ class TrackerParams:
         return TrackerParams(**{**self.__dict__, "rate_hz": float(rate_hz)})
 
 
-@dataclass(frozen=True, slots=True)  # slots: a day's 155 k events take 37 MB, not 51
+@dataclass(frozen=True)
 class StepEvent:
     """One accepted step: time [s], sample index, length [m], heading [deg], position after it [m]."""
 
@@ -234,10 +234,7 @@ class TrackResult:
 
 def events_frame(events: list[StepEvent]) -> pd.DataFrame:
     columns = ["t", "index", "length_m", "heading_deg", "x", "y", "vertical_range"]
-    if not events:
-        return pd.DataFrame([], columns=columns)
-    # column lists, not one dict per event: a day's 155 k steps would need 56 MB of dicts
-    return pd.DataFrame({c: [getattr(e, c) for e in events] for c in columns}, columns=columns)
+    return pd.DataFrame([e.__dict__ for e in events], columns=columns)
 
 
 def columns_of(recording: Recording) -> dict[str, np.ndarray]:
@@ -263,9 +260,8 @@ def track(recording: Recording, params: TrackerParams | None = None,
     """Batch tracking of a whole recording (made uniform first if its sampling is irregular)."""
     recording = ensure_uniform(recording)
     tracker = make_tracker(recording, params, heading_source, declination_deg, heading)
-    # Fed in chunks (bit-identical to one update, see the streaming tests): the temporaries stay
-    # the size of a chunk, not of the recording (a day at 20 Hz: 1.7 M samples).
-    # Each chunk's events become a frame at once, so no day's worth of event objects is ever held.
+    # Fed in chunks (bit-identical to one update, see the streaming tests), each chunk's events made
+    # a frame at once: temporaries and event objects stay the size of a chunk, not of a day.
     chunks = iter_chunks(columns_of(recording), itertools.repeat(BATCH_CHUNK))
     frames = [events_frame(events) for events in map(tracker.update, chunks) if events]
     last = tracker.flush()
