@@ -21,6 +21,30 @@ class InputError(Exception):
     """A user-facing problem with the input or options (exit status 2)."""
 
 
+class DefaultsHelpFormatter(argparse.HelpFormatter):
+    """Every option's help ends with its default, unless it has none or already states it."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if (not action.option_strings or action.nargs == 0  # flags: on when given
+                or action.default in (None, argparse.SUPPRESS) or "default" in text.lower()):
+            return text
+        default = action.default
+        shown = " ".join(str(v) for v in default) if isinstance(default, (list, tuple)) else "%(default)s"
+        return f"{text} (default: {shown})"
+
+
+def check_output_path(path, option: str) -> None:
+    """An output file's directory must exist (one clear line instead of a failed write later)."""
+    if path is None:
+        return
+    from pathlib import Path
+
+    parent = Path(path).parent
+    if not parent.is_dir():
+        raise InputError(f"{option} {path}: directory {parent} does not exist")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pdr", description="Pedestrian dead reckoning after a 2009 thesis.")
     parser.add_argument("--version", action="version", version=f"pdr {__version__}")
@@ -29,7 +53,8 @@ def build_parser() -> argparse.ArgumentParser:
         if info.name.startswith("_"):  # helpers of a command, not commands
             continue
         module = importlib.import_module(f"{commands.__name__}.{info.name}")
-        command = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)
+        command = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP,
+                                 formatter_class=DefaultsHelpFormatter)
         module.add_arguments(command)
         command.set_defaults(run=module.run)
     return parser

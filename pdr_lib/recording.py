@@ -296,15 +296,23 @@ def ensure_uniform(recording: Recording) -> Recording:
     return recording if recording.timing()["regular"] else resample_uniform(recording)
 
 
-def write_recording(recording: Recording, path) -> Path:
-    """Write CSV and (if there is metadata) the sidecar, byte-stable for the same input."""
+def write_recording(recording: Recording, path, exact: bool = False) -> Path:
+    """Write CSV and (if there is metadata) the sidecar, byte-stable for the same input.
+
+    ``exact=True`` writes every value as its shortest round-trip decimal (Python's ``repr``), so
+    reading the file back gives the same floats bit for bit (the simulator's files: a tool run on the
+    file and a notebook run on the walk in memory then agree); otherwise 7 significant digits.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     columns = list(recording.samples.columns)
     ordered = [c for c in KNOWN_COLUMNS if c in columns] + [c for c in columns if c not in KNOWN_COLUMNS]
-    formats = ["%.6f" if c == "t" else "%.7g" for c in ordered]
-    values = recording.samples[ordered].to_numpy(dtype=float)
-    np.savetxt(path, values, fmt=formats, delimiter=",", header=",".join(ordered), comments="")
+    if exact:
+        recording.samples[ordered].astype(float).to_csv(path, index=False, lineterminator="\n")
+    else:
+        formats = ["%.6f" if c == "t" else "%.7g" for c in ordered]
+        values = recording.samples[ordered].to_numpy(dtype=float)
+        np.savetxt(path, values, fmt=formats, delimiter=",", header=",".join(ordered), comments="")
     if recording.meta:
         write_sidecar(recording.meta, sidecar_path(path))
     return path

@@ -25,7 +25,8 @@ def add_arguments(parser):
     sub = parser.add_subparsers(dest="kind", metavar="{steps,compass}")
     for kind in KINDS:
         module = _module(kind)
-        command = sub.add_parser(kind, help=module.HELP, description=module.HELP)
+        command = sub.add_parser(kind, help=module.HELP, description=module.HELP,
+                                 formatter_class=parser.formatter_class)
         module.add_arguments(command)
         command.set_defaults(run=module.run)
 

@@ -16,12 +16,14 @@ HELP = "Simulate a walk along a route: accelerometer, magnetometer and HMR3300 c
 def add_arguments(parser):
     parser.add_argument("--route", default="thesis", help="'thesis' (Table 6.3.1, 99.41 m), 'straight', "
                         "or waypoints 'x1,y1;x2,y2;...' [m, x east, y north]")
-    parser.add_argument("--length", type=float, default=75.0, help="length of the straight route [m] (75)")
+    parser.add_argument("--length", type=float, default=75.0, help="length of the straight route [m]")
     parser.add_argument("--user", default="B", choices=sorted(USERS),
                         help="Table 5.2.1 user (leg 0.94/1.06/1.08 m)")
-    parser.add_argument("--pace", default="normal", choices=list(PACE_FROUDE))
+    parser.add_argument("--pace", default="normal", choices=list(PACE_FROUDE),
+                        help="walking speed, as a Froude number of the leg: "
+                             + ", ".join(f"{name} {froude:g}" for name, froude in PACE_FROUDE.items()))
     parser.add_argument("--rate", type=float, default=20.0,
-                        help="output sampling rate [Hz] (20, as the thesis)")
+                        help="output sampling rate [Hz] (the thesis: 20)")
     parser.add_argument("--seed", type=int, default=1,
                         help="random seed: the same seed gives identical files")
     parser.add_argument("--standing", type=float, nargs=2, default=(2.0, 2.0), metavar=("BEFORE", "AFTER"),

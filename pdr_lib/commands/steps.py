@@ -1,15 +1,18 @@
 """``pdr steps REC.csv --method NAME [--json]``: detect the steps of a recording (thesis ch. 2).
 
 Prints ``{"method", "n_steps", "step_times"}`` with ``--json`` (times in s on the recording's own
-clock). Resampling of an irregular recording and any ``--repair`` are reported on stderr, as is a
-tilted sensor read with ``--vertical z``.
+clock), plus ``accuracy`` when the recording carries reference steps (reference count, error, F1:
+:mod:`pdr_lib.accuracy`). Resampling of an irregular recording and any ``--repair`` are reported on
+stderr, as are a tilted sensor read with ``--vertical z`` and a method used off its placement.
+``--plot OUT.png`` draws the signal with the detected and reference steps.
 """
 
 from __future__ import annotations
 
 import sys
 
-from ..cli import InputError, print_json, report_repairs
+from ..accuracy import placement_warning, steps_accuracy, steps_lines
+from ..cli import InputError, check_output_path, print_json, report_repairs
 from ..recording import ensure_uniform, read_recording
 from ..steps import DETECTORS, SECTIONS
 from ..vertical import MODES, UPRIGHT_TOLERANCE_DEG, tilt_deg
@@ -28,6 +31,8 @@ def add_arguments(parser):
     parser.add_argument("--repair", action="store_true",
                         help="drop rows with missing values or repeated times")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of text")
+    parser.add_argument("--plot", metavar="OUT.png",
+                        help="draw the vertical acceleration with detected and reference steps into OUT.png")
 
 
 def run(args) -> int:
@@ -40,17 +45,37 @@ def run(args) -> int:
     if args.vertical == "z" and tilt > UPRIGHT_TOLERANCE_DEG:
         print(f"pdr: warning: {recording.path}: the sensor is tilted {tilt:.0f}° from upright; "
               "--vertical auto projects on gravity", file=sys.stderr)
+    check_output_path(args.plot, "--plot")
+    warning = placement_warning(args.method, recording.meta)
+    if warning:
+        print(f"pdr: warning: {recording.path}: {warning}", file=sys.stderr)
     detector = DETECTORS[args.method]()
     try:
         events = detector.detect(uniform, vertical=args.vertical)
     except ValueError as error:  # e.g. a rate too low for the method's filters
         raise InputError(f"{recording.path}: {error}") from None
     times = [round(float(t), 6) for t in events.times]
+    accuracy = steps_accuracy(events.times, uniform)
+    if args.plot:
+        from ..plot_cli import steps_figure, write_plot
+        from ..vertical import vertical_acceleration
+
+        vertical = vertical_acceleration(uniform.acc, uniform.rate_hz, args.vertical)
+        title = f"{recording.path.name}: {len(times)} steps by {args.method} (thesis {SECTIONS[args.method]})"
+        fig = steps_figure(uniform.t, vertical, events.times, recording.truth.get("step_times", []), title)
+        write_plot(fig, args.plot, source=f"pdr steps --method {args.method} {recording.path.name}")
     if args.json:
-        print_json({"method": args.method, "n_steps": len(times), "step_times": times})
+        out = {"method": args.method, "n_steps": len(times), "step_times": times}
+        if accuracy is not None:
+            out["accuracy"] = accuracy
+        print_json(out)
         return 0
     print(f"{recording.path}: {len(times)} steps by {args.method} (thesis {SECTIONS[args.method]}), "
           f"{uniform.rate_hz:.3f} Hz, vertical {args.vertical} (tilt {tilt:.0f}°)")
     if times:
         print(f"  first {times[0]:.3f} s, last {times[-1]:.3f} s")
+    for line in steps_lines(accuracy) if accuracy is not None else []:
+        print(line)
+    if args.plot:
+        print(f"  plot: {args.plot}")
     return 0

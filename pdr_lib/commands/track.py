@@ -5,13 +5,20 @@ of the thesis's appendix program (:mod:`pdr_lib.thesis`, the intended reading of
 lines). Positions in m, x east, y north; headings in degrees. The start point and the declination
 default to the sidecar's ``start`` and ``declination_deg`` when present, so a simulated walk is
 tracked in its own map frame with no options.
+
+When the sidecar carries truth the command says how good the track is (:mod:`pdr_lib.accuracy`):
+the true distance and its error (inside the reference walking bouts for mobgap), and the error at
+each checkpoint (thesis Table 6.3.3 for the simulated route). ``--csv OUT.csv`` writes one row per
+step (``t, length_m, heading_deg, x, y``), ``--plot OUT.png`` draws the track beside the truth.
 """
 
 from __future__ import annotations
 
 import math
+import sys
 
-from ..cli import InputError, print_json, report_repairs
+from ..accuracy import track_accuracy, track_lines, track_placement_warning
+from ..cli import InputError, check_output_path, print_json, report_repairs
 from ..recording import read_recording
 from ..step_length import UNITS
 from ..thesis import ThesisOptions, run_port
@@ -23,7 +30,10 @@ HELP = "Dead-reckon a recording: steps, Weinberg lengths, compass heading; print
 
 def add_arguments(parser):
     parser.add_argument("recording", help="a recording CSV (with its optional .json sidecar)")
-    parser.add_argument("--json", action="store_true", help="print {n_steps, distance_m, track} as JSON")
+    parser.add_argument("--json", action="store_true",
+                        help="print {n_steps, distance_m, track[, accuracy]} as JSON")
+    parser.add_argument("--csv", metavar="OUT.csv", help="write the steps (t, length_m, heading_deg, x, y)")
+    parser.add_argument("--plot", metavar="OUT.png", help="draw the track (and the truth, if known)")
     parser.add_argument("--faithful", action="store_true", help="run the port of the thesis's program")
     parser.add_argument("--start", metavar="X,Y",
                         help="start position [m] (default: sidecar start, else 0,0)")
@@ -31,10 +41,13 @@ def add_arguments(parser):
                         help="degrees added to every heading (e.g. a known mounting offset)")
     parser.add_argument("--declination", type=float, metavar="DEG",
                         help="magnetic declination, east positive (default: sidecar declination_deg, else 0)")
-    parser.add_argument("--K", type=float, default=0.95, help="Weinberg constant (default 0.95)")
-    parser.add_argument("--K-units", choices=UNITS, default="g", help="unit of ΔA that K belongs to")
+    parser.add_argument("--K", type=float, default=0.95, help="Weinberg constant: L = K·ΔA^¼ [m]")
+    parser.add_argument("--K-units", choices=UNITS, default="g",
+                        help="unit of ΔA that K belongs to (the thesis's 0.95 is for ΔA in g; in m/s² "
+                             "the same constant is 0.537)")
     parser.add_argument("--heading", choices=("compass", "magnetometer"), default="compass",
-                        help="heading source of the corrected tracker (default: the compass column)")
+                        help="heading source of the corrected tracker: the compass column, or the "
+                             "tilt-compensated magnetometer")
     parser.add_argument("--repair", action="store_true",
                         help="drop rows with missing values or repeated times")
 
@@ -59,6 +72,11 @@ def run(args) -> int:
         raise InputError(f"{recording.path}: too few samples to track ({len(recording.samples)})")
     if not (math.isfinite(args.K) and args.K > 0):
         raise InputError(f"--K must be a positive number, got {args.K}")
+    warning = track_placement_warning(recording.meta)
+    if warning:
+        print(f"pdr: warning: {recording.path}: {warning}", file=sys.stderr)
+    check_output_path(args.csv, "--csv")
+    check_output_path(args.plot, "--plot")
     x0, y0 = parse_start(args.start, recording.meta)
     declination = args.declination if args.declination is not None else float(
         recording.meta.get("declination_deg", 0.0))
@@ -78,6 +96,13 @@ def run(args) -> int:
             raise InputError(f"{recording.path}: {error}") from None
     rows = [[round(float(t), 4), round(float(x), 4), round(float(y), 4)] for t, x, y in result.track]
     summary = {"n_steps": len(result.steps), "distance_m": round(result.distance_m, 4), "track": rows}
+    accuracy = track_accuracy(result, recording)
+    if accuracy is not None:
+        summary["accuracy"] = accuracy
+    if args.csv:
+        write_steps_csv(result.steps, args.csv)
+    if args.plot:
+        plot_track_file(result, recording, args)
     if args.json:
         print_json(summary)
         return 0
@@ -85,4 +110,32 @@ def run(args) -> int:
           f" ({'faithful port' if args.faithful else 'corrected tracker'})")
     t, x, y = rows[-1]
     print(f"  start ({x0:.2f}, {y0:.2f}) m, end ({x:.2f}, {y:.2f}) m at t = {t:.2f} s")
+    for line in track_lines(accuracy) if accuracy is not None else []:
+        print(line)
+    for option, path in (("csv", args.csv), ("plot", args.plot)):
+        if path:
+            print(f"  {option}: {path}")
     return 0
+
+
+def write_steps_csv(steps, path) -> None:
+    """One row per step, 6 decimals, byte-stable; atomic (no half-written file)."""
+    from ..files import atomic_write
+
+    columns = ["t", "length_m", "heading_deg", "x", "y"]
+    with atomic_write(path, newline="") as stream:
+        steps[columns].to_csv(stream, index=False, float_format="%.6f", lineterminator="\n")
+
+
+def plot_track_file(result, recording, args) -> None:
+    import pandas as pd
+
+    from ..plot_cli import track_figure, write_plot
+
+    truth_file = recording.path.with_name(recording.path.stem + ".truth.csv")  # written by pdr simulate
+    truth_path = pd.read_csv(truth_file, usecols=["x", "y"]) if truth_file.exists() else None
+    method = "faithful port" if args.faithful else "corrected tracker"
+    title = f"{recording.path.name}: {len(result.steps)} steps, {result.distance_m:.1f} m ({method})"
+    fig = track_figure(result.track, title, truth_path, recording.truth.get("checkpoints"))
+    command = "pdr track --faithful" if args.faithful else "pdr track"
+    write_plot(fig, args.plot, source=f"{command} {recording.path.name}")

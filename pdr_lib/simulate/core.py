@@ -238,8 +238,12 @@ def truth_path_file(csv_path) -> Path:
 
 
 def write_walk(walk: Walk, path) -> Path:
-    """Write the recording (CSV + JSON sidecar) and ``<name>.truth.csv``; byte-identical per seed."""
-    path = write_recording(walk.recording, path)
+    """Write the recording (CSV + JSON sidecar) and ``<name>.truth.csv``; byte-identical per seed.
+
+    The samples are written exactly (shortest round-trip decimals): read back, they are the walk in
+    memory bit for bit, so ``pdr track`` on the file and a notebook on ``simulate_walk`` agree.
+    """
+    path = write_recording(walk.recording, path, exact=True)
     truth = walk.truth_path
     formats = ["%.6f" if c == "t" else "%.5f" for c in truth.columns]
     np.savetxt(truth_path_file(path), truth.to_numpy(dtype=float), fmt=formats, delimiter=",",

@@ -1,0 +1,144 @@
+"""How good was the answer? Accuracy of ``pdr steps`` and ``pdr track`` whenever a recording carries truth.
+
+Units: s, m, %; map x east, y north. The scoring itself lives in :mod:`pdr_lib.evaluate` (steps:
+lag removed, one-to-one matching within 0.2 s, F1; in each recording's reference scope) and
+:mod:`pdr_lib.evaluate_track` (checkpoint errors of thesis Table 6.3.3, distance inside walking
+bouts); this module only decides which of them a recording's sidecar allows and words the result.
+
+Placement: the four waist methods (thesis 2.1–2.4) expect the vertical bounce of the trunk, the
+combined 2-axis method (2.5) the swing and impact of a foot. Used off its placement a method still
+runs, and says so: on the shipped recordings the waist methods miss 82–98 % of the foot's steps
+(count error, gaitmap) and the foot method is 24–26 % off at the waist or in a phone (mobgap,
+Oxford) — the step-detector comparison of notebook 02 (``figures/table-2-summary.csv``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .evaluate import reference_scope, score_in_bouts
+from .evaluate_track import bout_distances, checkpoint_errors, distance_error
+
+#: Where each detector is meant to be worn (thesis ch. 2).
+METHOD_PLACEMENT = {"peak": "waist", "zero-crossing": "waist", "pan-tompkins": "waist",
+                    "template": "waist", "combined": "foot"}
+#: Words of the sidecar's ``placement`` that mean the sensor is on a foot.
+FOOT_WORDS = ("foot", "shoe", "ankle")
+#: A track "starts at checkpoint 1" when its start is within this distance of it [m].
+START_TOLERANCE_M = 1.0
+
+SCOPE_WORDS = {"bouts": "inside the reference walking bouts", "span": "from the first to the last "
+               "reference step", "file": "over the whole file"}
+
+
+def worn_on(meta: dict) -> str | None:
+    """``"foot"``, ``"body"`` (waist, pocket, hand…) or ``None`` when the sidecar does not say."""
+    placement = str(meta.get("placement", "")).lower()
+    if not placement:
+        return None
+    return "foot" if any(word in placement for word in FOOT_WORDS) else "body"
+
+
+def placement_warning(method: str, meta: dict) -> str | None:
+    """One line when ``method`` runs on a recording worn where the method is not meant to be."""
+    worn, meant = worn_on(meta), METHOD_PLACEMENT.get(method)
+    if worn is None or meant is None:
+        return None
+    if meant == "waist" and worn == "foot":
+        return (f"{method} is a waist method and this sensor is on a foot ({meta['placement']}); "
+                "--method combined is the foot method (thesis 2.5)")
+    if meant == "foot" and worn == "body":
+        return (f"combined is a foot method and this sensor is not on a foot ({meta['placement']}); "
+                "the waist methods (peak, zero-crossing, pan-tompkins, template) fit it")
+    return None
+
+
+def track_placement_warning(meta: dict) -> str | None:
+    """The tracker finds steps like the waist methods: say so on a foot recording."""
+    if worn_on(meta) != "foot":
+        return None
+    return (f"the tracker detects steps at the waist (the vertical bounce of the trunk) and this sensor is "
+            f"on a foot ({meta['placement']}); its steps and lengths do not mean what they mean at the waist")
+
+
+def steps_accuracy(times, recording) -> dict | None:
+    """Reference count, detected count, count error, precision/recall/F1 and lag; ``None`` without truth."""
+    if not recording.truth.get("step_times"):
+        return None
+    scope, bouts = reference_scope(recording)
+    match = score_in_bouts(np.asarray(times, float), bouts)
+    return {"scope": scope, "reference_steps": match.n_reference, "detected_in_scope": match.n_detected,
+            "count_error": match.n_detected - match.n_reference,
+            "count_error_pct": _round(match.count_error_percent, 2), "precision": _round(match.precision, 4),
+            "recall": _round(match.recall, 4), "f1": _round(match.f1, 4), "lag_s": _round(match.lag_s, 4)}
+
+
+def steps_lines(accuracy: dict) -> list[str]:
+    a = accuracy
+    return [f"  reference: {a['reference_steps']} steps {SCOPE_WORDS[a['scope']]}; detected there "
+            f"{a['detected_in_scope']} ({a['count_error']:+d}, {a['count_error_pct']:+.1f} %)",
+            f"  F1 {a['f1']:.3f} (precision {a['precision']:.3f}, recall {a['recall']:.3f}; matched within "
+            f"0.2 s after removing the method's lag of {a['lag_s']:+.3f} s)"]
+
+
+def track_accuracy(result, recording) -> dict | None:
+    """True distance and its error; checkpoint errors (Table 6.3.3); ``None`` when there is no truth."""
+    truth = recording.truth
+    report: dict = {}
+    bouts = [b for b in truth.get("walking_bouts", []) if "length_m" in b]
+    if bouts:
+        inside = bout_distances(result.steps, bouts)
+        report["bouts"] = {"n": len(bouts), **_rounded(distance_error(inside.estimated_m.sum(),
+                                                                      inside.true_m.sum()))}
+    elif "distance_m" in truth:
+        report["distance"] = _rounded(distance_error(result.distance_m, truth["distance_m"]))
+    checkpoints = truth.get("checkpoints") or []
+    if checkpoints:
+        first = checkpoints[0]
+        offset = float(np.hypot(result.start[0] - first["x"], result.start[1] - first["y"]))
+        if offset <= START_TOLERANCE_M:
+            table = checkpoint_errors(result.track, checkpoints)
+            report["checkpoints"] = [
+                {"point": int(r.point), "t": _round(r.t, 3),
+                 "true": [_round(r.true_x, 3), _round(r.true_y, 3)],
+                 "estimate": [_round(r.est_x, 3), _round(r.est_y, 3)], "error_m": _round(r.error_m, 3),
+                 "error_pct": _round(r.error_pct, 2)} for r in table.itertuples()]
+        else:
+            report["checkpoints_skipped"] = {"n": len(checkpoints), "first": [first["x"], first["y"]],
+                                             "start_offset_m": _round(offset, 3)}
+    return report or None
+
+
+def track_lines(accuracy: dict) -> list[str]:
+    lines = []
+    if "distance" in accuracy:
+        d = accuracy["distance"]
+        lines.append(f"  true distance {d['true_m']:.2f} m: estimated {d['estimated_m']:.2f} m "
+                     f"({d['error_m']:+.2f} m, {d['error_pct']:+.1f} %)")
+    if "bouts" in accuracy:
+        b = accuracy["bouts"]
+        lines.append(f"  inside the {b['n']} reference walking bouts: {b['estimated_m']:.2f} m for "
+                     f"{b['true_m']:.2f} m ({b['error_m']:+.2f} m, {b['error_pct']:+.1f} %)")
+    if "checkpoints" in accuracy:
+        lines.append("  checkpoint errors (estimate after the last step completed when the walker passed):")
+        for c in accuracy["checkpoints"]:
+            share = "" if c["point"] == 1 else f", {c['error_pct']:.1f} % of the distance walked"
+            lines.append(f"    {c['point']}: t = {c['t']:7.2f} s  "
+                         f"true ({c['true'][0]:.2f}, {c['true'][1]:.2f})"
+                         f"  estimate ({c['estimate'][0]:.2f}, {c['estimate'][1]:.2f})  error "
+                         f"{c['error_m']:.2f} m{share}")
+    if "checkpoints_skipped" in accuracy:
+        s = accuracy["checkpoints_skipped"]
+        lines.append(f"  {s['n']} checkpoints in the truth, not scored: the track starts "
+                     f"{s['start_offset_m']:.1f} m "
+                     f"from checkpoint 1; --start {s['first'][0]},{s['first'][1]} scores them")
+    return lines
+
+
+def _round(value, digits):
+    value = float(value)
+    return None if not np.isfinite(value) else round(value, digits)
+
+
+def _rounded(values: dict, digits: int = 4) -> dict:
+    return {k: _round(v, digits) for k, v in values.items()}

@@ -1,0 +1,140 @@
+"""The command line says how good its answer is: reference steps, F1, true distance, checkpoint errors;
+off-placement warnings; --plot/--csv outputs; defaults in --help; simulator files exact."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from pdr_lib.accuracy import placement_warning, track_placement_warning, worn_on
+from pdr_lib.cli import main
+from pdr_lib.evaluate import score_recording
+from pdr_lib.paths import DATA
+from pdr_lib.recording import read_recording
+from pdr_lib.simulate import read_walk, simulate_walk
+from pdr_lib.steps import DETECTORS
+from pdr_lib.thesis import ThesisOptions, run_port
+
+FOOT = DATA / "gaitmap" / "left_foot.csv"
+WAIST = DATA / "mobgap" / "HA-001-Test5-Trial1.csv"
+
+
+@pytest.fixture(scope="module")
+def simulated(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sim") / "walk.csv"
+    assert main(["simulate", "--seed", "1", "--out", str(out)]) == 0
+    return out
+
+
+def _json(args, capsys):
+    assert main([*args, "--json"]) == 0
+    captured = capsys.readouterr()
+    return json.loads(captured.out), captured.err
+
+
+def test_simulated_file_reads_back_bit_for_bit(simulated):
+    walk = simulate_walk(route="thesis", user="B", pace="normal", rate_hz=20.0, seed=1)
+    back = read_walk(simulated).recording
+    columns = list(walk.recording.samples.columns)
+    assert np.array_equal(back.samples[columns].to_numpy(), walk.recording.samples[columns].to_numpy())
+
+
+def test_faithful_track_of_the_file_equals_the_walk_in_memory(simulated, capsys):
+    walk = simulate_walk(route="thesis", user="B", pace="normal", rate_hz=20.0, seed=1)
+    meta = walk.recording.meta
+    options = ThesisOptions(start_x=meta["start"]["x"], start_y=meta["start"]["y"],
+                            heading_offset_deg=meta["declination_deg"])
+    in_memory = run_port(walk.recording, options)
+    summary, _ = _json(["track", "--faithful", str(simulated)], capsys)
+    assert summary["n_steps"] == len(in_memory.steps)
+    assert summary["distance_m"] == pytest.approx(in_memory.distance_m, abs=1e-4)
+
+
+def test_track_reports_true_distance_and_checkpoint_errors(simulated, capsys):
+    summary, _ = _json(["track", str(simulated)], capsys)
+    accuracy = summary["accuracy"]
+    assert accuracy["distance"]["true_m"] == pytest.approx(99.42, abs=0.01)
+    assert accuracy["distance"]["error_m"] == pytest.approx(summary["distance_m"] - 99.42, abs=0.01)
+    points = accuracy["checkpoints"]
+    assert [p["point"] for p in points] == [1, 2, 3, 4, 5] and points[0]["error_m"] == 0.0
+    assert all(p["error_m"] > 0 for p in points[1:])
+    assert main(["track", str(simulated)]) == 0
+    text = capsys.readouterr().out
+    assert "true distance 99.42 m" in text and "checkpoint errors" in text
+
+
+def test_track_on_mobgap_reports_distance_inside_bouts(capsys):
+    summary, _ = _json(["track", str(DATA / "mobgap" / "HA-001-Test11-Trial1.csv")], capsys)
+    bouts = read_recording(DATA / "mobgap" / "HA-001-Test11-Trial1.csv").truth["walking_bouts"]
+    assert summary["accuracy"]["bouts"]["n"] == len(bouts)
+    true_m = sum(b["length_m"] for b in bouts)
+    assert summary["accuracy"]["bouts"]["true_m"] == pytest.approx(true_m, abs=1e-3)
+
+
+def test_checkpoints_far_from_the_start_are_not_scored(capsys):
+    path = sorted((DATA / "ms-indoor").glob("*.csv"))[0]
+    summary, _ = _json(["track", str(path)], capsys)
+    skipped = summary["accuracy"]["checkpoints_skipped"]
+    assert skipped["start_offset_m"] > 1.0 and "checkpoints" not in summary["accuracy"]
+
+
+def test_steps_reports_reference_count_error_and_f1(capsys):
+    summary, _ = _json(["steps", str(WAIST), "--method", "zero-crossing"], capsys)
+    recording = read_recording(WAIST)
+    expected = score_recording(DETECTORS["zero-crossing"]().detect(recording).times, recording)
+    accuracy = summary["accuracy"]
+    assert accuracy["reference_steps"] == expected.n_reference == 9
+    assert accuracy["f1"] == pytest.approx(expected.f1, abs=1e-4)
+    assert accuracy["count_error"] == expected.n_detected - expected.n_reference
+
+
+def test_waist_method_on_a_foot_says_so(capsys):
+    summary, err = _json(["steps", str(FOOT), "--method", "peak"], capsys)
+    assert "waist method" in err and "foot" in err
+    assert summary["accuracy"]["reference_steps"] == 28
+    _, err = _json(["steps", str(FOOT), "--method", "combined"], capsys)
+    assert "warning" not in err
+    _, err = _json(["steps", str(WAIST), "--method", "combined"], capsys)
+    assert "foot method" in err
+    assert "on a foot" in track_placement_warning(read_recording(FOOT).meta)
+    assert track_placement_warning(read_recording(WAIST).meta) is None
+
+
+def test_placement_words():
+    assert worn_on({"placement": "right foot (shoe-mounted)"}) == "foot"
+    assert worn_on({"placement": "trouser front pocket"}) == "body"
+    assert worn_on({}) is None and placement_warning("peak", {}) is None
+
+
+def test_plot_and_csv_are_written_and_byte_stable(simulated, tmp_path, capsys):
+    first, second = tmp_path / "a.png", tmp_path / "b.png"
+    for out in (first, second):
+        assert main(["track", str(simulated), "--plot", str(out), "--csv", str(tmp_path / "t.csv")]) == 0
+    assert first.read_bytes() == second.read_bytes() and first.read_bytes().startswith(b"\x89PNG")
+    steps = pd.read_csv(tmp_path / "t.csv")
+    capsys.readouterr()
+    summary, _ = _json(["track", str(simulated)], capsys)
+    assert list(steps.columns) == ["t", "length_m", "heading_deg", "x", "y"]
+    assert len(steps) == summary["n_steps"]
+    assert steps.length_m.sum() == pytest.approx(summary["distance_m"], abs=1e-3)
+    assert main(["steps", str(WAIST), "--plot", str(tmp_path / "s.png")]) == 0
+    assert (tmp_path / "s.png").read_bytes().startswith(b"\x89PNG")
+
+
+def test_plot_into_a_missing_directory_is_one_clear_line(tmp_path, capsys):
+    assert main(["steps", str(WAIST), "--plot", str(tmp_path / "nope" / "s.png")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "does not exist" in err
+
+
+@pytest.mark.parametrize("command", ["steps", "track", "simulate"])
+def test_help_shows_defaults(command, capsys):
+    with pytest.raises(SystemExit):
+        main([command, "--help"])
+    text = capsys.readouterr().out
+    assert "(default: " in text
+    if command == "track":
+        assert "(default: 0.95)" in text and "(default: g)" in " ".join(text.split())
+    if command == "simulate":
+        assert "Froude" in text and "(default: normal)" in " ".join(text.split())
