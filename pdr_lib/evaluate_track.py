@@ -141,20 +141,23 @@ def monte_carlo(seeds, users=("A", "B", "C"), paces=("slow", "normal", "fast"), 
     One row per walk, implementation and checkpoint 2–5: ``error_m``, ``error_pct``, plus the
     number of steps detected and simulated.
     """
+    from .progress import bar
+
     rows = []
-    for seed in seeds:
-        for user in users:
-            for pace in paces:
-                run = route_run(user, pace, int(seed), K_by_user, rate_hz)
-                n_true = len(run["walk"].recording.truth["step_times"])
-                for name, table in run["tables"].items():
-                    n_steps = len(run["results"][name].steps)
-                    for row in table.itertuples():
-                        if row.point == 1:
-                            continue
-                        rows.append({"seed": int(seed), "user": user, "pace": pace, "implementation": name,
-                                     "point": row.point, "error_m": row.error_m, "error_pct": row.error_pct,
-                                     "n_steps": n_steps, "n_true_steps": n_true})
+    walks = [(int(seed), user, pace) for seed in seeds for user in users for pace in paces]
+    with bar(total=len(walks), desc="simulated walks", unit="walk") as progress:
+        for seed, user, pace in walks:
+            run = route_run(user, pace, seed, K_by_user, rate_hz)
+            progress.update(1)
+            n_true = len(run["walk"].recording.truth["step_times"])
+            for name, table in run["tables"].items():
+                n_steps = len(run["results"][name].steps)
+                for row in table.itertuples():
+                    if row.point == 1:
+                        continue
+                    rows.append({"seed": int(seed), "user": user, "pace": pace, "implementation": name,
+                                 "point": row.point, "error_m": row.error_m, "error_pct": row.error_pct,
+                                 "n_steps": n_steps, "n_true_steps": n_true})
     return pd.DataFrame(rows)
 
 

@@ -308,7 +308,16 @@ def write_recording(recording: Recording, path, exact: bool = False) -> Path:
     columns = list(recording.samples.columns)
     ordered = [c for c in KNOWN_COLUMNS if c in columns] + [c for c in columns if c not in KNOWN_COLUMNS]
     if exact:
-        recording.samples[ordered].astype(float).to_csv(path, index=False, lineterminator="\n")
+        from .progress import bar
+
+        table = recording.samples[ordered].astype(float)
+        rows = 50_000  # written in blocks, the same bytes as in one go, so a long file shows progress
+        with open(path, "w", encoding="utf-8", newline="") as stream, \
+                bar(total=len(table), desc=f"writing {path.name}", unit="rows") as progress:
+            for first in range(0, max(len(table), 1), rows):
+                table.iloc[first:first + rows].to_csv(stream, index=False, header=first == 0,
+                                                      lineterminator="\n")
+                progress.update(min(rows, len(table) - first))
     else:
         formats = ["%.6f" if c == "t" else "%.7g" for c in ordered]
         values = recording.samples[ordered].to_numpy(dtype=float)

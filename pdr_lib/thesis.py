@@ -286,8 +286,15 @@ def run_port(recording: Recording, options: ThesisOptions = ThesisOptions()) -> 
     degrees = wrap_degrees(recording.column("heading") + options.heading_offset_deg)
     port = ThesisPort(options)
     t = recording.t
-    for i in range(len(t)):
-        port.step_tick(float(t[i]), float(acc[i, 2]), float(acc[i, 0]), float(acc[i, 1]), float(degrees[i]))
+    from .progress import bar
+
+    block = 20_000  # ticks between progress updates (a 24 h recording has 1.7 M)
+    with bar(total=len(t), desc="faithful port", unit="tick") as progress:
+        for first in range(0, len(t), block):
+            for i in range(first, min(first + block, len(t))):
+                port.step_tick(float(t[i]), float(acc[i, 2]), float(acc[i, 0]), float(acc[i, 1]),
+                               float(degrees[i]))
+            progress.update(min(block, len(t) - first))
     columns = ["t", "length_m", "heading_deg", "x", "y", "vertical_range"]
     steps = pd.DataFrame(port.steps, columns=columns)
     return PortResult(steps, float(t[0]), (options.start_x, options.start_y), port.rejected)

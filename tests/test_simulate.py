@@ -281,3 +281,25 @@ def test_vertical_excursion_of_a_known_motion():
     leg, h = 1.0, 0.04
     pendulum_step = 2 * np.sqrt(2 * leg * h - h * h)
     assert pendulum_correction(1.25 * pendulum_step, leg, h) == pytest.approx(1.25)
+
+
+def test_disturbance_field_by_cells_equals_every_anomaly_everywhere():
+    """The cell search skips only points where an anomaly's weight is exactly 0.0: same floats."""
+    from pdr_lib.simulate.sensors import disturbance_field
+
+    rng = np.random.default_rng(5)
+    x, y = rng.uniform(-300, 300, 20_000), rng.uniform(-300, 300, 20_000)
+    anomalies = [{"x": float(a), "y": float(b), "field_uT": list(rng.normal(0, 10, 3)), "sigma_m": 1.5}
+                 for a, b in rng.uniform(-300, 300, (40, 2))]
+    brute = np.zeros((len(x), 3))
+    for d in anomalies:
+        weight = np.exp(-((x - d["x"]) ** 2 + (y - d["y"]) ** 2) / (2 * d["sigma_m"] ** 2))
+        brute += weight[:, None] * np.asarray(d["field_uT"])[None, :]
+    assert np.array_equal(disturbance_field(anomalies, x, y), brute)
+    assert np.count_nonzero(brute) > 0
+
+
+def test_simulate_shows_no_progress_bar_when_stderr_is_not_a_terminal(tmp_path):
+    result = subprocess.run([sys.executable, "-m", "pdr_lib", "simulate", "--out", str(tmp_path / "w.csv")],
+                            capture_output=True, text=True)
+    assert result.returncode == 0 and result.stderr == ""

@@ -51,9 +51,14 @@ def run(args) -> int:
     effects = {name: getattr(args, f"effect_{name}") for name in DEFAULT_EFFECTS}
     if not np.isfinite(args.length) or args.length <= 0:
         raise InputError(f"--length must be a positive number of metres, got {args.length}")
+    from ..progress import bar
+
     try:
-        walk = simulate_walk(route=route, user=args.user, pace=args.pace, rate_hz=args.rate, seed=args.seed,
-                             length_m=args.length, standing_s=tuple(args.standing), effects=effects)
+        with bar(total=1, desc="simulating", unit="walk") as progress:  # one vectorised pass, then writing
+            walk = simulate_walk(route=route, user=args.user, pace=args.pace, rate_hz=args.rate,
+                                 seed=args.seed, length_m=args.length, standing_s=tuple(args.standing),
+                                 effects=effects)
+            progress.update(1)
     except ValueError as error:
         raise InputError(str(error)) from None
     path = write_walk(walk, args.out)

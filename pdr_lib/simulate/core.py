@@ -94,12 +94,19 @@ def body_motion(walker: Walker, pace: str, plan, route: Polyline, t: np.ndarray,
     vn = speed * np.cos(c) + sway_speed * np.sin(c)
     acc = np.stack([np.gradient(ve, dt), np.gradient(vn, dt), np.gradient(vz, dt)], axis=1)
     # Heel-strike transients: a damped oscillation at each initial contact, ∝ speed², braking forward.
+    # Each transient touches only its own few samples: the range found by bisection (then the exact
+    # test on it) keeps this linear in the walk instead of scanning the whole grid for every step.
+    duration = 8 * walker.heel_strike_tau_s
+    firsts = np.searchsorted(t, plan.times[1:], side="left")
+    lasts = np.searchsorted(t, plan.times[1:] + duration + 2 * dt, side="right")
     for k, (hs, foot) in enumerate(zip(plan.times[1:], plan.feet), start=1):
-        since = t - hs
-        on = (since >= 0) & (since < 8 * walker.heel_strike_tau_s)
+        window = np.arange(firsts[k - 1], lasts[k - 1])
+        since = t[window] - hs
+        inside = (since >= 0) & (since < duration)
+        on, since = window[inside], since[inside]
         v = plan.lengths[k - 1] / (plan.times[k] - plan.times[k - 1])
-        pulse = (walker.heel_strike_ms2 * (v / 1.25) ** 2 * np.exp(-since[on] / walker.heel_strike_tau_s)
-                 * np.sin(2 * np.pi * walker.heel_strike_hz * since[on]))
+        pulse = (walker.heel_strike_ms2 * (v / 1.25) ** 2 * np.exp(-since / walker.heel_strike_tau_s)
+                 * np.sin(2 * np.pi * walker.heel_strike_hz * since))
         lateral = 0.3 if foot == "L" else -0.3  # the jolt pushes toward the landing foot's side
         acc[on, 0] += pulse * (-0.5 * np.sin(c[on]) - lateral * np.cos(c[on]))
         acc[on, 1] += pulse * (-0.5 * np.cos(c[on]) + lateral * np.sin(c[on]))

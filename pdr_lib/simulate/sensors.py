@@ -174,12 +174,35 @@ def place_disturbances(route_points: np.ndarray, length_m: float, rng, on: bool)
     return found
 
 
+#: Beyond this many σ an anomaly's weight exp(−d²/2σ²) is exactly 0.0 in float64 (exp(−800)).
+_CUTOFF_SIGMAS = 40.0
+#: Cell keys ix·stride + iy: floor positions stay far below ±stride/2 cells.
+_CELL_STRIDE = 1 << 32
+
+
 def disturbance_field(disturbances: list[dict], x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Sum of the anomalies' fields (N, 3) µT (east, north, up) at floor positions (x, y)."""
     total = np.zeros((len(x), 3))
+    if not disturbances or len(x) == 0:
+        return total
+    # Linear in the walk: each anomaly is evaluated only on the floor cells around it. Farther than
+    # _CUTOFF_SIGMAS·σ its Gaussian weight underflows to exactly 0.0, so the sum is bit-identical to
+    # evaluating every anomaly everywhere.
+    reach = _CUTOFF_SIGMAS * max(d["sigma_m"] for d in disturbances)
+    cells = np.floor(np.column_stack([x, y]) / reach).astype(np.int64)
+    keys = cells[:, 0] * _CELL_STRIDE + cells[:, 1]
+    order = np.argsort(keys, kind="stable")
+    sorted_keys = keys[order]
     for d in disturbances:
-        weight = np.exp(-((x - d["x"]) ** 2 + (y - d["y"]) ** 2) / (2 * d["sigma_m"] ** 2))
-        total += weight[:, None] * np.asarray(d["field_uT"])[None, :]
+        cx, cy = int(np.floor(d["x"] / reach)), int(np.floor(d["y"] / reach))
+        near = []
+        for ix in (cx - 1, cx, cx + 1):  # the 3 × 3 cells around the anomaly, one column at a time
+            lo = np.searchsorted(sorted_keys, ix * _CELL_STRIDE + cy - 1, side="left")
+            hi = np.searchsorted(sorted_keys, ix * _CELL_STRIDE + cy + 1, side="right")
+            near.append(order[lo:hi])
+        rows = np.sort(np.concatenate(near))
+        weight = np.exp(-((x[rows] - d["x"]) ** 2 + (y[rows] - d["y"]) ** 2) / (2 * d["sigma_m"] ** 2))
+        total[rows] += weight[:, None] * np.asarray(d["field_uT"])[None, :]
     return total
 
 
