@@ -3,6 +3,10 @@
 ``python -m pdr_lib.notebook_tools strip NB.ipynb ...`` removes execution timings, normalises the
 kernel metadata and empties the outputs of cells tagged ``run-dependent`` (wall-clock timings), so
 re-running the notebooks on the same machine leaves ``git diff`` empty.
+
+``python -m pdr_lib.notebook_tools set NB.ipynb OUT.ipynb name=value ...`` writes a copy of a
+notebook whose parameters cell (tagged ``parameters``) has other values — to check that a notebook
+runs end to end with a knob turned (``jupyter nbconvert --execute OUT.ipynb``).
 """
 
 from __future__ import annotations
@@ -33,9 +37,36 @@ def strip(path: Path) -> bool:
     return changed
 
 
+PARAMETERS = "parameters"
+
+
+def set_parameters(source: Path, target: Path, values: dict[str, str]) -> None:
+    """Copy ``source`` to ``target`` with ``name = value`` lines of the parameters cell replaced."""
+    import re
+
+    notebook = json.loads(source.read_text(encoding="utf-8"))
+    cells = [c for c in notebook["cells"] if PARAMETERS in c.get("metadata", {}).get("tags", [])]
+    if len(cells) != 1:
+        raise SystemExit(f"{source}: expected one cell tagged {PARAMETERS!r}, found {len(cells)}")
+    text = "".join(cells[0]["source"])
+    for name, value in values.items():
+        text, count = re.subn(rf"^{re.escape(name)}\s*=\s*[^#\n]*?(\s*(#.*)?)$", f"{name} = {value}\\1", text,
+                              count=1, flags=re.M)
+        if count != 1:
+            raise SystemExit(f"{source}: no parameter {name!r} in the parameters cell")
+    cells[0]["source"] = text.splitlines(keepends=True)
+    target.write_text(json.dumps(notebook, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
+
+
 def main(argv: list[str]) -> int:
+    if argv and argv[0] == "set" and len(argv) >= 3:
+        values = dict(item.split("=", 1) for item in argv[3:])
+        set_parameters(Path(argv[1]), Path(argv[2]), values)
+        return 0
     if not argv or argv[0] != "strip":
-        print("usage: python -m pdr_lib.notebook_tools strip NOTEBOOK.ipynb ...", file=sys.stderr)
+        print("usage: python -m pdr_lib.notebook_tools strip NOTEBOOK.ipynb ...\n"
+              "       python -m pdr_lib.notebook_tools set NOTEBOOK.ipynb OUT.ipynb name=value ...",
+              file=sys.stderr)
         return 2
     for name in argv[1:]:
         strip(Path(name))

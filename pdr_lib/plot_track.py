@@ -29,16 +29,16 @@ PIPELINE_ARROWS = [("device", "reader"), ("reader", "queue"), ("file", "queue"),
 
 def draw_pipeline():
     """Fig 6.1.3 for the new design: one pipeline fed by a queue instead of three locked threads."""
-    fig, ax = figure(figsize=(9.0, 3.8))
+    fig, ax = figure(figsize=(9.0, 3.6))
     ax.set_axis_off()
     ax.set_xlim(-0.04, 1.0)
     ax.set_ylim(0.0, 0.95)
-    width, height = 0.15, 0.17
+    width, height = 0.17, 0.19
     for name, (x, y, label) in PIPELINE_BOXES.items():
         inside = name not in ("device", "reader", "file")
         ax.add_patch(FancyBboxPatch((x - width / 2, y - height / 2), width, height, boxstyle="round,pad=0.01",
                                     fc="#e8f0fa" if inside else "#f4f4f4", ec="0.3", lw=0.8))
-        ax.text(x, y, label, ha="center", va="center", fontsize=7.5)
+        ax.text(x, y, label, ha="center", va="center", fontsize=8.5)
     for a, b in PIPELINE_ARROWS:
         (xa, ya, _), (xb, yb, _) = PIPELINE_BOXES[a], PIPELINE_BOXES[b]
         begin = _box_edge(xa, ya, xb - xa, yb - ya, width, height)
@@ -47,7 +47,7 @@ def draw_pipeline():
     ax.add_patch(FancyBboxPatch((0.385, 0.04), 0.585, 0.86, boxstyle="round,pad=0.005", fc="none",
                                 ec="C0", lw=0.8, ls="--"))
     ax.text(0.39, 0.915, "pdr_lib.tracker.Tracker.update(chunk): numpy on the chunk, a small state carried",
-            fontsize=7.5, color="C0", va="bottom")
+            fontsize=8.5, color="C0", va="bottom")
     ax.set_title("Fig 6.1.3 redrawn: the system as one streaming pipeline (the thesis had three "
                  "busy-waiting threads)", fontsize=9)
     return fig

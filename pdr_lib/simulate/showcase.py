@@ -91,8 +91,11 @@ def plot_route(walk):
     magnetic = path["heading_deg"] - rec.meta["declination_deg"]
     right.plot(path["t"], np.unwrap(np.deg2rad(magnetic)) * 180 / np.pi,
                color="k", lw=1.2, label="true heading − declination")
-    right.plot(rec.t, np.unwrap(np.deg2rad(rec.column("heading"))) * 180 / np.pi, color="C0", lw=0.8,
-               label="HMR3300 column")
+    true_unwrapped = np.unwrap(np.deg2rad(magnetic)) * 180 / np.pi
+    # The compass drawn on the truth's branch (truth + wrapped difference): never 360° apart.
+    on_branch = np.interp(rec.t, path["t"], true_unwrapped)
+    compass = on_branch + wrap_degrees_signed(rec.column("heading") - on_branch)
+    right.plot(rec.t, compass, color="C0", lw=0.8, label="HMR3300 column")
     mark_times(right, [c["t"] for c in truth["checkpoints"]], color="C3", label="checkpoint passed")
     right.set_xlabel("time [s]")
     right.set_ylabel("magnetic heading [deg, unwrapped]")
