@@ -101,3 +101,36 @@ def plot_error_distributions(errors, thesis_errors: dict, implementations):
                  fontsize=9)
     fig.tight_layout(rect=(0, 0.03, 1, 1))
     return fig
+
+
+def plot_step_by_step(path, start, checkpoints, first_steps=6):
+    """Dead reckoning drawn step by step: the whole track against surveyed points, and the first
+    steps as arrows labelled with their length and heading (``path`` from
+    :func:`pdr_lib.dead_reckoning.step_by_step`)."""
+    fig, (whole, zoom) = figure(1, 2, figsize=(9.0, 4.4), gridspec_kw={"width_ratios": [1.2, 1]})
+    xs = np.concatenate(([start[0]], path["x"].to_numpy()))
+    ys = np.concatenate(([start[1]], path["y"].to_numpy()))
+    cx, cy = np.array([[c["x"], c["y"]] for c in checkpoints]).T
+    whole.plot(cx, cy, "s-", color="0.25", mfc="none", ms=6, lw=0.8, label="surveyed points (truth)")
+    whole.plot(xs, ys, ".-", color="C0", ms=3, lw=1.0, label=f"dead reckoning ({len(path)} steps)")
+    whole.plot(xs[:first_steps + 1], ys[:first_steps + 1], "-", color="C1", lw=2.5, alpha=0.6,
+               label=f"the first {first_steps} steps (right)")
+    whole.set_aspect("equal", adjustable="datalim")
+    whole.set(xlabel="map x [m]", ylabel="map y [m]")
+    whole.legend(loc="upper left", bbox_to_anchor=(0.0, -0.14), ncol=2)
+    for i in range(min(first_steps, len(path))):
+        zoom.add_patch(FancyArrowPatch((xs[i], ys[i]), (xs[i + 1], ys[i + 1]), arrowstyle="-|>",
+                                       mutation_scale=12, color="C1", lw=1.4))
+        row = path.iloc[i]
+        zoom.annotate(f"{i + 1}: L {row.length_m:.2f} m, h {row.heading_deg:.0f}°",
+                      ((xs[i] + xs[i + 1]) / 2, (ys[i] + ys[i + 1]) / 2), textcoords="offset points",
+                      xytext=(8, -4), fontsize=8)
+    zoom.plot(xs[0], ys[0], "o", color="C2", ms=7)
+    zoom.annotate("start", (xs[0], ys[0]), textcoords="offset points", xytext=(-30, -12), fontsize=8)
+    n = min(first_steps, len(path)) + 1
+    pad = 0.6
+    zoom.set(xlim=(xs[:n].min() - pad, xs[:n].max() + 3.5), ylim=(ys[:n].min() - pad, ys[:n].max() + pad))
+    zoom.set_aspect("equal", adjustable="datalim")
+    zoom.set(xlabel="map x [m]", title="x += L·sin h,  y += L·cos h")
+    fig.tight_layout()
+    return fig

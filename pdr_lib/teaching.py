@@ -54,6 +54,16 @@ class Checks:
         expectation = f"{_fmt(expected)} ± {_fmt(tol)}{unit}"
         return self._report(held, f"{what} = {_fmt(value)}{unit} (defaults: {expectation})")
 
+    def allclose(self, what: str, values, expected, atol: float, unit: str = "") -> bool:
+        """Every ``|values[i] − expected[i]| ≤ atol`` at the defaults (a row of a table)."""
+        values = [float(v) for v in values]
+        held = len(values) == len(expected) and all(
+            abs(v - float(e)) <= atol and not math.isnan(v) for v, e in zip(values, expected, strict=False))
+        unit = f" {unit}" if unit else ""
+        shown = "/".join(_fmt(round(v, 2)) for v in values)
+        wanted = "/".join(_fmt(float(e)) for e in expected)
+        return self._report(held, f"{what} = {shown}{unit} (defaults: {wanted} ± {_fmt(atol)}{unit})")
+
     def equal(self, what: str, value, expected) -> bool:
         """``value == expected`` at the defaults (counts, labels)."""
         return self._report(bool(value == expected), f"{what} = {_fmt(value)} (defaults: {_fmt(expected)})")

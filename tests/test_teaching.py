@@ -63,6 +63,11 @@ def test_checks_assert_at_defaults(capsys):
         check.between("F1", 1.2, 0.0, 1.0)
     with pytest.raises(AssertionError):
         check.close("nan", float("nan"), 0.0, tol=1.0)
+    assert check.allclose("errors", [1.0, 2.05], [1.0, 2.0], atol=0.1)
+    with pytest.raises(AssertionError, match="errors"):
+        check.allclose("errors", [1.0, 2.5], [1.0, 2.0], atol=0.1)
+    with pytest.raises(AssertionError):
+        check.allclose("errors", [1.0], [1.0, 2.0], atol=0.1)
     assert "defaults" in capsys.readouterr().out
 
 
