@@ -146,7 +146,7 @@ def show_placements(panels, seconds=3.0):
         mark_times(ax, steps[(steps >= start) & (steps < start + seconds)] - start, label="reference step")
         ax.set_title(title, loc="left")
         ax.set_ylabel("m/s²")
-        ax.legend(loc="upper right")
+        ax.legend(loc="lower right", bbox_to_anchor=(1.0, 1.0))  # above the axes: hides no trace
     np.atleast_1d(axes)[-1].set_xlabel("time from the window's start [s]")
     fig.tight_layout()
     return fig
