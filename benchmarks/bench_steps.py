@@ -1,4 +1,4 @@
-"""Step-detector throughput (issue 4): batch and streaming samples/s per detector, one core.
+"""Step-detector throughput (thesis ch. 2): batch and streaming samples/s per detector, one core.
 
 Input: the vertical acceleration of a real recording (mobgap HA-001 Test11, lower back, 100 Hz)
 repeated to BATCH_SAMPLES; the foot detector gets its (forward, vertical) pair from gaitmap's left

@@ -1,4 +1,4 @@
-"""Benchmark of the corrected streaming tracker (thesis ch. 6, issue 5): throughput and memory.
+"""Benchmark of the corrected streaming tracker (thesis ch. 6): throughput and memory.
 
 1. Throughput: a simulated 24-hour recording at 20 Hz (1,728,000 samples), generated chunk by chunk
    and fed to :class:`pdr_lib.tracker.Tracker`; only the time inside ``update`` counts.

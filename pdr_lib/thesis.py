@@ -25,7 +25,7 @@ of each:
 * ``else_binding`` — in the printed layout the "minimum" ``else`` belongs to the outer test
   (sign change and spacing), so it runs on every sample *without* a sign change; the comment says
   it belongs to the inner sign test.
-* ``acc_units`` — the comments give ``min_acc_diff`` in m/s², the H48C delivers g (DEVICES.md);
+* ``acc_units`` — the comments give ``min_acc_diff`` in m/s², the H48C delivers g (docs/devices.md);
   the constants (and K) are applied to the acceleration in the unit chosen here.
 
 Units: the port's input is a :class:`~pdr_lib.recording.Recording` (SI, body frame FLU, compass

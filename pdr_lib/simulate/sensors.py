@@ -6,10 +6,10 @@ y left, z up); map frame ENU. Randomness only from the caller's ``numpy.random.G
 
 Sources of the numbers (the notebook ``07_simulator`` shows each effect alone):
 
-* H48C (Parallax #28026 module, DEVICES.md): ±3 g range, 12-bit MCP3204, 0.0022 g per count;
+* H48C (Parallax #28026 module, docs/devices.md): ±3 g range, 12-bit MCP3204, 0.0022 g per count;
 * geomagnetic field at Athens (37.98° N, 23.73° E), mid-2009, IGRF-14 (computed with ``ppigrf``
   2.1.0): F = 45.71 µT, inclination +54.50° (down), declination +3.61° (east);
-* HMR3300 (Honeywell datasheet, DEVICES.md): 8 Hz heading output, 0.1° resolution, 1° RMS level
+* HMR3300 (Honeywell datasheet, docs/devices.md): 8 Hz heading output, 0.1° resolution, 1° RMS level
   and 3° RMS within ±30° tilt; tilt from its own accelerometer (ADXL213);
 * wearer distortion and local disturbances: sizes measured on real data in the notebook (the
   body-worn ellipse of ch. 4.3, an indoor phone magnetometer along a surveyed path).
@@ -22,7 +22,7 @@ from scipy import signal
 
 from ..conventions import STANDARD_GRAVITY
 
-#: H48C: counts per g and full scale (DEVICES.md; Parallax's (axis − vRef)/4095 · 3.3/0.3663).
+#: H48C: counts per g and full scale (docs/devices.md; Parallax's (axis − vRef)/4095 · 3.3/0.3663).
 H48C_G_PER_COUNT = 0.0022
 H48C_RANGE_G = 3.0
 #: Athens, 2009-06-01, IGRF-14 (ppigrf 2.1.0): total intensity µT, inclination and declination deg.
