@@ -9,7 +9,7 @@ export PYTHONHASHSEED := 0
 export MPLBACKEND := Agg
 
 .DEFAULT_GOAL := help
-.PHONY: help env figures test lint unit notebooks lab bench data clean
+.PHONY: help env figures test lint unit notebooks knobs lab bench data clean
 
 help: ## List the targets
 	@echo "Pedestrian dead reckoning — a replication of a 2009 thesis. Targets:"
@@ -42,6 +42,9 @@ notebooks: $(STAMP) ## Execute every notebook under nbval (result cells assert t
 	$(BIN)/python -m pytest -q -p no:cacheprovider --nbval-lax --nbval-current-env $(NOTEBOOKS)
 
 test: lint unit notebooks ## ruff, pytest on tests/, and nbval on every notebook
+
+knobs: $(STAMP) ## Execute every notebook with its parameters turned (its "# make knobs:" line): runs to the end
+	$(BIN)/python -m pdr_lib.notebook_tools knobs $(NOTEBOOKS)
 
 # Figures inline (the Agg default above is for batch runs); root (containers) needs --allow-root.
 lab: $(STAMP) ## Open JupyterLab in the project environment

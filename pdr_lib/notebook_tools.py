@@ -7,6 +7,10 @@ re-running the notebooks on the same machine leaves ``git diff`` empty.
 ``python -m pdr_lib.notebook_tools set NB.ipynb OUT.ipynb name=value ...`` writes a copy of a
 notebook whose parameters cell (tagged ``parameters``) has other values — to check that a notebook
 runs end to end with a knob turned (``jupyter nbconvert --execute OUT.ipynb``).
+
+``python -m pdr_lib.notebook_tools knobs NB.ipynb ...`` (``make knobs``) does that for each notebook
+with the values its parameters cell names on a line ``# make knobs: name=value ...``, executes the
+copy in a temporary folder (nothing written into figures/) and fails if a cell raises.
 """
 
 from __future__ import annotations
@@ -58,7 +62,55 @@ def set_parameters(source: Path, target: Path, values: dict[str, str]) -> None:
     target.write_text(json.dumps(notebook, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
 
 
+KNOBS_LINE = "# make knobs:"
+
+
+def knob_values(path: Path) -> dict[str, str]:
+    """The ``name=value`` pairs of the parameters cell's ``# make knobs:`` line."""
+    notebook = json.loads(path.read_text(encoding="utf-8"))
+    for cell in notebook["cells"]:
+        if PARAMETERS in cell.get("metadata", {}).get("tags", []):
+            for line in "".join(cell["source"]).splitlines():
+                if line.startswith(KNOBS_LINE):
+                    return dict(item.split("=", 1) for item in line[len(KNOBS_LINE):].split())
+    return {}
+
+
+def run_knobs(paths: list[Path]) -> int:
+    """Execute each notebook with its knobs turned; 0 if every one runs to the end."""
+    import os
+    import tempfile
+
+    import nbformat
+    from nbclient import NotebookClient
+
+    failed = 0
+    for path in paths:
+        values = knob_values(path)
+        if not values:
+            print(f"{path}: no '{KNOBS_LINE}' line in its parameters cell, skipped")
+            continue
+        with tempfile.TemporaryDirectory() as folder:
+            copy = Path(folder) / path.name
+            set_parameters(path, copy, values)
+            notebook = nbformat.read(copy, as_version=4)
+            os.environ.pop("PDR_WRITE_FIGURES", None)  # a turned knob never writes the tracked figures
+            try:
+                NotebookClient(notebook, timeout=1800, kernel_name="python3",
+                               resources={"metadata": {"path": str(path.parent)}}).execute()
+            except Exception as error:  # noqa: BLE001 (report which notebook, keep going)
+                failed += 1
+                print(f"{path}: FAILED with {values}: {str(error).strip().splitlines()[-1]}")
+                continue
+            skipped = sum("".join(o.get("text", "")).count("not asserted") for c in notebook.cells
+                          for o in c.get("outputs", []))
+            print(f"{path}: ran to the end with {values} ({skipped} result cells reported, not asserted)")
+    return 1 if failed else 0
+
+
 def main(argv: list[str]) -> int:
+    if argv and argv[0] == "knobs":
+        return run_knobs([Path(p) for p in argv[1:]])
     if argv and argv[0] == "set" and len(argv) >= 3:
         values = dict(item.split("=", 1) for item in argv[3:])
         set_parameters(Path(argv[1]), Path(argv[2]), values)
