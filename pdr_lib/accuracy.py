@@ -16,9 +16,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from .evaluate import reference_scope, score_in_bouts
-from .evaluate_track import bout_distances, checkpoint_errors, distance_error
-
 #: Where each detector is meant to be worn (thesis ch. 2).
 METHOD_PLACEMENT = {"peak": "waist", "zero-crossing": "waist", "pan-tompkins": "waist",
                     "template": "waist", "combined": "foot"}
@@ -65,6 +62,8 @@ def steps_accuracy(times, recording) -> dict | None:
     """Reference count, detected count, count error, precision/recall/F1 and lag; ``None`` without truth."""
     if not recording.truth.get("step_times"):
         return None
+    from .evaluate import reference_scope, score_in_bouts  # imported when needed: pdr --help stays light
+
     scope, bouts = reference_scope(recording)
     match = score_in_bouts(np.asarray(times, float), bouts)
     return {"scope": scope, "reference_steps": match.n_reference, "detected_in_scope": match.n_detected,
@@ -83,6 +82,8 @@ def steps_lines(accuracy: dict) -> list[str]:
 
 def track_accuracy(result, recording) -> dict | None:
     """True distance and its error; checkpoint errors (Table 6.3.3); ``None`` when there is no truth."""
+    from .evaluate_track import bout_distances, checkpoint_errors, distance_error
+
     truth = recording.truth
     report: dict = {}
     bouts = [b for b in truth.get("walking_bouts", []) if "length_m" in b]
