@@ -3,7 +3,8 @@
 The chapter-6 notebook runs a 200-walk Monte Carlo, so one walk has to be cheap. Prints the
 median of 5 runs for a 20 Hz and a 100 Hz walk of about 100 s; then long walks at 100 Hz: the
 time must grow linearly with the walk (1200 m may take at most 1.5 × four times 300 m) and run at
-≥ 200 × real time; and ``pdr simulate --length 3000 --rate 100`` end to end (writing included).
+≥ 200 × real time (CPU time of one process); and ``pdr simulate --length 3000 --rate 100`` end to
+end, writing included (wall clock, informative).
 Exits 1 if a target is missed.
 """
 
@@ -54,12 +55,15 @@ def main() -> int:
 
 
 def _timed_walk(length_m: float) -> tuple[float, float]:
-    """(best of 3 wall-clock seconds, walk duration [s]) of a straight walk at 100 Hz."""
+    """(best of 5 CPU seconds of this process, walk duration [s]) of a straight walk at 100 Hz.
+
+    CPU time, not wall-clock: on a shared machine other processes' load does not enter it, so the
+    linearity check compares the simulator with itself."""
     times = []
-    for _ in range(3):
-        start = time.perf_counter()
+    for _ in range(5):
+        start = time.process_time()
         walk = simulate_walk(route="straight", length_m=length_m, rate_hz=100.0, seed=1)
-        times.append(time.perf_counter() - start)
+        times.append(time.process_time() - start)
     return min(times), walk.recording.duration
 
 
@@ -76,16 +80,21 @@ def long_walks() -> bool:
     print(f"100 Hz, 300 m: {short_s:.2f} s for {short_walk:.0f} s walked; 1200 m: {long_s:.2f} s for "
           f"{long_walk:.0f} s → growth {growth:.2f} × linear [target ≤ {TARGET_LINEARITY}: "
           f"{'ok' if ok_linear else 'MISSED'}], {factor:.0f} × real time [target ≥ {TARGET_REAL_TIME:.0f}: "
-          f"{'ok' if ok_fast else 'MISSED'}] (best of 3)")
+          f"{'ok' if ok_fast else 'MISSED'}] (CPU time, best of 5)")
     with tempfile.TemporaryDirectory() as folder:
         out = Path(folder) / "walk.csv"
+        import resource
+
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         start = time.perf_counter()
         command = ["simulate", "--route", "straight", "--length", "3000", "--rate", "100", "--out", str(out)]
         subprocess.run([sys.executable, "-m", "pdr_lib", *command], check=True, capture_output=True)
         wall = time.perf_counter() - start
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
         size_mb = out.stat().st_size / 1e6
-    print(f"pdr simulate --length 3000 --rate 100 (writing {size_mb:.0f} MB exactly): {wall:.1f} s end to "
-          f"end, {2407.5 / wall:.0f} × real time (informative)")
+    print(f"pdr simulate --length 3000 --rate 100 (2407 s walked, writing {size_mb:.0f} MB exactly): "
+          f"{cpu:.1f} s CPU ({2407.5 / cpu:.0f} × real time), {wall:.1f} s wall clock (informative)")
     return not (ok_linear and ok_fast)
 
 

@@ -310,14 +310,18 @@ def write_recording(recording: Recording, path, exact: bool = False) -> Path:
     if exact:
         from .progress import bar
 
-        table = recording.samples[ordered].astype(float)
-        rows = 50_000  # written in blocks, the same bytes as in one go, so a long file shows progress
+        values = recording.samples[ordered].to_numpy(dtype=float)
+        if not np.isfinite(values).all():
+            raise ValueError(f"{path}: non-finite values cannot be written exactly")
+        rows = 50_000  # written in blocks, so a long file shows progress
         with open(path, "w", encoding="utf-8", newline="") as stream, \
-                bar(total=len(table), desc=f"writing {path.name}", unit="rows") as progress:
-            for first in range(0, max(len(table), 1), rows):
-                table.iloc[first:first + rows].to_csv(stream, index=False, header=first == 0,
-                                                      lineterminator="\n")
-                progress.update(min(rows, len(table) - first))
+                bar(total=len(values), desc=f"writing {path.name}", unit="rows") as progress:
+            stream.write(",".join(ordered) + "\n")
+            for first in range(0, len(values), rows):
+                block = values[first:first + rows].tolist()
+                # repr: the shortest decimal that reads back as the same float (Python ≥ 3.1).
+                stream.write("".join(",".join(map(repr, row)) + "\n" for row in block))
+                progress.update(len(block))
     else:
         formats = ["%.6f" if c == "t" else "%.7g" for c in ordered]
         values = recording.samples[ordered].to_numpy(dtype=float)
