@@ -35,6 +35,30 @@ class PdrArgumentParser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
+class DefaultsHelpFormatter(argparse.HelpFormatter):
+    """Every option's help ends with its default, unless it has none or already states it."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if (not action.option_strings or action.nargs == 0  # flags: on when given
+                or action.default in (None, argparse.SUPPRESS) or "default" in text.lower()):
+            return text
+        default = action.default
+        shown = " ".join(str(v) for v in default) if isinstance(default, (list, tuple)) else "%(default)s"
+        return f"{text} (default: {shown})"
+
+
+def check_output_path(path, option: str) -> None:
+    """An output file's directory must exist (one clear line instead of a failed write later)."""
+    if path is None:
+        return
+    from pathlib import Path
+
+    parent = Path(path).parent
+    if not parent.is_dir():
+        raise InputError(f"{option} {path}: directory {parent} does not exist")
+
+
 def _command_modules() -> dict[str, tuple[str, str, str]]:
     """Command modules without importing them: module → (NAME, HELP) read from the source's literals,
     so ``pdr --help`` starts without loading numpy, pandas or scipy."""
@@ -66,7 +90,8 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     lazy = command is not None
     for module_name, (name, help_text) in _command_modules().items():
-        sub_parser = sub.add_parser(name, help=help_text, description=help_text)
+        sub_parser = sub.add_parser(name, help=help_text, description=help_text,
+                                    formatter_class=DefaultsHelpFormatter)
         if lazy and name != command:
             continue  # never run: its options are not needed
         module = importlib.import_module(f"{commands.__name__}.{module_name}")

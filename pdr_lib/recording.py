@@ -449,16 +449,37 @@ def ensure_uniform(recording: Recording) -> Recording:
     return recording if recording.timing()["regular"] else resample_uniform(recording)
 
 
-def write_recording(recording: Recording, path) -> Path:
-    """Write CSV and (if there is metadata) the sidecar, byte-stable for the same input."""
+def write_recording(recording: Recording, path, exact: bool = False) -> Path:
+    """Write CSV and (if there is metadata) the sidecar, byte-stable for the same input.
+
+    ``exact=True`` writes every value as its shortest round-trip decimal (Python's ``repr``), so
+    reading the file back gives the same floats bit for bit (the simulator's files: a tool run on the
+    file and a notebook run on the walk in memory then agree); otherwise 7 significant digits.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     columns = list(recording.samples.columns)
     ordered = [c for c in KNOWN_COLUMNS if c in columns] + [c for c in columns if c not in KNOWN_COLUMNS]
-    formats = ["%.6f" if c == "t" else "%.7g" for c in ordered]
     values = recording.samples[ordered].to_numpy(dtype=float)
-    with atomic_write(path) as stream:  # a reader (or a second writer) never sees half a file
-        np.savetxt(stream, values, fmt=formats, delimiter=",", header=",".join(ordered), comments="")
+    # atomic_write: a reader (or a second writer) never sees half a file
+    if exact:
+        from .progress import bar
+
+        if not np.isfinite(values).all():
+            raise ValueError(f"{path}: non-finite values cannot be written exactly")
+        rows = 50_000  # written in blocks, so a long file shows progress
+        with atomic_write(path, newline="") as stream, \
+                bar(total=len(values), desc=f"writing {path.name}", unit="rows") as progress:
+            stream.write(",".join(ordered) + "\n")
+            for first in range(0, len(values), rows):
+                block = values[first:first + rows].tolist()
+                # repr: the shortest decimal that reads back as the same float (Python ≥ 3.1).
+                stream.write("".join(",".join(map(repr, row)) + "\n" for row in block))
+                progress.update(len(block))
+    else:
+        formats = ["%.6f" if c == "t" else "%.7g" for c in ordered]
+        with atomic_write(path) as stream:
+            np.savetxt(stream, values, fmt=formats, delimiter=",", header=",".join(ordered), comments="")
     if recording.meta:
         write_sidecar(recording.meta, sidecar_path(path))
     return path
