@@ -52,6 +52,8 @@ def check_output_path(path, option: str) -> None:
     """An output file's directory must exist (one clear line instead of a failed write later)."""
     if path is None:
         return
+    if not str(path).strip():
+        raise InputError(f"{option}: expected a file name, got ''")
     from pathlib import Path
 
     parent = Path(path).parent

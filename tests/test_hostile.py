@@ -373,3 +373,11 @@ def test_gallery_files_name_line_and_column(bad_file, name):
         read_recording(bad_file(name))
     assert words in str(caught.value)
     assert (caught.value.line, caught.value.column) == (line, column)
+
+
+def test_track_output_files_that_cannot_be_written(capsys, tmp_path, walk):
+    for option, target, words in (("--csv", "", "expected a file name"),
+                                  ("--csv", tmp_path, "is a directory"),
+                                  ("--csv", "/dev/full", "not a regular file"),
+                                  ("--plot", tmp_path, "is a directory")):
+        refused(capsys, "track", walk, option, target, words=(words,))
