@@ -158,9 +158,9 @@ def main(argv=None) -> int:
 def rounded_rows(array, digits: int = 4, block: int = 8192) -> list[list[float]]:
     """Rows of a 2-D array as lists of Python floats rounded with ``round`` (JSON output), converted
     a block at a time so a day's track is never held twice."""
-    rows = []
+    rows, places = [], [digits] * (array.shape[1] if array.ndim == 2 else 0)
     for start in range(0, len(array), block):
-        rows += [[round(v, digits) for v in row] for row in array[start:start + block].tolist()]
+        rows += [list(map(round, row, places)) for row in array[start:start + block].tolist()]
     return rows
 
 
