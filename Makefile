@@ -51,8 +51,8 @@ lab: $(STAMP) ## Open JupyterLab in the project environment
 	env -u MPLBACKEND $(BIN)/jupyter lab $(if $(filter 0,$(shell id -u)),--allow-root) notebooks/
 
 bench: $(STAMP) ## Speed and memory benchmarks (figures printed, targets checked)
-	@for b in $(sort $(wildcard benchmarks/bench_*.py)); do \
-	  echo "== $$b"; $(BIN)/python "$$b" || exit 1; done
+	@status=0; for b in $(sort $(wildcard benchmarks/bench_*.py)); do \
+	  echo "== $$b"; $(BIN)/python "$$b" || status=1; done; exit $$status
 
 data: $(STAMP) ## Re-convert the public recordings of ../shared/data into data/ (maintainers)
 	$(BIN)/python -m pdr_lib.datasets --source ../shared/data --out data
