@@ -3,7 +3,9 @@
 Source: github location-competition/indoor-location-competition-20 (MIT), 13 path files of
 ``site2/F4``. Each file: tab-separated ``unix_ms  TYPE_*  values``; we keep
 ``TYPE_ACCELEROMETER`` [m/s²], ``TYPE_GYROSCOPE`` [rad/s], ``TYPE_MAGNETIC_FIELD`` (calibrated, µT)
-and the ground-truth ``TYPE_WAYPOINT`` x, y [m] on the floor map.
+and the ground-truth ``TYPE_WAYPOINT`` x, y [m] on the floor map. The trace format is read by
+:mod:`pdr_lib.importers.ms_indoor` (the same reader ``pdr import`` uses); this module adds the data
+set's provenance and checks that the three sensors line up row by row.
 
 Axis mapping: Android's device frame (x right, y toward the top of the screen, z out of the
 screen) for a phone held flat in front of the body, top forward: ``x_fwd = y``, ``y_left = −x``,
@@ -17,6 +19,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..importers.ms_indoor import parse_trace
+from ..placement import phone_to_body
 from ..recording import Recording
 from . import write_set
 
@@ -28,23 +32,8 @@ SENSORS = {"TYPE_ACCELEROMETER": ("ax", "ay", "az"), "TYPE_GYROSCOPE": ("gx", "g
            "TYPE_MAGNETIC_FIELD": ("mx", "my", "mz")}
 
 
-def _parse(path: Path) -> tuple[dict[str, np.ndarray], list[list[float]]]:
-    events = {kind: [] for kind in SENSORS}
-    waypoints = []
-    with open(path, encoding="utf-8") as handle:
-        for line in handle:
-            parts = line.rstrip("\n").split("\t")
-            if len(parts) < 4 or line.startswith("#"):
-                continue
-            if parts[1] in events:
-                events[parts[1]].append([float(v) for v in parts[:1] + parts[2:5]])
-            elif parts[1] == "TYPE_WAYPOINT":
-                waypoints.append([float(v) for v in parts[:1] + parts[2:4]])
-    return {kind: np.array(rows) for kind, rows in events.items()}, waypoints
-
-
 def convert_file(path: Path) -> Recording:
-    events, waypoints = _parse(path)
+    events, waypoints = parse_trace(path)
     stamps = events["TYPE_ACCELEROMETER"][:, 0]
     for kind, rows in events.items():
         # The three sensors are logged together: one row each per timestamp, in the same order.
@@ -55,7 +44,7 @@ def convert_file(path: Path) -> Recording:
     columns = {"t": (stamps[keep] - t0) / 1000.0}
     for kind, names in SENSORS.items():
         device = events[kind][keep, 1:4]
-        body = np.column_stack([device[:, 1], -device[:, 0], device[:, 2]])
+        body = phone_to_body(device, "front")
         columns.update({name: body[:, i] for i, name in enumerate(names)})
     checkpoints = [{"t": round((w[0] - t0) / 1000.0, 3), "x": round(w[1], 4), "y": round(w[2], 4)}
                    for w in waypoints]

@@ -1,0 +1,55 @@
+"""``pdr import EXPORT --out REC.csv``: a phone app's export → a recording (CSV + JSON sidecar).
+
+The format is recognised by content (phyphox, Sensor Logger, GetSensorData/IPIN, Microsoft
+indoor-location traces; :mod:`pdr_lib.importers`). ``--placement front`` (default) maps the phone
+frame to the body frame for a phone held in front, top edge forward; ``--placement other`` keeps
+the phone frame (pocket, bag, armband, swinging hand: steps still work, heading is the device's).
+Every repair made while importing is listed in the sidecar (``import_repairs``) and on stderr.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from ..cli import InputError, print_json
+from ..importers import FORMATS, import_path
+from ..placement import PLACEMENTS
+from ..recording import write_recording
+
+NAME = "import"
+HELP = "Convert a phone app's export (phyphox, Sensor Logger, GetSensorData, MS indoor) to a recording."
+
+
+def add_arguments(parser):
+    parser.add_argument("export", help="the app's export: a zip, a folder, or a log file")
+    parser.add_argument("--out", required=True, help="recording CSV to write (its .json sidecar beside it)")
+    parser.add_argument("--format", default="auto", choices=["auto", *FORMATS],
+                        help="the export's format (default: recognised by content)")
+    parser.add_argument("--placement", default="front", choices=PLACEMENTS,
+                        help="front: phone held in front, top edge forward → body frame (default); "
+                             "other: keep the phone frame")
+    parser.add_argument("--json", action="store_true", help="print one JSON summary instead of text")
+
+
+def run(args) -> int:
+    out = Path(args.out)
+    if out.suffix.lower() != ".csv":
+        raise InputError(f"{out}: --out must name a .csv file")
+    if out.resolve() == Path(args.export).resolve():
+        raise InputError(f"{out}: --out would overwrite the export")
+    recording = import_path(args.export, args.format, args.placement)
+    write_recording(recording, out)
+    for repair in recording.meta.get("import_repairs", []):
+        print(f"pdr: import {args.export}: {repair}", file=sys.stderr)
+    checkpoints = recording.truth.get("checkpoints", [])
+    summary = {"export": str(args.export), "format": recording.meta["import_format"], "out": str(out),
+               "samples": len(recording.samples), "duration_s": round(recording.duration, 3),
+               "columns": list(recording.samples.columns), "checkpoints": len(checkpoints),
+               "axis_mapping": recording.meta["axis_mapping"]}
+    if args.json:
+        print_json(summary)
+        return 0
+    print(f"{args.export}: {summary['format']}, {summary['samples']} samples, {summary['duration_s']:.2f} s, "
+          f"columns {', '.join(summary['columns'])}, {summary['checkpoints']} checkpoints → {out}")
+    return 0

@@ -1,0 +1,146 @@
+"""Band-pass peaks with an adaptive prominence rule: a sixth, modern detector (not in the thesis).
+
+Input: the vertical acceleration [m/s²] — the specific force projected on the gravity estimate
+(:mod:`pdr_lib.vertical`), so the phone's pose does not matter. Steps:
+
+1. band-pass ``band_hz`` (Butterworth, order 2, causal): keeps the step frequency (walking
+   1.4–2.4 Hz) and removes the slow drift and the impacts' high-frequency ringing;
+2. a sample is a candidate peak when it is the largest within ``peak_window_s`` on both sides
+   (the first of equal values wins);
+3. its prominence — its height above the higher of the two minima within ``prominence_window_s``
+   before and after it — must reach ``relative_prominence`` × the standard deviation of the
+   band-passed signal over the last ``adapt_window_s`` (an adaptive threshold that follows how
+   hard the walker steps and how loosely the phone is held) and never less than
+   ``min_prominence`` [m/s²] (a still or barely moving phone counts nothing);
+4. steps are at least ``min_step_interval_s`` apart.
+
+This is the textbook recipe of scipy's ``find_peaks`` with a prominence criterion, written as a
+stream: a candidate is decided once ``max(peak_window_s, prominence_window_s)`` of samples after it
+have arrived, so batch and streaming give the same steps (the batch form is the stream fed once;
+the end of the input is padded with its last value). Its defaults were chosen by measurement over
+every recording of ``data/`` with reference steps (``notebooks/09_phones.ipynb``, DEVIATIONS D-2.8).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
+
+from ..filters import SosStream, butter_sos
+from .base import Core, StepDetector
+
+
+@dataclass(frozen=True)
+class BandPeakDetector(StepDetector):
+    band_hz: tuple[float, float] = (0.6, 3.0)
+    peak_window_s: float = 0.3
+    prominence_window_s: float = 0.5
+    adapt_window_s: float = 4.0
+    relative_prominence: float = 1.0
+    min_prominence: float = 0.3
+    min_step_interval_s: float = 0.3
+    name = "band-peaks"
+
+    def core(self, fs: float) -> Core:
+        return _BandPeakCore(self, fs)
+
+    def bandpassed(self, v, fs: float) -> np.ndarray:
+        """The band-passed signal the peaks are picked on (for figures)."""
+        return _BandPeakCore(self, fs).filter.update(np.asarray(v, float))
+
+
+class _BandPeakCore(Core):
+    def __init__(self, p: BandPeakDetector, fs: float):
+        high = min(p.band_hz[1], 0.45 * fs)  # a low rate keeps the band below Nyquist
+        self.filter = SosStream(butter_sos(fs, (p.band_hz[0], high), "bandpass", 2))
+        self.w = max(1, int(round(p.peak_window_s * fs)))
+        self.pw = max(1, int(round(p.prominence_window_s * fs)))
+        self.aw = max(2, int(round(p.adapt_window_s * fs)))
+        self.latency = max(self.w, self.pw)
+        self.history = max(self.w, self.pw, self.aw)
+        self.relative, self.floor = p.relative_prominence, p.min_prominence
+        self.min_step = p.min_step_interval_s * fs
+        self.buffer = np.empty(0)
+        self.buffer_start = 0  # absolute index of buffer[0]
+        self.next_k = 0  # first candidate not yet decided
+        self.last_step = -np.inf
+        self.last_value = None
+
+    def process(self, x, start):
+        y = self.filter.update(x)
+        if len(y):
+            self.last_value = float(y[-1])
+        self.buffer = np.concatenate([self.buffer, y])
+        return self._decide(self.buffer_start + len(self.buffer) - self.latency)
+
+    def flush(self):
+        if self.last_value is None:
+            return []
+        end = self.buffer_start + len(self.buffer)
+        self.buffer = np.concatenate([self.buffer, np.full(self.latency, self.last_value)])
+        return self._decide(end)
+
+    def _decide(self, stop: int) -> list[int]:
+        """Decide candidates next_k .. stop − 1 (each has ``latency`` samples after it)."""
+        if stop <= self.next_k:
+            return []
+        b0 = self.buffer_start
+        # Pad the history before the first sample with +inf for maxima/minima tests (never wins)
+        # and leave the adaptive window short at the start.
+        lo = self.next_k - self.history
+        pad = max(0, b0 - lo)
+        segment = self.buffer[max(lo - b0, 0):stop - b0 + self.latency]
+        ks = np.arange(self.next_k, stop)
+        pos = ks - lo  # position of each candidate in the padded segment
+        padded = np.concatenate([np.full(pad, np.nan), segment])
+        value = padded[pos]
+        left_max = _window(padded, pos - self.w, self.w, np.fmax, -np.inf)
+        right_max = _window(padded, pos + 1, self.w, np.fmax, -np.inf)
+        is_peak = (value > left_max) & (value >= right_max)
+        left_min = _window(padded, pos - self.pw, self.pw, np.fmin, np.inf)
+        right_min = _window(padded, pos + 1, self.pw, np.fmin, np.inf)
+        base = np.fmax(np.where(np.isfinite(left_min), left_min, -np.inf),
+                       np.where(np.isfinite(right_min), right_min, -np.inf))
+        prominence = value - base
+        spread = _window_std(padded, pos - self.aw + 1, self.aw)
+        threshold = np.maximum(self.floor, self.relative * np.nan_to_num(spread, nan=0.0))
+        candidates = ks[is_peak & (prominence >= threshold)]
+        steps = []
+        for k in candidates.tolist():
+            if k - self.last_step >= self.min_step:
+                steps.append(k)
+                self.last_step = k
+        self.next_k = stop
+        keep_from = self.next_k - self.history
+        if keep_from - self.buffer_start > 4 * self.history:  # amortised trimming
+            cut = keep_from - self.buffer_start
+            self.buffer = self.buffer[cut:]
+            self.buffer_start += cut
+        return steps
+
+
+def _window(values: np.ndarray, starts: np.ndarray, n: int, reduce, empty: float) -> np.ndarray:
+    """``reduce`` over values[s:s+n] for each start s, NaN (padding) ignored; ``empty`` if all NaN."""
+    views = sliding_window_view(values, n)
+    starts = np.clip(starts, 0, len(views) - 1)
+    with np.errstate(invalid="ignore"):
+        out = reduce.reduce(views[starts], axis=1)
+    return np.where(np.isnan(out), empty, out)
+
+
+def _window_std(values: np.ndarray, starts: np.ndarray, n: int) -> np.ndarray:
+    """Standard deviation over values[s:s+n] ignoring NaN padding (the short start of a stream)."""
+    finite = np.isfinite(values)
+    filled = np.where(finite, values, 0.0)
+    c1 = np.concatenate([[0.0], np.cumsum(filled)])
+    c2 = np.concatenate([[0.0], np.cumsum(filled * filled)])
+    cn = np.concatenate([[0], np.cumsum(finite)])
+    s = np.clip(starts, 0, len(values))
+    e = np.clip(starts + n, 0, len(values))
+    count = cn[e] - cn[s]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = (c1[e] - c1[s]) / count
+        var = (c2[e] - c2[s]) / count - mean * mean
+    return np.sqrt(np.maximum(np.where(count > 1, var, np.nan), 0.0))
