@@ -24,7 +24,10 @@ Heading does: the tracker's heading is that of the recording's x axis (compass c
 tilt-compensated magnetometer, :mod:`pdr_lib.heading`), i.e. where the *device* points. In a
 pocket or a swinging hand that differs from where the walker goes; :func:`walking_axis_offset`
 measures by how much, from the accelerometer alone (the principal horizontal axis of the
-acceleration, an estimate of the walking line), and notebook 09 reports it per placement.
+acceleration, an estimate of the walking line), and notebook 09 reports it per placement. Measured
+there, that estimate is too unstable to correct the heading with (on hand-held walks, where the
+true offset is 0°, it scatters by tens of degrees), so the tracker applies no correction: for
+tracking, hold the phone in front; in other placements only the step count is reliable.
 """
 
 from __future__ import annotations

@@ -1,0 +1,61 @@
+"""Which step detector ``pdr steps`` uses by default, decided by measurement over all of ``data/``.
+
+Every method of :data:`pdr_lib.steps.METHODS` is run on every recording with reference steps
+(:func:`pdr_lib.steps.compare.compare`) and summarised per *group* — where the sensor is worn:
+
+* ``phones`` — data/oxford, a phone in six placements, two people;
+* ``waist`` — data/mobgap, a lower-back IMU, three people (walking bouts);
+* ``feet`` — data/gaitmap, shoe-mounted IMUs (the reference is that foot's own steps).
+
+:func:`spread` gives, per group and method, the mean, median and largest |count error| [%] and
+the mean F1 — the spread, not just the best figure. :func:`choose` applies the rule: the default is
+the method whose *worst* group mean |count error| over phones and waist is smallest (a method that
+is good on one placement and poor on the other does not win); feet are served by the method built
+for them (thesis 2.5, :data:`FOOT_METHOD`), chosen the same way within the feet group.
+:func:`method_for` picks per recording: :data:`FOOT_METHOD` when the sidecar's ``placement`` says
+foot or shoe, else :data:`DEFAULT_METHOD`. ``notebooks/09_phones.ipynb`` runs all of it and asserts
+that these constants are what the rule picks.
+"""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from . import METHODS
+from .compare import compare
+
+#: Measured default for phones and the waist (notebook 09, DEVIATIONS D-2.8).
+DEFAULT_METHOD = "band-peaks"
+#: Measured default for foot-mounted sensors.
+FOOT_METHOD = "combined"
+GROUPS = {"oxford": "phones", "mobgap": "waist", "gaitmap": "feet"}
+
+
+def method_for(recording) -> str:
+    """The default detector for a recording: by its sidecar placement (foot → :data:`FOOT_METHOD`)."""
+    placement = str(recording.meta.get("placement", "")).lower()
+    return FOOT_METHOD if ("foot" in placement or "shoe" in placement) else DEFAULT_METHOD
+
+
+def comparison(recordings, detectors=None) -> pd.DataFrame:
+    """:func:`compare` over every method, with the group and placement of each recording."""
+    detectors = detectors or {name: cls() for name, cls in METHODS.items()}
+    table = compare(recordings, detectors)
+    placements = {r.name: str(r.meta.get("placement", "")) for r in recordings}
+    return table.assign(group=table["set"].map(GROUPS), placement=table["recording"].map(placements))
+
+
+def spread(table: pd.DataFrame, by: str = "group") -> pd.DataFrame:
+    """Per ``by`` and method: n, mean / median / max |count error| [%], signed min / max, mean F1."""
+    t = table.assign(abs_error_pct=table["count_error_pct"].abs())
+    grouped = t.groupby([by, "method"], sort=False)
+    return grouped.agg(n=("recording", "size"), mean_abs_error_pct=("abs_error_pct", "mean"),
+                       median_abs_error_pct=("abs_error_pct", "median"),
+                       max_abs_error_pct=("abs_error_pct", "max"), min_error_pct=("count_error_pct", "min"),
+                       max_error_pct=("count_error_pct", "max"), mean_f1=("f1", "mean")).reset_index()
+
+
+def choose(spread_by_group: pd.DataFrame, groups=("phones", "waist")) -> str:
+    """The method with the smallest worst-group mean |count error| over ``groups``."""
+    wide = spread_by_group.pivot(index="method", columns="group", values="mean_abs_error_pct")
+    return str(wide[list(groups)].max(axis=1).idxmin())

@@ -1,0 +1,132 @@
+"""Phones: the band-peaks detector, the default chosen by measurement, and the phone/body frames.
+
+Synthetic rotations check the conventions: the step count does not depend on the phone's pose, and
+a phone held in front maps to the body frame so that the magnetometer heading is the walker's.
+"""
+
+import json
+
+import numpy as np
+import pytest
+from conftest import shipped_recordings
+
+from pdr_lib.cli import main
+from pdr_lib.conventions import rotation_body_to_map
+from pdr_lib.heading import heading_from_magnetometer
+from pdr_lib.paths import DATA
+from pdr_lib.placement import PHONE_TO_BODY, phone_to_body, walking_axis_offset
+from pdr_lib.recording import ensure_uniform, from_arrays, read_recording
+from pdr_lib.steps import METHODS, BandPeakDetector
+from pdr_lib.steps.selection import DEFAULT_METHOD, FOOT_METHOD, choose, method_for, spread
+
+
+def synthetic_walk(fs=100.0, seconds=30.0, cadence_hz=1.8, seed=3):
+    """Specific force of an upright walker [m/s², body frame]: a vertical bounce at the step
+    frequency, a forward surge, a lateral sway at half of it, and sensor noise."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(int(seconds * fs)) / fs
+    w = 2 * np.pi * cadence_hz * t
+    acc = np.column_stack([1.0 * np.sin(w + 0.8), 0.6 * np.sin(w / 2), 9.80665 + 2.0 * np.sin(w)])
+    return t, acc + rng.normal(0, 0.05, acc.shape)
+
+
+def random_rotation(rng):
+    q = rng.normal(size=4)
+    a, b, c, d = q / np.linalg.norm(q)
+    return np.array([[a*a + b*b - c*c - d*d, 2*(b*c - a*d), 2*(b*d + a*c)],
+                     [2*(b*c + a*d), a*a - b*b + c*c - d*d, 2*(c*d - a*b)],
+                     [2*(b*d - a*c), 2*(c*d + a*b), a*a - b*b - c*c + d*d]])
+
+
+def test_band_peaks_counts_a_synthetic_walk_in_any_pose():
+    t, acc = synthetic_walk()
+    expected = int(30.0 * 1.8)  # 54 steps
+    upright = len(BandPeakDetector().detect(from_arrays(t, acc, {"rate_hz": 100.0})))
+    assert abs(upright - expected) <= 1
+    rng = np.random.default_rng(11)
+    for _ in range(5):  # the same walk with the phone in five random fixed poses
+        rotated = acc @ random_rotation(rng).T
+        n = len(BandPeakDetector().detect(from_arrays(t, rotated, {"rate_hz": 100.0})))
+        assert n == upright
+
+
+def test_band_peaks_counts_nothing_on_a_still_phone():
+    rng = np.random.default_rng(5)
+    still = np.array([0.3, 6.9, 6.9]) + rng.normal(0, 0.05, (6000, 3))  # tilted 45°, on a table
+    recording = from_arrays(np.arange(6000) / 100.0, still, {"rate_hz": 100.0})
+    assert len(BandPeakDetector().detect(recording)) == 0
+
+
+@pytest.mark.parametrize("path", [DATA / "oxford" / "user1_bag.csv",
+                                  DATA / "mobgap" / "HA-001-Test11-Trial1.csv"], ids=lambda p: p.stem)
+def test_band_peaks_batch_equals_stream_in_any_chunking(path):
+    rec = ensure_uniform(read_recording(path))
+    detector = BandPeakDetector()
+    batch = detector.detect(rec)
+    for size in (1, 7, 100, 4096):
+        stream = detector.stream(rec.rate_hz, vertical="auto")
+        steps = []
+        for i in range(0, len(rec.acc), size):
+            steps += stream.update(rec.acc[i:i + size])
+        steps += stream.flush()
+        assert [s.index for s in steps] == batch.index.tolist(), size
+
+
+def test_default_is_what_the_rule_picks_on_a_small_table():
+    import pandas as pd
+    table = pd.DataFrame({
+        "group": ["phones", "phones", "waist", "waist"], "method": ["a", "b", "a", "b"],
+        "recording": ["r1", "r1", "r2", "r2"], "count_error_pct": [0.5, 1.0, 3.0, 1.2], "f1": [1, 1, 1, 1]})
+    # a is best on phones but worst at the waist; b's worst group (1.2 %) beats a's (3 %)
+    assert choose(spread(table)) == "b"
+
+
+def test_method_for_follows_the_placement():
+    assert method_for(read_recording(DATA / "gaitmap" / "left_foot.csv")) == FOOT_METHOD
+    assert method_for(read_recording(DATA / "oxford" / "user1_bag.csv")) == DEFAULT_METHOD
+    assert DEFAULT_METHOD in METHODS and FOOT_METHOD in METHODS
+
+
+@pytest.mark.parametrize("path", shipped_recordings(), ids=lambda p: f"{p.parent.name}/{p.stem}")
+def test_pdr_steps_default_on_every_shipped_recording(path, capsys):
+    assert main(["steps", str(path), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["method"] == method_for(read_recording(path)) and out["n_steps"] > 5
+    truth = read_recording(path).truth.get("step_times")
+    if truth and path.parent.name == "oxford":  # the whole file is counted there
+        assert abs(out["n_steps"] - len(truth)) / len(truth) < 0.05
+
+
+def test_phone_to_body_is_the_documented_proper_rotation():
+    assert np.linalg.det(PHONE_TO_BODY) == pytest.approx(1.0)
+    top, right, screen = np.eye(3)[1], np.eye(3)[0], np.eye(3)[2]
+    assert phone_to_body(top[None])[0] == pytest.approx([1, 0, 0])  # the top edge points forward
+    assert phone_to_body(right[None])[0] == pytest.approx([0, -1, 0])  # the right edge points right
+    assert phone_to_body(screen[None])[0] == pytest.approx([0, 0, 1])
+    v = np.random.default_rng(1).normal(size=(10, 3))
+    assert phone_to_body(v) == pytest.approx(v @ PHONE_TO_BODY.T)
+    assert np.array_equal(phone_to_body(v, "other"), v)
+
+
+@pytest.mark.parametrize("heading", [0.0, 37.0, 90.0, 200.0, 315.0])
+@pytest.mark.parametrize(("pitch", "roll"), [(0.0, 0.0), (30.0, -10.0), (-20.0, 15.0)])
+def test_phone_in_front_gives_the_walkers_heading(heading, pitch, roll):
+    """A walker facing ``heading`` holds the phone in front, tilted by pitch/roll; the phone's
+    accelerometer and magnetometer (phone frame), mapped to the body frame, give that heading."""
+    earth_field = np.array([0.0, 20.0, -44.0])  # µT in (east, north, up): mid-northern latitudes
+    up_force = np.array([0.0, 0.0, 9.80665])  # specific force of a still sensor, pointing up
+    body_to_map = rotation_body_to_map(heading, pitch, roll)
+    body_to_phone = PHONE_TO_BODY.T
+    acc_phone = body_to_phone @ body_to_map.T @ up_force
+    mag_phone = body_to_phone @ body_to_map.T @ earth_field
+    h = heading_from_magnetometer(phone_to_body(mag_phone[None]), phone_to_body(acc_phone[None]))[0]
+    assert (h - heading + 180) % 360 - 180 == pytest.approx(0.0, abs=1e-6)
+
+
+def test_walking_axis_offset_finds_a_known_offset_on_a_synthetic_walk():
+    t, acc = synthetic_walk(seconds=40.0)
+    yaw = np.radians(35.0)  # the sensor's x axis turned 35° to the left of the walking direction
+    turn = np.array([[np.cos(yaw), np.sin(yaw), 0], [-np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]])
+    angles = walking_axis_offset(acc @ turn.T, 100.0)
+    # 4 s windows of a surge (1 m/s²) and a sway at half its frequency (0.6 m/s²): ±7° per window
+    assert len(angles) == 10 and np.all(np.abs(angles + 35.0) < 8.0) and abs(angles.mean() + 35.0) < 2.0
