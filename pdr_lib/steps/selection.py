@@ -59,3 +59,24 @@ def choose(spread_by_group: pd.DataFrame, groups=("phones", "waist")) -> str:
     """The method with the smallest worst-group mean |count error| over ``groups``."""
     wide = spread_by_group.pivot(index="method", columns="group", values="mean_abs_error_pct")
     return str(wide[list(groups)].max(axis=1).idxmin())
+
+
+#: One-at-a-time variations of the band-peaks parameters around their defaults (notebook 09).
+BAND_PEAK_VARIATIONS = {
+    "relative_prominence": (0.8, 1.2), "peak_window_s": (0.25, 0.35), "prominence_window_s": (0.4, 0.6),
+    "min_prominence": (0.2, 0.4), "adapt_window_s": (3.0, 5.0),
+    "band_hz": ((0.5, 3.0), (0.7, 3.0), (0.6, 2.5), (0.6, 3.5)),
+}
+
+
+def sensitivity(recordings, detector_class, variations, groups=("phones", "waist")) -> pd.DataFrame:
+    """Mean |count error| per group for the defaults and each one-at-a-time variation of them."""
+    detectors = {"defaults": detector_class()}
+    for name, values in variations.items():
+        for value in values:
+            detectors[f"{name}={value}"] = detector_class(**{name: value})
+    table = comparison(recordings, detectors)
+    wide = spread(table).pivot(index="method", columns="group", values="mean_abs_error_pct")
+    wide = wide.loc[list(detectors), list(groups)].reset_index().rename(columns={"method": "variant"})
+    wide["worst_pct"] = wide[list(groups)].max(axis=1)
+    return wide
