@@ -5,8 +5,9 @@ repeated to BATCH_SAMPLES; the foot detector gets its (forward, vertical) pair f
 foot. Batch = ``detect(signal, fs)``; streaming = ``stream.update`` on chunks of CHUNK samples
 (1 s at 100 Hz), vertical input, and again from raw (n, 3) accelerations with the gravity projection
 in the stream (``stream(fs, vertical="auto")``); the target applies to both.
-Each figure is the median of REPEATS runs. Targets: batch ≥ 5 M samples/s for peak and zero
-crossing, streaming ≥ 200 k samples/s for every detector. Exit status 1 if a target is missed.
+Each figure is the median of REPEATS runs, for every method of ``METHODS`` (the thesis's five and
+band-peaks). Targets: batch ≥ 5 M samples/s for peak and zero crossing, streaming ≥ 200 k
+samples/s for every detector. Exit status 1 if a target is missed.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import numpy as np
 
 from pdr_lib.paths import DATA
 from pdr_lib.recording import read_recording
-from pdr_lib.steps import DETECTORS
+from pdr_lib.steps import METHODS
 from pdr_lib.vertical import vertical_acceleration
 
 BATCH_SAMPLES = 2_000_000
@@ -61,7 +62,7 @@ def main() -> int:
            for kind, rec in (("vertical", waist), ("foot", foot))}
     print(f"{'detector':14s} {'batch samples/s':>16s} {'stream samples/s':>17s} {'stream from raw':>16s}"
           f"  (chunks of {CHUNK})")
-    for name, cls in DETECTORS.items():
+    for name, cls in METHODS.items():
         detector = cls()
         x, fs = inputs[detector.input_kind]
         batch = median_rate(lambda detector=detector, x=x, fs=fs: detector.detect(x, fs), len(x))

@@ -160,6 +160,14 @@ def test_phyphox_semicolon_and_decimal_comma(tmp_path):
     assert np.array_equal(import_path(comma).samples.to_numpy(), rec.samples.to_numpy())
 
 
+def test_phyphox_zip_equals_folder(tmp_path):
+    archive = tmp_path / "phyphox.zip"
+    with zipfile.ZipFile(archive, "w") as z:
+        z.write(PHYPHOX / "Accelerometer.csv", "Accelerometer.csv")
+    assert detect_format(archive) == "phyphox"
+    assert np.array_equal(import_path(archive).samples.to_numpy(), import_path(PHYPHOX).samples.to_numpy())
+
+
 def test_phyphox_linear_acceleration_is_refused_in_one_line():
     result = run_pdr("import", str(PHYPHOX_LINEAR), "--out", "never.csv")
     assert result.returncode == 2 and result.stdout == ""

@@ -16,7 +16,8 @@ Input: the vertical acceleration [m/s²] — the specific force projected on the
 
 This is the textbook recipe of scipy's ``find_peaks`` with a prominence criterion, written as a
 stream: a candidate is decided once ``max(peak_window_s, prominence_window_s)`` of samples after it
-have arrived, so batch and streaming give the same steps (the batch form is the stream fed once;
+have arrived (in batches of :data:`DECIDE_EVERY_S`, so a step is reported at most ~0.8 s late),
+and batch and streaming give the same steps (the batch form is the stream fed once;
 the end of the input is padded with its last value). Its defaults were chosen by measurement over
 every recording of ``data/`` with reference steps (``notebooks/09_phones.ipynb``, DEVIATIONS D-2.8).
 """
@@ -26,7 +27,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
+from numpy.lib.stride_tricks import as_strided
 
 from ..filters import SosStream, butter_sos
 from .base import Core, StepDetector
@@ -51,6 +52,10 @@ class BandPeakDetector(StepDetector):
         return _BandPeakCore(self, fs).filter.update(np.asarray(v, float))
 
 
+#: Candidates are decided in batches of this many seconds of signal: the same steps, fewer calls.
+DECIDE_EVERY_S = 0.5
+
+
 class _BandPeakCore(Core):
     def __init__(self, p: BandPeakDetector, fs: float):
         high = min(p.band_hz[1], 0.45 * fs)  # a low rate keeps the band below Nyquist
@@ -58,7 +63,9 @@ class _BandPeakCore(Core):
         self.w = max(1, int(round(p.peak_window_s * fs)))
         self.pw = max(1, int(round(p.prominence_window_s * fs)))
         self.aw = max(2, int(round(p.adapt_window_s * fs)))
-        self.latency = max(self.w, self.pw)
+        self.lookahead = max(self.w, self.pw)  # samples after a candidate needed to decide it
+        self.every = max(1, int(round(DECIDE_EVERY_S * fs)))  # decide in batches (speed only)
+        self.latency = self.lookahead + self.every
         self.history = max(self.w, self.pw, self.aw)
         self.relative, self.floor = p.relative_prominence, p.min_prominence
         self.min_step = p.min_step_interval_s * fs
@@ -73,13 +80,14 @@ class _BandPeakCore(Core):
         if len(y):
             self.last_value = float(y[-1])
         self.buffer = np.concatenate([self.buffer, y])
-        return self._decide(self.buffer_start + len(self.buffer) - self.latency)
+        stop = self.buffer_start + len(self.buffer) - self.lookahead
+        return self._decide(stop) if stop - self.next_k >= self.every else []
 
     def flush(self):
         if self.last_value is None:
             return []
         end = self.buffer_start + len(self.buffer)
-        self.buffer = np.concatenate([self.buffer, np.full(self.latency, self.last_value)])
+        self.buffer = np.concatenate([self.buffer, np.full(self.lookahead, self.last_value)])
         return self._decide(end)
 
     def _decide(self, stop: int) -> list[int]:
@@ -91,21 +99,27 @@ class _BandPeakCore(Core):
         # and leave the adaptive window short at the start.
         lo = self.next_k - self.history
         pad = max(0, b0 - lo)
-        segment = self.buffer[max(lo - b0, 0):stop - b0 + self.latency]
+        segment = self.buffer[max(lo - b0, 0):stop - b0 + self.lookahead]
         ks = np.arange(self.next_k, stop)
         pos = ks - lo  # position of each candidate in the padded segment
         padded = np.concatenate([np.full(pad, np.nan), segment])
         value = padded[pos]
-        left_max = _window(padded, pos - self.w, self.w, np.fmax, -np.inf)
-        right_max = _window(padded, pos + 1, self.w, np.fmax, -np.inf)
+        # Only the neighbourhood of the candidates is needed for the window tests.
+        r0 = self.history - self.lookahead
+        near = padded[r0:]
+        low_pad = np.where(np.isnan(near), -np.inf, near)  # padding never wins a maximum
+        high_pad = np.where(np.isnan(near), np.inf, near)  # ... nor a minimum
+        p = pos - r0
+        maxima = _running(low_pad, self.w, np.max)
+        left_max, right_max = maxima[p - self.w], maxima[p + 1]
         is_peak = (value > left_max) & (value >= right_max)
-        left_min = _window(padded, pos - self.pw, self.pw, np.fmin, np.inf)
-        right_min = _window(padded, pos + 1, self.pw, np.fmin, np.inf)
+        minima = _running(high_pad, self.pw, np.min)
+        left_min, right_min = minima[p - self.pw], minima[p + 1]
         base = np.fmax(np.where(np.isfinite(left_min), left_min, -np.inf),
                        np.where(np.isfinite(right_min), right_min, -np.inf))
         prominence = value - base
         spread = _window_std(padded, pos - self.aw + 1, self.aw)
-        threshold = np.maximum(self.floor, self.relative * np.nan_to_num(spread, nan=0.0))
+        threshold = np.maximum(self.floor, self.relative * spread)
         candidates = ks[is_peak & (prominence >= threshold)]
         steps = []
         for k in candidates.tolist():
@@ -121,26 +135,23 @@ class _BandPeakCore(Core):
         return steps
 
 
-def _window(values: np.ndarray, starts: np.ndarray, n: int, reduce, empty: float) -> np.ndarray:
-    """``reduce`` over values[s:s+n] for each start s, NaN (padding) ignored; ``empty`` if all NaN."""
-    views = sliding_window_view(values, n)
-    starts = np.clip(starts, 0, len(views) - 1)
-    with np.errstate(invalid="ignore"):
-        out = reduce.reduce(views[starts], axis=1)
-    return np.where(np.isnan(out), empty, out)
+def _running(values: np.ndarray, n: int, reduce) -> np.ndarray:
+    """``reduce`` over values[i:i+n] for every i (a strided view: no copy of the windows)."""
+    stride = values.strides[0]
+    view = as_strided(values, shape=(len(values) - n + 1, n), strides=(stride, stride), writeable=False)
+    return reduce(view, axis=1)
 
 
 def _window_std(values: np.ndarray, starts: np.ndarray, n: int) -> np.ndarray:
-    """Standard deviation over values[s:s+n] ignoring NaN padding (the short start of a stream)."""
-    finite = np.isfinite(values)
+    """Standard deviation over values[s:s+n] (0 ≤ s, s + n ≤ len) ignoring NaN (a stream's short start)."""
+    finite = ~np.isnan(values)
     filled = np.where(finite, values, 0.0)
-    c1 = np.concatenate([[0.0], np.cumsum(filled)])
-    c2 = np.concatenate([[0.0], np.cumsum(filled * filled)])
-    cn = np.concatenate([[0], np.cumsum(finite)])
-    s = np.clip(starts, 0, len(values))
-    e = np.clip(starts + n, 0, len(values))
-    count = cn[e] - cn[s]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        mean = (c1[e] - c1[s]) / count
-        var = (c2[e] - c2[s]) / count - mean * mean
-    return np.sqrt(np.maximum(np.where(count > 1, var, np.nan), 0.0))
+    c1 = np.concatenate(([0.0], np.cumsum(filled)))
+    c2 = np.concatenate(([0.0], np.cumsum(filled * filled)))
+    cn = np.concatenate(([0], np.cumsum(finite)))
+    ends = starts + n
+    count = cn[ends] - cn[starts]
+    safe = np.maximum(count, 1)
+    mean = (c1[ends] - c1[starts]) / safe
+    var = (c2[ends] - c2[starts]) / safe - mean * mean
+    return np.where(count > 1, np.sqrt(np.maximum(var, 0.0)), 0.0)
