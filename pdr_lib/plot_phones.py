@@ -8,18 +8,22 @@ import pandas as pd
 from .plotting import figure
 
 
-def error_by_group(spread: pd.DataFrame, groups=("phones", "waist", "feet"), cap_pct: float = 30.0):
+def error_by_group(spread: pd.DataFrame, groups=("phones", "waist", "feet"), cap_pct: float = 30.0,
+                   highlight: dict | None = None):
     """Bars: mean |count error| [%] per method for each group; whiskers to the largest |error|.
 
-    Values above ``cap_pct`` are drawn at the cap and labelled with their value.
+    Values above ``cap_pct`` are drawn at the cap and labelled with their value; ``highlight`` maps a
+    group to the method drawn in red (the default chosen for it).
     """
+    highlight = highlight or {}
     methods = list(dict.fromkeys(spread["method"]))
     fig, axes = figure(1, len(groups), figsize=(9.0, 3.4), sharey=True)
     for ax, group in zip(np.atleast_1d(axes), groups):
         rows = spread[spread["group"] == group].set_index("method").reindex(methods)
         mean, worst = rows["mean_abs_error_pct"].to_numpy(), rows["max_abs_error_pct"].to_numpy()
         y = np.arange(len(methods))
-        ax.barh(y, np.minimum(mean, cap_pct), color=["C3" if m == "band-peaks" else "C0" for m in methods])
+        colours = ["C3" if m == highlight.get(group) else "C0" for m in methods]
+        ax.barh(y, np.minimum(mean, cap_pct), color=colours)
         ax.errorbar(np.minimum(mean, cap_pct), y, xerr=[np.zeros_like(mean), np.clip(worst - mean, 0, None)],
                     fmt="none", ecolor="0.3", capsize=2, lw=0.8)
         for yi, m in zip(y, mean):
@@ -31,7 +35,8 @@ def error_by_group(spread: pd.DataFrame, groups=("phones", "waist", "feet"), cap
         ax.set_xlabel("mean |count error| [%]")
         ax.set_yticks(y, methods)
     np.atleast_1d(axes)[0].invert_yaxis()
-    fig.suptitle("Step count per placement: mean |error| (bar), largest (whisker); dotted: the 1 % target",
+    fig.suptitle("Step count per placement: mean |error| (bar), largest (whisker); red: the default; "
+                 "dotted: the 1 % target",
                  x=0.01, ha="left", fontsize=9)
     fig.tight_layout()
     return fig

@@ -17,7 +17,8 @@ from pdr_lib.paths import DATA
 from pdr_lib.placement import PHONE_TO_BODY, phone_to_body, walking_axis_offset
 from pdr_lib.recording import ensure_uniform, from_arrays, read_recording
 from pdr_lib.steps import METHODS, BandPeakDetector
-from pdr_lib.steps.selection import DEFAULT_METHOD, FOOT_METHOD, choose, method_for, spread
+from pdr_lib.steps.band_peaks import BandPeakBoutDetector
+from pdr_lib.steps.selection import DEFAULTS, choose, group_of, method_for, spread
 
 
 def synthetic_walk(fs=100.0, seconds=30.0, cadence_hz=1.8, seed=3):
@@ -57,11 +58,11 @@ def test_band_peaks_counts_nothing_on_a_still_phone():
     assert len(BandPeakDetector().detect(recording)) == 0
 
 
+@pytest.mark.parametrize("detector", [BandPeakDetector(), BandPeakBoutDetector()], ids=lambda d: d.name)
 @pytest.mark.parametrize("path", [DATA / "oxford" / "user1_bag.csv",
                                   DATA / "mobgap" / "HA-001-Test11-Trial1.csv"], ids=lambda p: p.stem)
-def test_band_peaks_batch_equals_stream_in_any_chunking(path):
+def test_band_peaks_batch_equals_stream_in_any_chunking(path, detector):
     rec = ensure_uniform(read_recording(path))
-    detector = BandPeakDetector()
     batch = detector.detect(rec)
     for size in (1, 7, 100, 4096):
         stream = detector.stream(rec.rate_hz, vertical="auto")
@@ -72,19 +73,35 @@ def test_band_peaks_batch_equals_stream_in_any_chunking(path):
         assert [s.index for s in steps] == batch.index.tolist(), size
 
 
-def test_default_is_what_the_rule_picks_on_a_small_table():
+def test_the_rule_picks_the_best_method_per_group_on_a_small_table():
     import pandas as pd
     table = pd.DataFrame({
-        "group": ["phones", "phones", "waist", "waist"], "method": ["a", "b", "a", "b"],
-        "recording": ["r1", "r1", "r2", "r2"], "count_error_pct": [0.5, 1.0, 3.0, 1.2], "f1": [1, 1, 1, 1]})
-    # a is best on phones but worst at the waist; b's worst group (1.2 %) beats a's (3 %)
-    assert choose(spread(table)) == "b"
+        "group": ["phones", "phones", "waist", "waist", "waist"], "method": ["a", "b", "a", "b", "b"],
+        "recording": ["r1", "r1", "r2", "r2", "r3"], "count_error_pct": [0.5, -1.0, 3.0, 1.2, -1.4],
+        "f1": [1, 1, 1, 1, 1]})
+    assert choose(spread(table)) == {"phones": "a", "waist": "b"}
 
 
 def test_method_for_follows_the_placement():
-    assert method_for(read_recording(DATA / "gaitmap" / "left_foot.csv")) == FOOT_METHOD
-    assert method_for(read_recording(DATA / "oxford" / "user1_bag.csv")) == DEFAULT_METHOD
-    assert DEFAULT_METHOD in METHODS and FOOT_METHOD in METHODS
+    assert group_of(read_recording(DATA / "gaitmap" / "left_foot.csv")) == "feet"
+    assert group_of(read_recording(DATA / "mobgap" / "HA-001-Test5-Trial1.csv")) == "waist"
+    for name in ("user1_bag", "user2_hand", "user1_neckpouch"):
+        assert group_of(read_recording(DATA / "oxford" / f"{name}.csv")) == "phones"
+    assert group_of(read_recording(DATA / "ms-indoor" / "5dd3a32544333f00067aa5ab.csv")) == "phones"
+    assert method_for(read_recording(DATA / "gaitmap" / "left_foot.csv")) == DEFAULTS["feet"]
+    assert set(DEFAULTS.values()) <= set(METHODS)
+
+
+def test_bouts_drop_a_short_burst_and_keep_a_walk():
+    """Six steps, a 3 s pause, then a 30 s walk: bouts of 8 drop the six, keep the walk whole."""
+    t, acc = synthetic_walk(seconds=30.0)
+    fs = 100.0
+    burst = acc[: int(6 / 1.8 * fs)]  # about six steps
+    still = np.tile([0.0, 0.0, 9.80665], (int(3 * fs), 1))
+    signal = np.vstack([still, burst, still, acc, still])
+    rec = from_arrays(np.arange(len(signal)) / fs, signal, {"rate_hz": fs})
+    plain, bouts = len(BandPeakDetector().detect(rec)), len(BandPeakBoutDetector().detect(rec))
+    assert abs(plain - (6 + 54)) <= 2 and abs(bouts - 54) <= 1
 
 
 @pytest.mark.parametrize("path", shipped_recordings(), ids=lambda p: f"{p.parent.name}/{p.stem}")

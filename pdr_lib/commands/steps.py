@@ -1,9 +1,10 @@
 """``pdr steps REC.csv [--method NAME] [--json]``: detect the steps of a recording (thesis ch. 2).
 
-The default ``--method auto`` is the detector measured best over all of ``data/``
-(:mod:`pdr_lib.steps.selection`): band-peaks, or the thesis's foot method when the sidecar says
-the sensor is on a foot. Prints ``{"method", "n_steps", "step_times"}`` with ``--json`` (times in s
-on the recording's own clock). Resampling of an irregular recording and any ``--repair`` are
+The default ``--method auto`` is the detector measured best over all of ``data/`` for the
+placement the sidecar states (:mod:`pdr_lib.steps.selection`): band-peaks inside walking bouts for
+a phone (or an unknown placement), band-peaks at the waist, the thesis's 2-axis method on a foot.
+Prints ``{"method", "n_steps", "step_times"}`` with ``--json`` (times in s on the recording's own
+clock). Resampling of an irregular recording and any ``--repair`` are
 reported on stderr, as is a tilted sensor read with ``--vertical z``.
 """
 
@@ -24,7 +25,8 @@ HELP = "Detect steps: the five methods of thesis ch. 2 and a modern one (default
 def add_arguments(parser):
     parser.add_argument("recording", help="a recording CSV (with its optional .json sidecar)")
     parser.add_argument("--method", default="auto", choices=["auto", *METHODS],
-                        help="detector: auto (band-peaks; combined for a foot sensor), "
+                        help="detector: auto (by the sidecar's placement: phones band-peaks-bouts, "
+                             "waist band-peaks, feet combined), "
                              + ", ".join(f"{n} ({ORIGINS[n]})" for n in METHODS))
     parser.add_argument("--vertical", default="auto", choices=MODES,
                         help="auto: project on the estimated gravity (any orientation; default); "

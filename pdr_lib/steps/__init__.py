@@ -11,7 +11,7 @@ defaults by ``DETECTORS[name]()`` and configured in physical units (s, Hz, m/s²
 
 from __future__ import annotations
 
-from .band_peaks import BandPeakDetector
+from .band_peaks import BandPeakBoutDetector, BandPeakDetector
 from .base import Step, StepDetector, StepEvents, StepStream
 from .combined import CombinedDetector
 from .pan_tompkins import PanTompkinsDetector
@@ -31,11 +31,13 @@ DETECTORS: dict[str, type[StepDetector]] = {
 SECTIONS = {"peak": "2.1", "zero-crossing": "2.2", "pan-tompkins": "2.3", "template": "2.4",
             "combined": "2.5"}
 #: Every method ``pdr steps`` offers: the thesis's five and a modern one (not in the thesis).
-METHODS: dict[str, type[StepDetector]] = {**DETECTORS, "band-peaks": BandPeakDetector}
+METHODS: dict[str, type[StepDetector]] = {**DETECTORS, "band-peaks": BandPeakDetector,
+                                          "band-peaks-bouts": BandPeakBoutDetector}
 #: Where each method comes from.
 ORIGINS = {**{name: f"thesis {section}" for name, section in SECTIONS.items()},
-           "band-peaks": "modern baseline, not in the thesis"}
+           "band-peaks": "modern baseline, not in the thesis",
+           "band-peaks-bouts": "band-peaks inside walking bouts of >= 8 steps, not in the thesis"}
 
-__all__ = ["DETECTORS", "METHODS", "ORIGINS", "SECTIONS", "BandPeakDetector", "Step", "StepDetector",
-           "StepEvents", "StepStream", "CombinedDetector", "PanTompkinsDetector", "PeakDetector",
-           "TemplateDetector", "ZeroCrossingDetector"]
+__all__ = ["DETECTORS", "METHODS", "ORIGINS", "SECTIONS", "BandPeakBoutDetector", "BandPeakDetector",
+           "Step", "StepDetector", "StepEvents", "StepStream", "CombinedDetector", "PanTompkinsDetector",
+           "PeakDetector", "TemplateDetector", "ZeroCrossingDetector"]

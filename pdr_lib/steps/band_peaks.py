@@ -12,7 +12,12 @@ Input: the vertical acceleration [m/s²] — the specific force projected on the
    band-passed signal over the last ``adapt_window_s`` (an adaptive threshold that follows how
    hard the walker steps and how loosely the phone is held) and never less than
    ``min_prominence`` [m/s²] (a still or barely moving phone counts nothing);
-4. steps are at least ``min_step_interval_s`` apart.
+4. steps are at least ``min_step_interval_s`` apart;
+5. optionally (``min_bout_steps`` > 1) steps count only inside walking bouts: ``min_bout_steps``
+   in a row, each within ``max_bout_gap_s`` of the previous and within a factor 2 of the previous
+   interval — the debounce phone pedometers use, which drops the peaks of putting a phone into a
+   pocket or taking it out (the bout's first steps are reported once it is confirmed; a walk of
+   fewer steps counts nothing). :class:`BandPeakBoutDetector` is band-peaks with bouts of 8.
 
 This is the textbook recipe of scipy's ``find_peaks`` with a prominence criterion, written as a
 stream: a candidate is decided once ``max(peak_window_s, prominence_window_s)`` of samples after it
@@ -42,6 +47,8 @@ class BandPeakDetector(StepDetector):
     relative_prominence: float = 1.0
     min_prominence: float = 0.3
     min_step_interval_s: float = 0.3
+    min_bout_steps: int = 0
+    max_bout_gap_s: float = 1.5
     name = "band-peaks"
 
     def core(self, fs: float) -> Core:
@@ -65,10 +72,13 @@ class _BandPeakCore(Core):
         self.aw = max(2, int(round(p.adapt_window_s * fs)))
         self.lookahead = max(self.w, self.pw)  # samples after a candidate needed to decide it
         self.every = max(1, int(round(DECIDE_EVERY_S * fs)))  # decide in batches (speed only)
-        self.latency = self.lookahead + self.every
+        self.latency = self.lookahead + self.every + int(p.min_bout_steps * p.max_bout_gap_s * fs)
         self.history = max(self.w, self.pw, self.aw)
         self.relative, self.floor = p.relative_prominence, p.min_prominence
         self.min_step = p.min_step_interval_s * fs
+        self.bout_steps, self.bout_gap = p.min_bout_steps, p.max_bout_gap_s * fs
+        self.pending: list[int] = []  # steps of a walking bout not yet confirmed
+        self.in_bout = False
         self.buffer = np.empty(0)
         self.buffer_start = 0  # absolute index of buffer[0]
         self.next_k = 0  # first candidate not yet decided
@@ -124,7 +134,7 @@ class _BandPeakCore(Core):
         steps = []
         for k in candidates.tolist():
             if k - self.last_step >= self.min_step:
-                steps.append(k)
+                steps += self._bout(k)
                 self.last_step = k
         self.next_k = stop
         keep_from = self.next_k - self.history
@@ -133,6 +143,28 @@ class _BandPeakCore(Core):
             self.buffer = self.buffer[cut:]
             self.buffer_start += cut
         return steps
+
+
+    def _bout(self, k: int) -> list[int]:
+        """Steps count inside walking bouts: ``min_bout_steps`` in a row, each within ``max_bout_gap_s``
+        of the previous one and within a factor 2 of the previous interval."""
+        if self.bout_steps <= 1:
+            return [k]
+        gap = k - self.last_step
+        if gap > self.bout_gap:
+            self.in_bout, self.pending = False, [k]
+            return []
+        if self.in_bout:
+            return [k]
+        if len(self.pending) >= 2:
+            previous = self.pending[-1] - self.pending[-2]
+            if not 0.5 <= gap / previous <= 2.0:
+                self.pending = self.pending[-1:]
+        self.pending.append(k)
+        if len(self.pending) >= self.bout_steps:
+            confirmed, self.pending, self.in_bout = self.pending, [], True
+            return confirmed
+        return []
 
 
 def _running(values: np.ndarray, n: int, reduce) -> np.ndarray:
@@ -155,3 +187,12 @@ def _window_std(values: np.ndarray, starts: np.ndarray, n: int) -> np.ndarray:
     mean = (c1[ends] - c1[starts]) / safe
     var = (c2[ends] - c2[starts]) / safe - mean * mean
     return np.where(count > 1, np.sqrt(np.maximum(var, 0.0)), 0.0)
+
+
+@dataclass(frozen=True)
+class BandPeakBoutDetector(BandPeakDetector):
+    """band-peaks counting only inside walking bouts of ≥ 8 steps (the phones' default, D-2.8)."""
+
+    min_bout_steps: int = 8
+    name = "band-peaks-bouts"
+

@@ -1,20 +1,19 @@
 """Which step detector ``pdr steps`` uses by default, decided by measurement over all of ``data/``.
 
 Every method of :data:`pdr_lib.steps.METHODS` is run on every recording with reference steps
-(:func:`pdr_lib.steps.compare.compare`) and summarised per *group* — where the sensor is worn:
+(:func:`pdr_lib.steps.compare.compare`) and summarised per *placement group*:
 
 * ``phones`` — data/oxford, a phone in six placements, two people;
 * ``waist`` — data/mobgap, a lower-back IMU, three people (walking bouts);
 * ``feet`` — data/gaitmap, shoe-mounted IMUs (the reference is that foot's own steps).
 
 :func:`spread` gives, per group and method, the mean, median and largest |count error| [%] and
-the mean F1 — the spread, not just the best figure. :func:`choose` applies the rule: the default is
-the method whose *worst* group mean |count error| over phones and waist is smallest (a method that
-is good on one placement and poor on the other does not win); feet are served by the method built
-for them (thesis 2.5, :data:`FOOT_METHOD`), chosen the same way within the feet group.
-:func:`method_for` picks per recording: :data:`FOOT_METHOD` when the sidecar's ``placement`` says
-foot or shoe, else :data:`DEFAULT_METHOD`. ``notebooks/09_phones.ipynb`` runs all of it and asserts
-that these constants are what the rule picks.
+the mean F1 — the spread, not just the best figure. :func:`choose` applies the rule: in each group,
+the method with the smallest mean |count error|. No method is best in every group (a phone is
+pocketed and taken out again; a waist recording of daily life has short bouts; a foot sensor sees
+both feet), so the default depends on the placement the sidecar states (:func:`group_of`):
+:data:`DEFAULTS`. ``notebooks/09_phones.ipynb`` runs all of it and asserts that these constants
+are what the rule picks.
 """
 
 from __future__ import annotations
@@ -24,17 +23,27 @@ import pandas as pd
 from . import METHODS
 from .compare import compare
 
-#: Measured default for phones and the waist (notebook 09, DEVIATIONS D-2.8).
-DEFAULT_METHOD = "band-peaks"
-#: Measured default for foot-mounted sensors.
-FOOT_METHOD = "combined"
+#: Measured default per placement group (notebook 09, DEVIATIONS D-2.8).
+DEFAULTS = {"phones": "band-peaks-bouts", "waist": "band-peaks", "feet": "combined"}
 GROUPS = {"oxford": "phones", "mobgap": "waist", "gaitmap": "feet"}
+#: Words of a sidecar's ``placement`` that put a recording in the waist or feet group.
+WAIST_WORDS = ("waist", "lower back", "belt", "pelvis", "sacrum")
+FEET_WORDS = ("foot", "shoe", "ankle")
+
+
+def group_of(recording) -> str:
+    """The placement group of a recording from its sidecar; anything else (phones, unknown) → phones."""
+    placement = str(recording.meta.get("placement", "")).lower()
+    if any(word in placement for word in FEET_WORDS):
+        return "feet"
+    if any(word in placement for word in WAIST_WORDS):
+        return "waist"
+    return "phones"
 
 
 def method_for(recording) -> str:
-    """The default detector for a recording: by its sidecar placement (foot → :data:`FOOT_METHOD`)."""
-    placement = str(recording.meta.get("placement", "")).lower()
-    return FOOT_METHOD if ("foot" in placement or "shoe" in placement) else DEFAULT_METHOD
+    """The default detector for a recording (:data:`DEFAULTS` of its :func:`group_of`)."""
+    return DEFAULTS[group_of(recording)]
 
 
 def comparison(recordings, detectors=None) -> pd.DataFrame:
@@ -55,10 +64,10 @@ def spread(table: pd.DataFrame, by: str = "group") -> pd.DataFrame:
                        max_error_pct=("count_error_pct", "max"), mean_f1=("f1", "mean")).reset_index()
 
 
-def choose(spread_by_group: pd.DataFrame, groups=("phones", "waist")) -> str:
-    """The method with the smallest worst-group mean |count error| over ``groups``."""
+def choose(spread_by_group: pd.DataFrame) -> dict[str, str]:
+    """Per group, the method with the smallest mean |count error|."""
     wide = spread_by_group.pivot(index="method", columns="group", values="mean_abs_error_pct")
-    return str(wide[list(groups)].max(axis=1).idxmin())
+    return {group: str(wide[group].idxmin()) for group in wide.columns}
 
 
 #: One-at-a-time variations of the band-peaks parameters around their defaults (notebook 09).
@@ -67,6 +76,8 @@ BAND_PEAK_VARIATIONS = {
     "min_prominence": (0.2, 0.4), "adapt_window_s": (3.0, 5.0),
     "band_hz": ((0.5, 3.0), (0.7, 3.0), (0.6, 2.5), (0.6, 3.5)),
 }
+#: One-at-a-time variations of the bout rule (band-peaks-bouts) around its defaults.
+BOUT_VARIATIONS = {"min_bout_steps": (6, 10), "max_bout_gap_s": (1.2, 2.0)}
 
 
 def sensitivity(recordings, detector_class, variations, groups=("phones", "waist")) -> pd.DataFrame:
