@@ -27,7 +27,7 @@ from typing import Protocol
 import numpy as np
 
 from .conventions import wrap_degrees
-from .streaming import MovingSum, samples_for
+from .filters import MovingSum, samples_for
 
 #: The thesis's smoothing window: 8 samples at 20 Hz (appendix P2), as a duration.
 THESIS_WINDOW_S = 0.40

@@ -41,6 +41,7 @@ from dataclasses import dataclass, field
 import pandas as pd
 
 from .conventions import STANDARD_GRAVITY, wrap_degrees
+from .filters import csharp_window_sum
 from .recording import Recording, resample_uniform
 from .tracker import TrackResult
 
@@ -157,33 +158,10 @@ class ThesisPort:
             return
         for k in "zxyd":
             b.raw[k].append(new[k])
-        count = len(b.raw["z"])
-        n = MOVING_AVERAGE_ELEMENTS
-        total = 0
-        sums = {"z": 0.0, "x": 0.0, "y": 0.0, "d": 0.0}
-        first = None
-        x = count - 2
-        while x >= count - n and x >= 0:  # previous samples only: 7 of them (D-6.7)
-            total += 1
-            for k in "zxy":
-                sums[k] += b.raw[k][x]
-            value, first = _patched(b.raw["d"][x], first)
-            sums["d"] += value
-            x -= 1
-        store = b.storage
-        if total < n and store["z"]:
-            pointer = -1
-            while total < n:
-                if pointer + 1 > len(store["z"]) - 1:
-                    break
-                pointer += 1
-                total += 1
-                for k in "zxy":
-                    sums[k] += store[k][pointer]
-                value, first = _patched(store["d"][pointer], first)
-                sums["d"] += value
-        for k in "zxyd":
-            b.filtered[k].append(sums[k] / total)
+        for k in "zxyd":  # P3's two loops: 7 previous samples, then the store (D-6.7)
+            total, found = csharp_window_sum(b.raw[k], b.storage[k], MOVING_AVERAGE_ELEMENTS,
+                                             _patched if k == "d" else None)
+            b.filtered[k].append(total / found)
 
     # P4 -------------------------------------------------------------------------------------
     def stride_check(self) -> None:

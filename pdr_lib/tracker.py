@@ -38,10 +38,10 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from .filters import MovingSum, samples_for
 from .heading import THESIS_WINDOW_S, HeadingSource, source_for
 from .recording import Recording, ensure_uniform
 from .step_length import weinberg
-from .streaming import MovingSum, samples_for
 
 
 @dataclass(frozen=True)

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from pdr_lib.conventions import STANDARD_GRAVITY, rotation_body_to_map, wrap_degrees_signed
+from pdr_lib.filters import MovingSum, samples_for
 from pdr_lib.heading import (
     CompassHeading,
     MagnetometerHeading,
@@ -13,7 +14,6 @@ from pdr_lib.heading import (
     heading_from_magnetometer,
     source_for,
 )
-from pdr_lib.streaming import MovingSum, samples_for
 
 #: A field pointing north and down (mid-latitude, µT), in map axes east, north, up.
 FIELD_MAP = np.array([0.0, 20.0, -40.0])

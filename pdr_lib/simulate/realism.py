@@ -20,6 +20,7 @@ import numpy as np
 from scipy import signal
 
 from ..conventions import STANDARD_GRAVITY
+from ..filters import moving_average_causal
 
 #: The thesis's sampling rate and moving-average length (ch. 6.2).
 THESIS_RATE_HZ = 20.0
@@ -65,7 +66,7 @@ def moving_average_20hz(t, a) -> tuple[np.ndarray, np.ndarray]:
     """Linear resampling to 20 Hz (no anti-aliasing, like a slow poll) and an 8-sample trailing mean."""
     grid = np.arange(t[0], t[-1], 1.0 / THESIS_RATE_HZ)
     a20 = np.interp(grid, t, a)
-    smooth = np.convolve(a20, np.ones(THESIS_WINDOW) / THESIS_WINDOW, mode="full")[: len(a20)]
+    smooth = moving_average_causal(a20, THESIS_WINDOW)  # the first n − 1 outputs (warm-up) are dropped
     return grid[THESIS_WINDOW - 1:], smooth[THESIS_WINDOW - 1:]
 
 
