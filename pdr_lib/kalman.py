@@ -14,6 +14,18 @@ between measurements. Chapter 4 (heading fusion) and the landmark fixes of chapt
 non-linear motion model is passed to :meth:`KalmanFilter.predict` as the predicted state and its
 Jacobian (the extended filter), and an angle measurement as its own residual function.
 
+For smoothing one signal, :class:`LocalLevelFilter` is the filter with a one-number state that
+wanders as a random walk (variance ``q`` per sample) seen through noise of variance ``r``; it is
+streaming (``update(chunk)``, the same bits for any chunking), starts like 3.2 (x̂ = z1, σ² = r) and
+its gain settles at :func:`steady_state_gain` — an exponential average whose white-noise variance
+and low-frequency delay match a moving average of n = 2/K − 1 samples. :func:`rts_smooth` is the
+batch (two-pass) smoother, the Kalman counterpart of the centred moving average: no delay.
+:func:`fuse_many` is the closed form for any number of measurements of one constant.
+
+Why our own code and not *filterpy* (the well-known teaching library): it is not in the locked
+environment (a dependency for some forty lines is not worth it), and the filter is a few lines of
+linear algebra that the course should read; the equations below are the textbook's, one per line.
+
 References: Maybeck, *Stochastic Models, Estimation and Control* vol. 1 (1979), ch. 1 — the
 two-measurement derivation the thesis follows; Welch & Bishop, *An Introduction to the Kalman
 Filter*, TR 95-041 (2006) — the predict/update equations used here.
@@ -39,6 +51,13 @@ def fuse_recursive(estimate: float, var: float, z: float, var_z: float) -> tuple
     """Recursive form of 3.2: x̂ ← x̂ + K (z − x̂), σ² ← (1 − K) σ²; returns (x̂, σ², K)."""
     gain = var / (var + var_z)
     return estimate + gain * (z - estimate), (1.0 - gain) * var, gain
+
+
+def fuse_many(zs, variances) -> tuple[float, float]:
+    """Closed form for n measurements of one constant: the inverse-variance weighted mean, 1/σ² = Σ 1/σi²."""
+    zs = np.asarray(zs, dtype=float)
+    weights = 1.0 / np.asarray(variances, dtype=float)
+    return float(np.sum(weights * zs) / np.sum(weights)), float(1.0 / np.sum(weights))
 
 
 class KalmanFilter:
@@ -126,3 +145,67 @@ class KalmanFilter:
 def wrap_angle_residual(z, predicted):
     """Residual of angles in radians, wrapped to (−π, π]: 359° measured vs 1° predicted is −2°."""
     return np.angle(np.exp(1j * (np.asarray(z) - np.asarray(predicted))))
+
+
+def rts_smooth(states, covariances, F, Q) -> tuple[np.ndarray, np.ndarray]:
+    """Rauch–Tung–Striebel smoother over a filtered run (``KalmanFilter.filter`` output, fixed F, Q).
+
+    Backwards: C = P_k Fᵀ (F P_k Fᵀ + Q)⁻¹, x̂ˢ_k = x̂_k + C (x̂ˢ_{k+1} − F x̂_k),
+    Pˢ_k = P_k + C (Pˢ_{k+1} − F P_k Fᵀ − Q) Cᵀ. Uses every measurement, so it has no delay.
+    """
+    states = np.asarray(states, dtype=float)
+    covariances = np.asarray(covariances, dtype=float)
+    F, Q = np.atleast_2d(np.asarray(F, dtype=float)), np.atleast_2d(np.asarray(Q, dtype=float))
+    smoothed, smoothed_cov = states.copy(), covariances.copy()
+    for k in range(len(states) - 2, -1, -1):
+        predicted_cov = F @ covariances[k] @ F.T + Q
+        gain = np.linalg.solve(predicted_cov.T, (covariances[k] @ F.T).T).T
+        smoothed[k] = states[k] + gain @ (smoothed[k + 1] - F @ states[k])
+        smoothed_cov[k] = covariances[k] + gain @ (smoothed_cov[k + 1] - predicted_cov) @ gain.T
+    return smoothed, smoothed_cov
+
+
+def steady_state_gain(q: float, r: float) -> float:
+    """The local-level filter's limit gain K = M/(M + r), M = (q + √(q² + 4qr))/2 the predicted variance."""
+    predicted = (q + np.sqrt(q * q + 4.0 * q * r)) / 2.0
+    return float(predicted / (predicted + r))
+
+
+def equivalent_window(gain: float) -> float:
+    """The moving-average length n with the same white-noise variance as gain K: K/(2 − K) = 1/n."""
+    return 2.0 / gain - 1.0
+
+
+class LocalLevelFilter:
+    """Streaming 1-D Kalman filter: x_k = x_{k−1} + w (var ``q``), z_k = x_k + v (var ``r``).
+
+    Per sample: predict P⁻ = P + q; K = P⁻/(P⁻ + r); x̂ ← x̂ + K (z − x̂); P = (1 − K) P⁻ — the
+    recursive form of 3.2 with the state allowed to move. The first sample starts it as 3.2 does
+    (x̂ = z1, P = r). Works on 1-D chunks; any chunking gives the same bits (plain float recursion).
+    """
+
+    def __init__(self, q: float, r: float):
+        if q < 0 or r <= 0:
+            raise ValueError(f"need q >= 0 and r > 0, got q={q!r}, r={r!r}")
+        self.q, self.r = float(q), float(r)
+        self.reset()
+
+    def reset(self) -> None:
+        self.x = None
+        self.P = None
+
+    def update(self, chunk) -> np.ndarray:
+        z = np.asarray(chunk, dtype=float).reshape(-1)
+        out = np.empty(len(z))
+        x, P, q, r = self.x, self.P, self.q, self.r
+        for k, value in enumerate(z.tolist()):
+            if x is None:
+                x, P = value, r
+            else:
+                predicted = P + q
+                gain = predicted / (predicted + r)
+                x = x + gain * (value - x)
+                P = (1.0 - gain) * predicted
+            out[k] = x
+        self.x, self.P = x, P
+        return out
