@@ -4,12 +4,15 @@ import numpy as np
 import pytest
 
 from pdr_lib.kalman import (
+    ConstantVelocityFilter,
     KalmanFilter,
     LocalLevelFilter,
+    density_summary,
     equivalent_window,
     fuse,
     fuse_many,
     fuse_recursive,
+    grid_posterior,
     rts_smooth,
     steady_state_gain,
     wrap_angle_residual,
@@ -175,3 +178,33 @@ def test_rts_smoother_has_smaller_variance_and_matches_its_error():
     assert np.all(np.diag(smooth_covs[middle]) < np.diag(covs[middle]))
     assert np.allclose(np.var(smoothed_err, axis=0), np.diag(smooth_covs[middle]), rtol=0.2)
     assert np.allclose(smooth[-1], states[-1])  # the last sample has no future to use
+
+
+def test_constant_velocity_filter_is_the_general_filter_written_out():
+    z = np.random.default_rng(11).normal(size=400)
+    fast = ConstantVelocityFilter(q=100.0, r=1.0, dt=0.05, rate_var=1e4)
+    ours = fast.update(z)
+    general, _ = KalmanFilter(x0=[z[0], 0.0], P0=np.diag([1.0, 1e4]), **fast.model()).filter(z[1:])
+    assert ours[0] == z[0] and np.allclose(ours[1:], general[:, 0], rtol=0, atol=1e-12)
+    stream = ConstantVelocityFilter(q=100.0, r=1.0, dt=0.05, rate_var=1e4)
+    assert np.array_equal(np.concatenate([stream.update(z[i:i + 9]) for i in range(0, 400, 9)]), ours)
+    # A ramp is followed without lag once the filter has settled (the local level lags it).
+    ramp = 0.1 * np.arange(400.0)
+    assert abs(ConstantVelocityFilter(1.0, 1.0, 0.05).update(ramp)[-1] - ramp[-1]) < 1e-3
+    assert ramp[-1] - LocalLevelFilter(0.01, 1.0).update(ramp)[-1] > 0.5
+
+
+def test_grid_bayes_reproduces_the_kalman_mean_and_variance():
+    q, r = 0.05, 0.4
+    rng = np.random.default_rng(12)
+    truth = 3.0 + np.cumsum(rng.normal(0, np.sqrt(q), 10))
+    zs = truth + rng.normal(0, np.sqrt(r), 10)
+    grid = np.linspace(-5, 11, 4001)
+    densities = grid_posterior(zs, q, r, grid, prior_mean=0.0, prior_var=1e4)  # an almost flat prior
+    kf = LocalLevelFilter(q, r)  # starts at z1 with variance r: the flat-prior posterior
+    estimates = kf.update(zs)
+    summary = density_summary(grid, densities[-1])
+    assert summary["mean"] == pytest.approx(estimates[-1], abs=1e-3)
+    assert summary["var"] == pytest.approx(kf.P, rel=1e-3)
+    # Linear-Gaussian: mean, mode and median coincide (to the grid's spacing, 0.004).
+    assert abs(summary["mode"] - summary["mean"]) < 0.004 and abs(summary["median"] - summary["mean"]) < 0.004
