@@ -257,6 +257,15 @@ def moving_average_response(f_hz, n: int, fs: float) -> np.ndarray:
     return np.exp(-1j * np.multiply.outer(w, k)).mean(axis=-1)
 
 
+def moving_average_amplitude(f_hz, n: int, fs: float) -> np.ndarray:
+    """Signed gain A(f) = sin(π f n / fs) / (n sin(π f / fs)), the delay taken out: H = A e^{−jπf(n−1)/fs}.
+
+    Negative in the odd side lobes: a rhythm there comes out upside down (late by half a period).
+    """
+    f_hz = np.asarray(f_hz, dtype=float)
+    return np.real(moving_average_response(f_hz, n, fs) * np.exp(1j * np.pi * f_hz * (n - 1) / fs))
+
+
 def moving_average_delay_s(n: int, fs: float, variant: str = "causal") -> float:
     """Group delay [s] of a variant at ``fs``: (n−1)/2 samples corrected, n/2 printed and C#."""
     samples = {"causal": (n - 1) / 2, "printed": n / 2, "csharp": 1 + (n - 2) / 2}[variant]

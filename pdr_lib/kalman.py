@@ -34,6 +34,7 @@ Filter*, TR 95-041 (2006) — the predict/update equations used here.
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import lru_cache
 
 import numpy as np
 
@@ -165,6 +166,20 @@ def rts_smooth(states, covariances, F, Q) -> tuple[np.ndarray, np.ndarray]:
     return smoothed, smoothed_cov
 
 
+def steady_state_covariance(F, Q, H, R) -> np.ndarray:
+    """The covariance P a time-invariant filter settles at after its update (discrete Riccati equation).
+
+    Started there, the filter is a fixed linear filter from its first sample (no start-up transient).
+    """
+    from scipy.linalg import solve_discrete_are
+
+    F, Q = np.atleast_2d(np.asarray(F, dtype=float)), np.atleast_2d(np.asarray(Q, dtype=float))
+    H, R = np.atleast_2d(np.asarray(H, dtype=float)), np.atleast_2d(np.asarray(R, dtype=float))
+    predicted = solve_discrete_are(F.T, H.T, Q, R)
+    gain = predicted @ H.T @ np.linalg.inv(H @ predicted @ H.T + R)
+    return (np.eye(len(F)) - gain @ H) @ predicted
+
+
 def steady_state_gain(q: float, r: float) -> float:
     """The local-level filter's limit gain K = M/(M + r), M = (q + √(q² + 4qr))/2 the predicted variance."""
     predicted = (q + np.sqrt(q * q + 4.0 * q * r)) / 2.0
@@ -181,13 +196,15 @@ class LocalLevelFilter:
 
     Per sample: predict P⁻ = P + q; K = P⁻/(P⁻ + r); x̂ ← x̂ + K (z − x̂); P = (1 − K) P⁻ — the
     recursive form of 3.2 with the state allowed to move. The first sample starts it as 3.2 does
-    (x̂ = z1, P = r). Works on 1-D chunks; any chunking gives the same bits (plain float recursion).
+    (x̂ = z1, P = r), or with ``steady_start`` at the variance it settles at (P = K r), so that it is
+    the same fixed exponential average from the first sample. Works on 1-D chunks; any chunking
+    gives the same bits (plain float recursion).
     """
 
-    def __init__(self, q: float, r: float):
+    def __init__(self, q: float, r: float, steady_start: bool = False):
         if q < 0 or r <= 0:
             raise ValueError(f"need q >= 0 and r > 0, got q={q!r}, r={r!r}")
-        self.q, self.r = float(q), float(r)
+        self.q, self.r, self.steady_start = float(q), float(r), bool(steady_start)
         self.reset()
 
     def reset(self) -> None:
@@ -200,7 +217,7 @@ class LocalLevelFilter:
         x, P, q, r = self.x, self.P, self.q, self.r
         for k, value in enumerate(z.tolist()):
             if x is None:
-                x, P = value, r
+                x, P = value, (steady_state_gain(q, r) * r if self.steady_start else r)
             else:
                 predicted = P + q
                 gain = predicted / (predicted + r)
@@ -219,14 +236,16 @@ class ConstantVelocityFilter:
     level it expects the signal to keep moving the way it moves, so it follows an oscillation
     with less loss. Scalar arithmetic (the 2×2 matrices of :class:`KalmanFilter`, expanded): the
     same output to 1e-13 (``tests/test_kalman.py``) and some 60 times faster (20 000 samples:
-    7 ms against 0.46 s). The first sample starts it at (z1, 0) with P = diag(r, ``rate_var``).
+    7 ms against 0.46 s). The first sample starts it at (z1, 0) with P = diag(r, ``rate_var``), or
+    with ``steady_start`` at the covariance it settles at (:func:`steady_state_covariance`).
     Returns the filtered signal s; any chunking gives the same bits.
     """
 
-    def __init__(self, q: float, r: float, dt: float, rate_var: float = 1e6):
-        if q < 0 or r <= 0 or dt <= 0:
-            raise ValueError(f"need q >= 0, r > 0 and dt > 0, got q={q!r}, r={r!r}, dt={dt!r}")
+    def __init__(self, q: float, r: float, dt: float, rate_var: float = 1e6, steady_start: bool = False):
+        if q <= 0 or r <= 0 or dt <= 0:
+            raise ValueError(f"need q > 0, r > 0 and dt > 0, got q={q!r}, r={r!r}, dt={dt!r}")
         self.q, self.r, self.dt, self.rate_var = float(q), float(r), float(dt), float(rate_var)
+        self.steady_start = bool(steady_start)
         self.reset()
 
     def reset(self) -> None:
@@ -246,7 +265,10 @@ class ConstantVelocityFilter:
         state = self.state
         for k, value in enumerate(z.tolist()):
             if state is None:
-                state = (value, 0.0, r, 0.0, self.rate_var)
+                if self.steady_start:
+                    state = (value, 0.0, *_constant_velocity_steady(self.q, self.r, self.dt))
+                else:
+                    state = (value, 0.0, r, 0.0, self.rate_var)
                 out[k] = value
                 continue
             s, rate, p00, p01, p11 = state
@@ -267,6 +289,13 @@ class ConstantVelocityFilter:
         return out
 
 
+@lru_cache(maxsize=256)
+def _constant_velocity_steady(q: float, r: float, dt: float) -> tuple[float, float, float]:
+    """(P00, P01, P11) the constant-velocity filter settles at; cached (a Riccati solve is ~30 ms)."""
+    P = steady_state_covariance(**{k: v for k, v in ConstantVelocityFilter(q, r, dt).model().items()})
+    return float(P[0, 0]), float(P[0, 1]), float(P[1, 1])
+
+
 def grid_posterior(zs, q: float, r: float, grid, prior_mean: float, prior_var: float) -> np.ndarray:
     """Bayes' rule on a grid for the local-level model: f(x(i) | z(1) … z(i)), one row per i.
 
@@ -279,13 +308,14 @@ def grid_posterior(zs, q: float, r: float, grid, prior_mean: float, prior_var: f
     dx = grid[1] - grid[0]
     density = np.exp(-0.5 * (grid - prior_mean) ** 2 / prior_var)
     density /= density.sum() * dx
-    offsets = np.arange(-len(grid) + 1, len(grid)) * dx
+    half = min((len(grid) - 1) // 2, int(np.ceil(8.0 * np.sqrt(q) / dx)))  # beyond 8σ the kernel is < 1e-14
+    offsets = np.arange(-half, half + 1) * dx
     kernel = np.exp(-0.5 * offsets**2 / q) if q > 0 else (offsets == 0).astype(float)
     kernel /= kernel.sum()
     out = np.empty((len(zs), len(grid)))
     for i, z in enumerate(np.asarray(zs, dtype=float)):
         if i > 0 and q > 0:
-            density = np.convolve(density, kernel, mode="full")[len(grid) - 1:2 * len(grid) - 1]
+            density = np.convolve(density, kernel, mode="same")
         density = density * np.exp(-0.5 * (z - grid) ** 2 / r)
         density /= density.sum() * dx
         out[i] = density
@@ -297,6 +327,6 @@ def density_summary(grid, density) -> dict:
     grid, density = np.asarray(grid, dtype=float), np.asarray(density, dtype=float)
     weights = density / density.sum()
     mean = float(weights @ grid)
-    cumulative = np.cumsum(weights)
+    cumulative = np.cumsum(weights) - weights / 2  # the mass below each grid point (midpoint rule)
     return {"mean": mean, "mode": float(grid[np.argmax(density)]),
             "median": float(np.interp(0.5, cumulative, grid)), "var": float(weights @ (grid - mean) ** 2)}

@@ -181,3 +181,14 @@ def test_streams_equal_batch(chunk):
     average = filters.MovingAverageStream(8)
     got = np.concatenate([average.update(x[i:i + chunk, 0]) for i in range(0, len(x), chunk)])
     assert np.array_equal(got, filters.moving_average_causal(x[:, 0], 8))
+
+
+def test_signed_gain_inverts_the_step_rhythm_beyond_the_first_zero():
+    gains = [float(filters.moving_average_amplitude(1.8, n, 20.0)) for n in (4, 8, 16)]
+    assert gains == pytest.approx([0.811, 0.345, -0.220], abs=0.001)
+    t = np.arange(400) / 20.0
+    rhythm = np.sin(2 * np.pi * 1.8 * t)
+    y = filters.moving_average_causal(rhythm, 16)
+    # Delay removed (7.5 samples), the output is −0.22 × the input.
+    expected = -0.220 * np.sin(2 * np.pi * 1.8 * (t - 7.5 / 20.0))
+    assert np.allclose(y[40:], expected[40:], atol=0.002)

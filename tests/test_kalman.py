@@ -14,6 +14,7 @@ from pdr_lib.kalman import (
     fuse_recursive,
     grid_posterior,
     rts_smooth,
+    steady_state_covariance,
     steady_state_gain,
     wrap_angle_residual,
 )
@@ -208,3 +209,23 @@ def test_grid_bayes_reproduces_the_kalman_mean_and_variance():
     assert summary["var"] == pytest.approx(kf.P, rel=1e-3)
     # Linear-Gaussian: mean, mode and median coincide (to the grid's spacing, 0.004).
     assert abs(summary["mode"] - summary["mean"]) < 0.004 and abs(summary["median"] - summary["mean"]) < 0.004
+
+
+def test_steady_start_makes_each_filter_one_fixed_linear_filter():
+    from scipy.signal import lfilter
+
+    q, r = 0.05, 1.0
+    z = np.random.default_rng(13).normal(size=200)
+    gain = steady_state_gain(q, r)
+    level = LocalLevelFilter(q, r, steady_start=True).update(z)
+    # x̂_k = x̂_{k−1} + K (z_k − x̂_{k−1}), started at z_0: an exponential average.
+    expected, _ = lfilter([gain], [1.0, gain - 1.0], z[1:], zi=[(1.0 - gain) * z[0]])
+    assert np.allclose(level[1:], expected, rtol=0, atol=1e-12)
+    velocity = ConstantVelocityFilter(10.0, 1.0, 0.05, steady_start=True)
+    velocity.update(z[:1])
+    settled = velocity.state[2:]
+    velocity.update(z[1:50])
+    assert np.allclose(velocity.state[2:], settled, rtol=1e-9)  # P does not move: already settled
+    model = velocity.model()
+    riccati = steady_state_covariance(model["F"], model["Q"], model["H"], model["R"])
+    assert np.allclose(riccati.ravel()[[0, 1, 3]], settled, rtol=1e-9)
