@@ -62,7 +62,11 @@ def split_bands(v, fs: float, cutoff_hz: float = STEP_BAND_HZ) -> tuple[np.ndarr
 
 
 def delay_s(y, x, fs: float, max_lag_s: float = 0.5) -> float:
-    """How late ``y`` is behind ``x`` [s]: the cross-correlation peak, refined by a parabola."""
+    """How late ``y`` is behind ``x`` [s]: the cross-correlation peak, refined by a parabola.
+
+    Searched within ±``max_lag_s``; a signal of one pure period shorter than that has several equal
+    peaks there (real walking has steps and strides, so one peak wins).
+    """
     x = np.asarray(x, dtype=float) - np.mean(x)
     y = np.asarray(y, dtype=float) - np.mean(y)
     max_lag = int(round(max_lag_s * fs))
