@@ -23,8 +23,8 @@ batch (two-pass) smoother, the Kalman counterpart of the centred moving average:
 :func:`fuse_many` is the closed form for any number of measurements of one constant.
 
 Why our own code and not *filterpy* (the well-known teaching library): it is not in the locked
-environment (a dependency for some forty lines is not worth it), and the filter is a few lines of
-linear algebra that the course should read; the equations below are the textbook's, one per line.
+environment, and ``predict`` and ``update`` (28 lines with their docstrings) are not worth a
+dependency; the course should read them — the textbook's equations, one per line.
 
 References: Maybeck, *Stochastic Models, Estimation and Control* vol. 1 (1979), ch. 1 — the
 two-measurement derivation the thesis follows; Welch & Bishop, *An Introduction to the Kalman
