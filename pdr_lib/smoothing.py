@@ -19,7 +19,8 @@ The smoothers (one interface: ``smoother(x) -> smoothed``, built by :func:`make_
 corrected causal moving average of ``n`` samples; the local-level Kalman filter (a random walk
 seen in noise: an exponential average); the constant-velocity Kalman filter (signal and rate).
 The Kalman filters start at their steady-state covariance, so that each is one fixed linear filter
-from the first sample (no start-up transient on short recordings), like the moving average.
+from the first sample (no start-up transient on short recordings), like the moving average; they
+run in that form (:func:`pdr_lib.kalman.steady_filter`, equal to the filter classes to rounding).
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ import numpy as np
 import pandas as pd
 
 from .filters import lowpass, moving_average_causal
-from .kalman import ConstantVelocityFilter, LocalLevelFilter
+from .kalman import steady_filter
 
 #: Upper edge of the step band [Hz]: walking stays below 3 Hz (ch. 3.1).
 STEP_BAND_HZ = 3.0
@@ -48,9 +49,9 @@ def make_smoother(family: str, parameter: float, fs: float) -> Callable[[np.ndar
     if family == "moving average":
         return lambda x: moving_average_causal(x, int(parameter))
     if family == "Kalman local level":
-        return lambda x: LocalLevelFilter(float(parameter), 1.0, steady_start=True).update(x)
+        return lambda x: steady_filter("local level", float(parameter), 1.0, 1.0 / fs, x)
     if family == "Kalman constant velocity":
-        return lambda x: ConstantVelocityFilter(float(parameter), 1.0, 1.0 / fs, steady_start=True).update(x)
+        return lambda x: steady_filter("constant velocity", float(parameter), 1.0, 1.0 / fs, x)
     raise ValueError(f"smoother family must be one of {FAMILIES}, got {family!r}")
 
 
@@ -81,22 +82,23 @@ def delay_s(y, x, fs: float, max_lag_s: float = 0.5) -> float:
     return float((lags[k] + shift) / fs)
 
 
-def tradeoff(v, fs: float, smoother: Callable[[np.ndarray], np.ndarray]) -> dict:
+def tradeoff(v, fs: float, smoother: Callable[[np.ndarray], np.ndarray],
+             band_hz: float = STEP_BAND_HZ) -> dict:
     """``delay_s``, ``above_left`` and ``below_kept`` of one smoother on one signal (module docstring)."""
-    below, above = split_bands(v, fs)
+    below, above = split_bands(v, fs, band_hz)
     smooth_below, smooth_above = smoother(below), smoother(above)
     return {"delay_s": delay_s(smooth_below, below, fs),
             "above_left": float(np.std(smooth_above) / np.std(above)),
             "below_kept": float(np.std(smooth_below) / np.std(below))}
 
 
-def sweep(signals, fs: float, sweeps=SWEEPS) -> pd.DataFrame:
+def sweep(signals, fs: float, sweeps=SWEEPS, band_hz: float = STEP_BAND_HZ) -> pd.DataFrame:
     """Every smoother of ``sweeps`` on every ``(name, placement, v)`` of ``signals``: one row each."""
     rows = []
     for name, placement, v in signals:
         for family, parameters in sweeps.items():
             for parameter in parameters:
-                measured = tradeoff(v, fs, make_smoother(family, parameter, fs))
+                measured = tradeoff(v, fs, make_smoother(family, parameter, fs), band_hz)
                 rows.append({"recording": name, "placement": placement, "family": family,
                              "parameter": parameter, **measured})
     return pd.DataFrame(rows)

@@ -14,6 +14,7 @@ from pdr_lib.kalman import (
     fuse_recursive,
     grid_posterior,
     rts_smooth,
+    steady_filter,
     steady_state_covariance,
     steady_state_gain,
     wrap_angle_residual,
@@ -229,3 +230,16 @@ def test_steady_start_makes_each_filter_one_fixed_linear_filter():
     model = velocity.model()
     riccati = steady_state_covariance(model["F"], model["Q"], model["H"], model["R"])
     assert np.allclose(riccati.ravel()[[0, 1, 3]], settled, rtol=1e-9)
+
+
+@pytest.mark.parametrize("family,q", [("local level", 3.0), ("local level", 0.005),
+                                      ("constant velocity", 3000.0), ("constant velocity", 0.3)])
+def test_steady_filter_is_the_steady_start_filter(family, q):
+    z = 2.0 + np.random.default_rng(14).normal(size=3000) + np.sin(np.arange(3000) / 3)
+    if family == "local level":
+        reference = LocalLevelFilter(q, 1.0, steady_start=True).update(z)
+    else:
+        reference = ConstantVelocityFilter(q, 1.0, 0.05, steady_start=True).update(z)
+    assert np.allclose(steady_filter(family, q, 1.0, 0.05, z), reference, rtol=0, atol=1e-11)
+    with pytest.raises(ValueError, match="family must be"):
+        steady_filter("median", q, 1.0, 0.05, z)
