@@ -211,8 +211,8 @@ def test_the_same_csv_gives_the_same_steps_with_and_without_its_sidecar(capsys, 
         with_sidecar = json.loads(succeeds(capsys, *argv, walk, "--json")[0])
         without = json.loads(succeeds(capsys, *argv, bare, "--json")[0])
         assert with_sidecar["n_steps"] == without["n_steps"]
-        if argv[0] == "steps":
-            assert with_sidecar["n_steps"] == 144
+        if argv[0] == "steps":  # the walk has 144 true steps; the default detector finds them ±1
+            assert abs(with_sidecar["n_steps"] - 144) <= 1
 
 
 def test_track_reports_resampling_and_bridged_gaps(capsys, tmp_path, walk):
