@@ -1,4 +1,27 @@
-"""The corrected dead-reckoning tracker: one streaming pipeline (thesis ch. 6.2, corrected).
+"""The dead-reckoning tracker as a composition: step detector × step-length model × heading source.
+
+    Tracker(params, heading_source=None, detector=None, model=None)
+
+* ``detector`` — ``None`` for the chapter-6 step rules below (the thesis's system, corrected), or any
+  :class:`pdr_lib.steps.StepDetector` (``DETECTORS[name]()``), fed the vertical acceleration
+  (:mod:`pdr_lib.vertical`, gravity projection) of each chunk;
+* ``model`` — any :class:`pdr_lib.step_length.StepLengthModel`; ``None`` is Weinberg with
+  ``params.K``/``params.K_units`` (the thesis's); each step's features (ΔA, duration, variance,
+  excursion) are computed from the samples since the previous step;
+* ``heading_source`` — any :class:`pdr_lib.heading.HeadingSource` (``reset``, ``update(chunk) ->
+  degrees``); ``None`` picks one for the chunk's columns; :class:`FixedHeading` when there is none
+  (distance only: the track runs along one direction).
+
+With ``params.turn_half_deg`` set, a step is shortened by its heading change
+(:func:`pdr_lib.step_length.turn_factor`, half the change over the stride ending at it).
+
+``tracker.update(chunk) -> list[StepEvent]`` (chunk: column name → array: ``t``, ``ax, ay, az`` and
+the heading source's columns), ``tracker.flush()`` at the end. Whatever the chunking, the steps
+are the same as one batch call (:func:`track`). A :class:`StepEvent` carries what later stages need
+— time ``t`` [s], ``length_m``, ``heading_deg`` and the position after it — so a landmark or map
+stage can consume the stream of events without knowing which detector, model or source made them.
+
+The chapter-6 step rules (the default detector):
 
 The thesis ran three threads sharing lists under a busy-waited string lock (appendix P3–P5). Here
 the same stages are one pipeline, fed a chunk of samples at a time:
@@ -38,10 +61,13 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from .conventions import wrap_degrees_signed
 from .heading import THESIS_WINDOW_S, HeadingSource, source_for
 from .recording import Recording, ensure_uniform
-from .step_length import weinberg
+from .step_length import StepLengthModel, Weinberg, features_of_segment, turn_factor
+from .steps.base import MAX_STEP_S, StepDetector
 from .streaming import MovingSum, samples_for
+from .vertical import VerticalStream
 
 
 @dataclass(frozen=True)
@@ -59,6 +85,8 @@ class TrackerParams:
     start_x: float = 0.0
     start_y: float = 0.0
     heading_offset_deg: float = 0.0
+    #: Heading change [deg] that halves a step (None: no turn shortening; the thesis had none).
+    turn_half_deg: float | None = None
 
     def with_rate(self, rate_hz: float) -> TrackerParams:
         return TrackerParams(**{**self.__dict__, "rate_hz": float(rate_hz)})
@@ -75,14 +103,25 @@ class StepEvent:
     x: float
     y: float
     vertical_range: float  # raw a_z max − min over the step [m/s²]
+    duration: float = float("nan")  # s since the previous step (NaN: first step or after a pause)
+    variance: float = float("nan")  # of the vertical acceleration over the step [(m/s²)²]
+    excursion: float = float("nan")  # vertical excursion over the step [m]
+    turn_deg: float = float("nan")  # heading change per step (half the stride's) [deg]
 
 
 class Tracker:
     """Streaming tracker: ``update(chunk)`` returns the steps completed in that chunk."""
 
-    def __init__(self, params: TrackerParams = TrackerParams(), heading_source: HeadingSource | None = None):
+    def __init__(self, params: TrackerParams = TrackerParams(), heading_source: HeadingSource | None = None,
+                 detector: StepDetector | None = None, model: StepLengthModel | None = None):
         self.params = params
         self.heading_source = heading_source
+        self.detector = detector
+        self.model = model if model is not None else Weinberg(params.K, params.K_units)
+        # Recent vertical acceleration and headings, for each step's features and the stride's turn:
+        # the longest step plus the latency with which a step is reported.
+        latency = detector.core(params.rate_hz).latency if detector is not None else int(params.rate_hz)
+        self._keep = int(MAX_STEP_S * params.rate_hz) + int(latency) + 2
         self._n = samples_for(params.smoothing_s, params.rate_hz)
         self._gap = samples_for(params.min_step_interval_s, params.rate_hz, minimum=0)
         # The smoothed signal lags the raw one by (n − 1)/2 samples; the extremum sits one sample
@@ -95,6 +134,12 @@ class Tracker:
         self._smooth.reset()
         if self.heading_source is not None:
             self.heading_source.reset()
+        self._history = _History(self._keep)
+        self._step_headings = []  # headings of the last two steps (for the stride's turn)
+        self._previous_index = None
+        if self.detector is not None:
+            self._vertical = VerticalStream(self.params.rate_hz, "auto")
+            self._stream = self.detector.stream(self.params.rate_hz)
         self._seen = 0
         self._last_value = None
         self._last_sign = 0
@@ -117,6 +162,9 @@ class Tracker:
         if self.heading_source is None:
             self.heading_source = source_for(chunk.keys(), self.params.rate_hz)
         heading = np.asarray(self.heading_source.update(chunk), dtype=float) + self.params.heading_offset_deg
+        if self.detector is not None:
+            return self._update_detector(raw, t, heading)
+        self._history.append(raw[:, 0], heading)
         total, count = self._smooth.update(raw[:, 0])
         smooth = total[:, 0] / count
         previous = smooth[0] if self._last_value is None else self._last_value
@@ -130,13 +178,56 @@ class Tracker:
         events = self._apply_rules(change, before[change], with_previous[change], raw, t, heading)
         self._last_value, self._last_sign = smooth[-1], int(sign[-1])
         self._seen += m
+        self._history.trim()
         return events
 
     def flush(self) -> list[StepEvent]:
         """End of input: a minimum still waiting for the rise that confirms it counts as a step."""
+        if self.detector is not None:
+            return [self._emit(s.index, s.time, s.a_max - s.a_min) for s in self._stream.flush()]
         events = self._step() if self._seeking_trough and self._trough is not None else []
         self._seeking_trough, self._peak, self._trough = False, None, None
         return events
+
+    def _update_detector(self, raw, t, heading) -> list[StepEvent]:
+        """Any :class:`StepDetector` on the vertical acceleration (gravity projection) of the chunk."""
+        acc = raw[:, [1, 2, 0]]  # back to x, y, z
+        vertical = self._vertical.update(acc)
+        self._history.append(vertical, heading)
+        if self._seen == 0:
+            self._t0 = float(t[0])
+        x = np.column_stack((acc[:, 0], vertical)) if self.detector.input_kind == "foot" else vertical
+        found = self._stream.update(x)
+        self._seen += len(t)
+        events = [self._emit(s.index, self._t0 + s.index / self.params.rate_hz, s.a_max - s.a_min)
+                  for s in found]
+        self._history.trim()
+        return events
+
+    def _emit(self, index: int, t: float, delta_a: float, heading: float | None = None) -> StepEvent:
+        """Features of the step ending at sample ``index``, its length and the new position."""
+        p, fs = self.params, self.params.rate_hz
+        previous = self._previous_index
+        isolated = previous is None or index - previous > MAX_STEP_S * fs
+        begin = max(index - int(round(fs / 1.8)), 0) if isolated else previous
+        duration = float("nan") if isolated else (index - previous) / fs
+        segment = self._history.vertical(begin, index + 1)
+        _, _, variance, excursion = features_of_segment(segment, fs, duration)
+        h = float(self._history.heading(index)) if heading is None else heading
+        if isolated:
+            self._step_headings = []
+        turn = _stride_turn(self._step_headings, h)
+        self._step_headings = (self._step_headings + [h])[-2:]
+        self._previous_index = index
+        length = self.model.length(delta_a, duration, variance, excursion)
+        if p.turn_half_deg is not None:
+            length *= float(turn_factor(turn, p.turn_half_deg))
+        self.x += length * np.sin(np.deg2rad(h))
+        self.y += length * np.cos(np.deg2rad(h))
+        self.n_steps += 1
+        self.distance_m += length
+        return StepEvent(t, index, length, h % 360.0, self.x, self.y, float(delta_a), duration, variance,
+                         excursion, turn)
 
     def _apply_rules(self, change, before_sign, values, raw, t, heading) -> list[StepEvent]:
         """Hysteresis on the smoothed signal: a maximum, a fall of ``min_swing``, the lowest minimum,
@@ -188,12 +279,52 @@ class Tracker:
         vertical = r[1] - r[0]
         if vertical < p.min_vertical_range or max(r[3] - r[2], r[5] - r[4]) < p.min_horizontal_range:
             return []  # P5: the samples are dropped, the step is not counted
-        length = float(weinberg(vertical, p.K, p.K_units))
-        self.x += length * np.sin(np.deg2rad(h))
-        self.y += length * np.cos(np.deg2rad(h))
-        self.n_steps += 1
-        self.distance_m += length
-        return [StepEvent(t - self._lag_s, index, length, h % 360.0, self.x, self.y, float(vertical))]
+        return [self._emit(index, t - self._lag_s, vertical, h)]
+
+
+def _stride_turn(previous_headings: list[float], heading: float) -> float:
+    """Heading change per step [deg]: half the change over the stride (two steps) ending here."""
+    if not previous_headings:
+        return 0.0
+    span = len(previous_headings)
+    return abs(float(wrap_degrees_signed(heading - previous_headings[0]))) / span
+
+
+class _History:
+    """The last samples of the vertical acceleration and heading, addressed by absolute index."""
+
+    def __init__(self, keep: int):
+        self.keep, self.start = int(keep), 0
+        self._vertical, self._heading = np.empty(0), np.empty(0)
+
+    def append(self, vertical, heading) -> None:
+        self._vertical = np.concatenate((self._vertical, np.asarray(vertical, float)))
+        self._heading = np.concatenate((self._heading, np.asarray(heading, float)))
+
+    def trim(self) -> None:
+        cut = len(self._vertical) - self.keep
+        if cut > 0:
+            self._vertical, self._heading = self._vertical[cut:], self._heading[cut:]
+            self.start += cut
+
+    def vertical(self, begin: int, end: int) -> np.ndarray:
+        return self._vertical[max(begin - self.start, 0):max(end - self.start, 0)]
+
+    def heading(self, index: int) -> float:
+        return self._heading[min(max(index - self.start, 0), len(self._heading) - 1)]
+
+
+class FixedHeading:
+    """A heading source for recordings without one: every step along ``heading_deg`` (distance only)."""
+
+    def __init__(self, heading_deg: float = 0.0):
+        self.heading_deg = float(heading_deg)
+
+    def reset(self) -> None:
+        pass
+
+    def update(self, chunk: Mapping[str, np.ndarray]) -> np.ndarray:
+        return np.full(len(chunk["t"]), self.heading_deg)
 
 
 #: Empty raw ranges: z min, z max, x min, x max, y min, y max.
@@ -229,7 +360,8 @@ class TrackResult:
 
 
 def events_frame(events: list[StepEvent]) -> pd.DataFrame:
-    columns = ["t", "index", "length_m", "heading_deg", "x", "y", "vertical_range"]
+    columns = ["t", "index", "length_m", "heading_deg", "x", "y", "vertical_range", "duration", "variance",
+               "excursion", "turn_deg"]
     return pd.DataFrame([e.__dict__ for e in events], columns=columns)
 
 
@@ -237,25 +369,38 @@ def columns_of(recording: Recording) -> dict[str, np.ndarray]:
     return {name: recording.samples[name].to_numpy() for name in recording.samples.columns}
 
 
+def has_heading(recording: Recording) -> bool:
+    """Whether the recording has a heading source (a compass column or a magnetometer)."""
+    return recording.has("heading") or all(recording.has(c) for c in ("mx", "my", "mz"))
+
+
 def make_tracker(recording: Recording, params: TrackerParams | None = None,
                  heading_source: HeadingSource | None = None, declination_deg: float | None = None,
-                 heading: str = "compass") -> Tracker:
-    """A tracker set up for a recording's rate, with the default heading source for its columns."""
+                 heading: str = "compass", detector: StepDetector | None = None,
+                 model: StepLengthModel | None = None) -> Tracker:
+    """A tracker set up for a recording's rate, with the default heading source for its columns.
+
+    ``heading="none"`` tracks without a heading (:class:`FixedHeading` along the sidecar's start
+    heading, else north): the distance and step count hold, the direction does not.
+    """
     params = (params or TrackerParams()).with_rate(recording.rate_hz)
     if declination_deg is None:
         declination_deg = float(recording.meta.get("declination_deg", 0.0))
+    if heading_source is None and heading == "none":
+        heading_source = FixedHeading(float((recording.meta.get("start") or {}).get("heading_deg", 0.0)))
     if heading_source is None:
         heading_source = source_for(recording.samples.columns, params.rate_hz, declination_deg,
                                     prefer=heading)
-    return Tracker(params, heading_source)
+    return Tracker(params, heading_source, detector, model)
 
 
 def track(recording: Recording, params: TrackerParams | None = None,
           heading_source: HeadingSource | None = None, declination_deg: float | None = None,
-          heading: str = "compass") -> TrackResult:
+          heading: str = "compass", detector: StepDetector | None = None,
+          model: StepLengthModel | None = None) -> TrackResult:
     """Batch tracking of a whole recording (made uniform first if its sampling is irregular)."""
     recording = ensure_uniform(recording)
-    tracker = make_tracker(recording, params, heading_source, declination_deg, heading)
+    tracker = make_tracker(recording, params, heading_source, declination_deg, heading, detector, model)
     events = tracker.update(columns_of(recording)) + tracker.flush()
     start = (tracker.params.start_x, tracker.params.start_y)
     return TrackResult(events_frame(events), float(recording.t[0]), start)

@@ -1,0 +1,159 @@
+"""Measuring the step-length models (thesis ch. 5) on real walks and simulated users.
+
+Walks of known length become :class:`Walk` records — the per-step features of
+:mod:`pdr_lib.step_length`, each step's heading change, the walked distance, who walked it — from:
+
+* mobgap's INDIP walking bouts (:func:`mobgap_walks`): the reference heel strikes are the steps,
+  the bout's reference length the distance, so the models are judged on step *length* alone; the
+  heading change per step is the yaw rate (gyroscope projected on the gravity estimate) integrated
+  over the step;
+* any recording run through the tracker (:func:`tracked_walk`): detected steps, end to end.
+
+:func:`evaluate` then gives each model's distance error per walk, uncalibrated (only the person's
+height) and calibrated on one walk of the same person (the others judged). Units: m, s, m/s², deg.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+from scipy import signal
+
+from . import step_length as sl
+from .recording import Recording
+from .vertical import vertical_acceleration
+
+#: Gravity estimate for the yaw rate: zero-phase low-pass at this cut-off [Hz].
+GRAVITY_LOWPASS_HZ = 0.2
+
+
+@dataclass
+class Walk:
+    """One walk of known length: features per step, heading change per step [deg], distance [m]."""
+
+    name: str
+    person: str
+    height_m: float
+    distance_m: float
+    features: sl.StepFeatures
+    turn_deg: np.ndarray
+    straight: bool
+
+    @property
+    def n_steps(self) -> int:
+        return len(self.features)
+
+
+def yaw_deg(recording: Recording) -> np.ndarray:
+    """Heading change [deg, cumulative, clockwise positive] from the gyroscope about the vertical."""
+    fs = recording.rate_hz
+    sos = signal.butter(2, GRAVITY_LOWPASS_HZ, fs=fs, output="sos")
+    up = signal.sosfiltfilt(sos, recording.acc, axis=0)
+    up /= np.linalg.norm(up, axis=1, keepdims=True)
+    rate = (recording.samples[["gx", "gy", "gz"]].to_numpy() * up).sum(axis=1)  # rad/s about up
+    return -np.rad2deg(np.cumsum(rate) / fs)  # counter-clockwise about up is a heading decrease
+
+
+def mobgap_walks(recordings, min_steps: int = 4) -> list[Walk]:
+    """Every INDIP walking bout with at least ``min_steps`` heel strikes, as a :class:`Walk`.
+
+    The bout's n heel strikes make n − 1 steps (each from one heel strike to the next), which cover
+    the bout's reference length.
+    """
+    walks = []
+    for recording in recordings:
+        fs = recording.rate_hz
+        vertical = vertical_acceleration(recording.acc, fs, "auto")
+        yaw = yaw_deg(recording)
+        person = recording.meta["participant"]
+        for k, bout in enumerate(recording.truth["walking_bouts"]):
+            heel = np.asarray(bout["step_times"], float)
+            if len(heel) < min_steps:
+                continue
+            index = np.round((heel - recording.t[0]) * fs).astype(int)
+            features = sl.features_from_signal(vertical, fs, index).select(slice(1, None))
+            turn = stride_turn_deg(yaw[index])[1:]
+            walks.append(Walk(f"{recording.name} bout {k + 1}", recording.name.split("-Test")[0],
+                              float(person["height_m"]), float(bout["length_m"]), features, turn,
+                              "Test5" in recording.name))
+    return walks
+
+
+def stride_turn_deg(heading_at_steps) -> np.ndarray:
+    """Heading change per step [deg]: half the change over the stride ending at it (two steps), so
+    the trunk's left-right yaw within a stride (±4°) cancels; the first two steps use what there is."""
+    h = np.unwrap(np.deg2rad(np.asarray(heading_at_steps, dtype=float)))
+    back2 = np.concatenate((h[:1], h[:1], h[:-2]))[: len(h)]
+    span = np.minimum(np.arange(len(h)), 2)
+    return np.rad2deg(np.abs(h - back2)) / np.maximum(span, 1)
+
+
+def walk_length(model: sl.StepLengthModel, walk: Walk, turn_half_deg: float | None = None) -> float:
+    """The walk's distance [m] under ``model``; turning steps shortened when ``turn_half_deg`` is set."""
+    lengths = model.lengths(walk.features)
+    if turn_half_deg is not None:
+        lengths = lengths * sl.turn_factor(walk.turn_deg, turn_half_deg)
+    return float(lengths.sum())
+
+
+
+
+def fit_on(model: sl.StepLengthModel, walks, turn_half_deg: float | None = None) -> sl.StepLengthModel:
+    """:func:`step_length.fit_model` on walks, with turning steps' basis terms shortened too."""
+    sums, distances = [], []
+    for walk in walks:
+        basis = model.basis(walk.features)
+        if turn_half_deg is not None:
+            basis = basis * sl.turn_factor(walk.turn_deg, turn_half_deg)[:, None]
+        sums.append(basis.sum(axis=0))
+        distances.append(walk.distance_m)
+    return sl.fit_model_from_sums(model, np.array(sums), np.array(distances))
+
+
+def evaluate(walks: list[Walk], models=None, turn_half_deg: float | None = None,
+             calibration: str = "longest") -> pd.DataFrame:
+    """Signed distance error [%] of every model on every walk, uncalibrated and calibrated.
+
+    Uncalibrated: :func:`step_length.default_model` with the person's height. Calibrated: that
+    model fitted on one walk of the same person (``calibration``: ``"longest"`` walk, or
+    ``"straight"`` — their first straight walk, else their longest) and judged on their other walks.
+    """
+    rows = []
+    for name in models or sl.MODELS:
+        for person in sorted({w.person for w in walks}):
+            mine = [w for w in walks if w.person == person]
+            base = sl.default_model(name, mine[0].height_m)
+            pick = _calibration_walk(mine, calibration)
+            calibrated = fit_on(base, [pick], turn_half_deg)
+            for walk in mine:
+                row = {"model": name, "person": person, "walk": walk.name, "straight": walk.straight,
+                       "distance_m": walk.distance_m, "n_steps": walk.n_steps,
+                       "uncalibrated_%": 100 * (walk_length(base, walk, turn_half_deg) / walk.distance_m - 1)}
+                if walk is not pick:
+                    estimate = walk_length(calibrated, walk, turn_half_deg)
+                    row["calibrated_%"] = 100 * (estimate / walk.distance_m - 1)
+                rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _calibration_walk(walks: list[Walk], how: str) -> Walk:
+    if how == "straight":
+        straight = [w for w in walks if w.straight]
+        if straight:
+            return straight[0]
+    return max(walks, key=lambda w: w.distance_m)
+
+
+def summary(errors: pd.DataFrame) -> pd.DataFrame:
+    """Mean |error| [%] per model (over walks), and its spread over people (min–max of their means)."""
+    out = []
+    for model, group in errors.groupby("model", sort=False):
+        row = {"model": model}
+        for column in ("uncalibrated_%", "calibrated_%"):
+            per_person = group.groupby("person")[column].apply(lambda e: e.abs().mean())
+            row[f"{column[:-2]} mean |err| %"] = group[column].abs().mean()
+            row[f"{column[:-2]} per person %"] = f"{per_person.min():.1f}–{per_person.max():.1f}"
+        out.append(row)
+    return pd.DataFrame(out).set_index("model")
