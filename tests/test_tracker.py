@@ -252,7 +252,7 @@ def test_pdr_track_json_uses_the_sidecar_start_and_declination(tmp_path, capsys)
     from pdr_lib.cli import main
 
     path, truth = _write_walk(tmp_path, heading_deg=0.0, noise=0.0)
-    assert main(["track", str(path), "--json"]) == 0
+    assert main(["track", str(path), "--json", "--K", "0.95"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert set(out) == {"n_steps", "distance_m", "track"}
     assert out["n_steps"] == len(out["track"]) - 1 >= len(truth) - 1
@@ -281,8 +281,8 @@ def test_pdr_track_faithful_and_bad_options(tmp_path, capsys):
     assert "--start" in capsys.readouterr().err
     no_heading = tmp_path / "no_heading.csv"
     no_heading.write_text("t,ax,ay,az\n0,0,0,9.8\n0.05,0,0,9.8\n0.1,0,0,9.8\n")
-    assert main(["track", str(no_heading)]) == 2
-    assert "no heading" in capsys.readouterr().err
+    assert main(["track", str(no_heading)]) == 0  # distance only (tests/test_step_length.py)
+    assert "no heading source" in capsys.readouterr().err
     assert main(["track", str(no_heading), "--faithful"]) == 2
     assert "'heading'" in capsys.readouterr().err
 
@@ -296,7 +296,7 @@ def test_pdr_track_on_a_written_simulated_walk_needs_no_options(tmp_path, capsys
     walk = simulate_walk(route="thesis", user="B", pace="normal", rate_hz=20.0, seed=1)
     path = tmp_path / "walk.csv"
     write_walk(walk, path)
-    assert main(["track", str(path), "--json"]) == 0
+    assert main(["track", str(path), "--json", "--K", "0.95", "--no-turn-shortening"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["track"][0][1:] == [49.09, 21.14]  # checkpoint 1, from the sidecar
     assert out["n_steps"] == len(walk.recording.truth["step_times"])
@@ -305,6 +305,6 @@ def test_pdr_track_on_a_written_simulated_walk_needs_no_options(tmp_path, capsys
 
     expected = route_run(walk=walk)["results"][IMPLEMENTATIONS[1]].track[-1]
     assert out["track"][-1] == pytest.approx(expected.tolist(), abs=0.05)
-    assert main(["track", str(path), "--json", "--declination", "0"]) == 0
+    assert main(["track", str(path), "--json", "--declination", "0", "--K", "0.95", "--no-turn-shortening"]) == 0
     undeclined = json.loads(capsys.readouterr().out)["track"][-1]
     assert np.hypot(undeclined[1] - expected[1], undeclined[2] - expected[2]) > 0.5  # 3.61° turned

@@ -1,16 +1,88 @@
-"""``pdr calibrate steps``: placeholder hook, filled in by the chapter's work (not yet available)."""
+"""``pdr calibrate steps``: fit a person's step-length model from walks of known length (ch. 5.4).
+
+    pdr calibrate steps WALK.csv [WALK2.csv …] --distance M [M …] [--pace slow|normal|fast]
+                        --profile me.json [--model NAME] [--height M] [--detector NAME]
+
+One ``--distance`` for all walks, or one per walk. The walks are tracked with the chosen detector
+and model, the model's parameters fitted so the walks come out their length
+(:mod:`pdr_lib.step_profile`), and the profile's ``step_length`` section written. Walks already in
+the profile for the same model and detector are kept and fitted together with the new ones (a walk
+of the same file and pace is replaced), so slow, normal and fast walks can be added one by one.
+"""
 
 from __future__ import annotations
 
-from ..cli import InputError
+import math
+import sys
+
+from .. import step_length as sl
+from .. import step_profile
+from ..cli import InputError, report_repairs
+from ..profile import load_profile, update_profile
+from ..recording import read_recording
 
 HELP = "Fit a person's step-length model from walks of known length (ch. 5.4)."
 
 
 def add_arguments(parser):
-    parser.add_argument("recordings", nargs="+", help="recording CSV files")
+    parser.add_argument("recordings", nargs="+", help="recording CSV files of walks of known length")
+    parser.add_argument("--distance", type=float, nargs="+", required=True, metavar="M",
+                        help="walked distance [m]: one for all walks, or one per walk")
+    parser.add_argument("--pace", choices=step_profile.PACES,
+                        help="the pace of these walks (recorded in the profile)")
     parser.add_argument("--profile", required=True, help="profile JSON to write or update")
+    parser.add_argument("--model", choices=sl.MODELS, default=sl.DEFAULT_MODEL,
+                        help=f"step-length model to fit (default {sl.DEFAULT_MODEL})")
+    parser.add_argument("--height", type=float, metavar="M",
+                        help="the person's height [m] (default: the profile's, else 1.70)")
+    parser.add_argument("--detector", choices=step_profile.DETECTOR_NAMES, default="chapter6",
+                        help="step detector (default chapter6: the tracker's own rules)")
+    parser.add_argument("--repair", action="store_true",
+                        help="drop rows with missing values or repeated times")
 
 
 def run(args) -> int:
-    raise InputError("pdr calibrate steps is not implemented yet")
+    distances = list(args.distance)
+    if len(distances) == 1:
+        distances *= len(args.recordings)
+    if len(distances) != len(args.recordings):
+        raise InputError(f"--distance: give one distance for all walks or one per walk"
+                         f" ({len(args.recordings)} walks, {len(distances)} distances)")
+    for d in distances:
+        if not (math.isfinite(d) and d > 0):
+            raise InputError(f"--distance must be a positive number of metres, got {d}")
+    profile = load_profile(args.profile, must_exist=False)
+    height = args.height if args.height is not None else (profile.get("person") or {}).get("height_m")
+    try:
+        model = sl.default_model(args.model, height)
+    except ValueError as error:
+        raise InputError(f"--height: {error}") from None
+    previous = profile.get("step_length")
+    kept = None
+    if previous:
+        config = step_profile.from_section(previous, args.profile)
+        if config.model.name == args.model and config.detector_name == args.detector:
+            kept = previous.get("fitted_on") or []
+        else:
+            print(f"pdr: {args.profile}: replacing the {config.model.name}/{config.detector_name} step-length"
+                  f" section by {args.model}/{args.detector}", file=sys.stderr)
+    recordings = []
+    for path in args.recordings:
+        recording = read_recording(path, repair=args.repair)
+        report_repairs(recording)
+        recordings.append(recording)
+    config = step_profile.StepConfig(model, args.detector)
+    try:
+        fitted, fitted_on = step_profile.calibrate(config, recordings, distances,
+                                                   [args.pace] * len(recordings), kept)
+    except ValueError as error:
+        raise InputError(str(error)) from None
+    person = {"height_m": float(height)} if height is not None else None
+    update_profile(args.profile, "step_length", step_profile.section(fitted, fitted_on), person=person)
+    params = ", ".join(f"{k} {v}" for k, v in fitted.model.params().items())
+    print(f"{args.profile}: {fitted.model.name} ({params}) fitted on {len(fitted_on)} walk(s):")
+    for walk in fitted_on:
+        error = 100 * (walk["estimated_m"] / walk["distance_m"] - 1)
+        print(f"  {walk['file']}: {walk['n_steps']} steps, {walk['estimated_m']:.2f} m of"
+              f" {walk['distance_m']:.2f} m ({error:+.1f} %)")
+    return 0

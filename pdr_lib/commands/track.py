@@ -5,17 +5,27 @@ of the thesis's appendix program (:mod:`pdr_lib.thesis`, the intended reading of
 lines). Positions in m, x east, y north; headings in degrees. The start point and the declination
 default to the sidecar's ``start`` and ``declination_deg`` when present, so a simulated walk is
 tracked in its own map frame with no options.
+
+Step length: ``--profile me.json`` uses the person's calibrated model (``pdr calibrate``); else
+``--model`` (default: the uncalibrated Zijlstra & Hof model, sized by ``--height``); ``--K`` means
+Weinberg with that constant. Steps are shortened by their heading change unless
+``--no-turn-shortening``. A recording without a heading source is tracked along one direction (the
+distance and step count hold; stderr says so).
 """
 
 from __future__ import annotations
 
 import math
+import sys
 
+from .. import step_length as sl
 from ..cli import InputError, print_json, report_repairs
+from ..profile import load_profile
 from ..recording import read_recording
 from ..step_length import UNITS
+from ..step_profile import DETECTOR_NAMES, StepConfig, from_section
 from ..thesis import ThesisOptions, run_port
-from ..tracker import TrackerParams, track
+from ..tracker import TrackerParams, has_heading
 
 NAME = "track"
 HELP = "Dead-reckon a recording: steps, Weinberg lengths, compass heading; print the track."
@@ -31,7 +41,16 @@ def add_arguments(parser):
                         help="degrees added to every heading (e.g. a known mounting offset)")
     parser.add_argument("--declination", type=float, metavar="DEG",
                         help="magnetic declination, east positive (default: sidecar declination_deg, else 0)")
-    parser.add_argument("--K", type=float, default=0.95, help="Weinberg constant (default 0.95)")
+    parser.add_argument("--profile", help="a person's profile (pdr calibrate): their step-length model")
+    parser.add_argument("--model", choices=sl.MODELS,
+                        help=f"step-length model, uncalibrated (default {sl.DEFAULT_MODEL}; --K: weinberg)")
+    parser.add_argument("--height", type=float, metavar="M",
+                        help="the walker's height [m], sizing the uncalibrated model (default 1.70)")
+    parser.add_argument("--detector", choices=DETECTOR_NAMES,
+                        help="step detector (default chapter6, the tracker's own rules; or the profile's)")
+    parser.add_argument("--no-turn-shortening", action="store_true",
+                        help="do not shorten steps by their heading change")
+    parser.add_argument("--K", type=float, help="Weinberg constant (the thesis's: 0.95 with --K-units g)")
     parser.add_argument("--K-units", choices=UNITS, default="g", help="unit of ΔA that K belongs to")
     parser.add_argument("--heading", choices=("compass", "magnetometer"), default="compass",
                         help="heading source of the corrected tracker (default: the compass column)")
@@ -52,12 +71,35 @@ def parse_start(text, meta) -> tuple[float, float]:
     return x, y
 
 
+def step_config(args) -> StepConfig:
+    """Model, detector and turn shortening from ``--profile``, ``--K``, ``--model`` and ``--height``."""
+    if args.profile:
+        profile = load_profile(args.profile)
+        section = profile.get("step_length")
+        if not section:
+            raise InputError(f"{args.profile}: no 'step_length' section (run pdr calibrate steps first)")
+        config = from_section(section, args.profile)
+    else:
+        height = args.height
+        try:
+            if args.K is not None:
+                model = sl.Weinberg(args.K, args.K_units)
+            else:
+                model = sl.default_model(args.model or sl.DEFAULT_MODEL, height)
+        except ValueError as error:
+            raise InputError(f"--height: {error}") from None
+        config = StepConfig(model)
+    detector = args.detector or config.detector_name
+    turn = None if args.no_turn_shortening else config.turn_half_deg
+    return StepConfig(config.model, detector, turn)
+
+
 def run(args) -> int:
     recording = read_recording(args.recording, repair=args.repair)
     report_repairs(recording)
     if len(recording.samples) < 2:
         raise InputError(f"{recording.path}: too few samples to track ({len(recording.samples)})")
-    if not (math.isfinite(args.K) and args.K > 0):
+    if args.K is not None and not (math.isfinite(args.K) and args.K > 0):
         raise InputError(f"--K must be a positive number, got {args.K}")
     x0, y0 = parse_start(args.start, recording.meta)
     declination = args.declination if args.declination is not None else float(
@@ -66,14 +108,18 @@ def run(args) -> int:
         if not recording.has("heading"):
             raise InputError(f"{recording.path}: --faithful needs the compass column 'heading'")
         acc_units = "g" if args.K_units == "g" else "m/s2"
-        options = ThesisOptions(K=args.K, acc_units=acc_units, start_x=x0, start_y=y0,
+        K = sl.K_CODE if args.K is None else args.K
+        options = ThesisOptions(K=K, acc_units=acc_units, start_x=x0, start_y=y0,
                                 heading_offset_deg=args.heading_offset + declination)
         result = run_port(recording, options)
     else:
-        params = TrackerParams(K=args.K, K_units=args.K_units, start_x=x0, start_y=y0,
-                               heading_offset_deg=args.heading_offset)
+        config = step_config(args)
+        params = TrackerParams(start_x=x0, start_y=y0, heading_offset_deg=args.heading_offset)
+        if not has_heading(recording):
+            print(f"pdr: {recording.path}: no heading source (no 'heading' column, no mx, my, mz):"
+                  f" distance and steps only, the track runs along one direction", file=sys.stderr)
         try:
-            result = track(recording, params, declination_deg=declination, heading=args.heading)
+            result = config.track(recording, params, declination_deg=declination, heading=args.heading)
         except ValueError as error:
             raise InputError(f"{recording.path}: {error}") from None
     rows = [[round(float(t), 4), round(float(x), 4), round(float(y), 4)] for t, x, y in result.track]

@@ -1,0 +1,132 @@
+"""Per-user step-length calibration (thesis ch. 5.4) and its section of a person's profile.
+
+The protocol: walk a measured distance (the thesis: 20 m straight at slow, normal and fast pace),
+run the tracker over it, and fit the step-length model so the walk comes out that long. Every model
+of :mod:`pdr_lib.step_length` is linear in its parameters, so a walk is summarised by the sums of
+the model's basis terms over its steps; the profile stores these per walk, and a later calibration
+walk (another pace, another day) is added to them and the model refitted on all.
+
+Profile section ``step_length`` (:mod:`pdr_lib.profile`; SI units)::
+
+    {"model": "zijlstra-hof", "params": {"c": 1.21, "sensor_height_m": 1.07},
+     "detector": "chapter6", "turn_half_deg": 36.0,
+     "fitted_on": [{"file": "walk.csv", "distance_m": 20.0, "pace": "normal", "n_steps": 29,
+                    "estimated_m": 19.9, "basis_sums": [16.3]}]}
+
+``detector`` is the step detector the walks were counted with (``"chapter6"``: the tracker's own
+rules; else a name of :data:`pdr_lib.steps.DETECTORS`): a profile is used with the same detector.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import step_length as sl
+from .profile import ProfileError
+from .recording import Recording
+from .steps import DETECTORS, StepDetector
+from .tracker import TrackerParams, TrackResult, has_heading, track
+
+#: The tracker's own step rules (ch. 6), and the five detectors of ch. 2.
+DETECTOR_NAMES = ("chapter6", *DETECTORS)
+#: Fewer steps than this on a calibration walk cannot size a step reliably.
+MIN_CALIBRATION_STEPS = 8
+PACES = ("slow", "normal", "fast")
+
+
+@dataclass(frozen=True)
+class StepConfig:
+    """What the tracker needs to size steps: a model, the detector it was fitted with, turns."""
+
+    model: sl.StepLengthModel
+    detector_name: str = "chapter6"
+    turn_half_deg: float | None = sl.TURN_HALF_DEG
+
+    def detector(self) -> StepDetector | None:
+        return None if self.detector_name == "chapter6" else DETECTORS[self.detector_name]()
+
+    def track(self, recording: Recording, params: TrackerParams | None = None, **options) -> TrackResult:
+        """:func:`pdr_lib.tracker.track` with this model, detector and turn shortening.
+
+        Without a heading source the walk is tracked along one direction (``heading="none"``).
+        """
+        params = params or TrackerParams()
+        params = TrackerParams(**{**params.__dict__, "turn_half_deg": self.turn_half_deg})
+        if not has_heading(recording):
+            options["heading"] = "none"
+        return track(recording, params, detector=self.detector(), model=self.model, **options)
+
+
+def features_of(result: TrackResult) -> tuple[sl.StepFeatures, np.ndarray]:
+    """Per-step features and heading change [deg] of a tracked walk."""
+    s = result.steps
+    features = sl.StepFeatures(*(s[c].to_numpy(float) for c in ("vertical_range", "duration", "variance",
+                                                                  "excursion")))
+    return features, s["turn_deg"].to_numpy(float)
+
+
+def basis_sums(config: StepConfig, result: TrackResult) -> np.ndarray:
+    """Sums over the walk's steps of the model's basis terms (turning steps shortened)."""
+    features, turn = features_of(result)
+    basis = config.model.basis(features) if len(features) else np.zeros((0, len(config.model.param_names)))
+    if config.turn_half_deg is not None and len(features):
+        basis = basis * sl.turn_factor(turn, config.turn_half_deg)[:, None]
+    return basis.sum(axis=0)
+
+
+def calibrate(config: StepConfig, recordings, distances, paces=None, previous: list[dict] | None = None):
+    """Fit ``config.model`` on walks of known length; returns ``(fitted StepConfig, fitted_on)``.
+
+    ``previous``: the ``fitted_on`` list of an existing profile with the same model and detector;
+    its walks are kept (a walk of the same file and pace is replaced) and the fit uses them all.
+    Raises ``ValueError`` naming the file when a walk has fewer than :data:`MIN_CALIBRATION_STEPS`.
+    """
+    recordings = list(recordings)
+    paces = list(paces) if paces is not None else [None] * len(recordings)
+    walks = []
+    for recording, distance, pace in zip(recordings, distances, paces, strict=True):
+        result = config.track(recording)
+        n = len(result.steps)
+        if n < MIN_CALIBRATION_STEPS:
+            raise ValueError(f"{recording.path or recording.name}: {n} steps detected; calibrating needs"
+                             f" at least {MIN_CALIBRATION_STEPS} (walk further, or check the recording)")
+        walks.append({"file": Path(str(recording.path or recording.name)).name, "distance_m": float(distance),
+                      "pace": pace, "n_steps": n, "basis_sums": basis_sums(config, result).tolist()})
+    new = {(w["file"], w["pace"]) for w in walks}
+    kept = [w for w in previous or [] if (w.get("file"), w.get("pace")) not in new]
+    everything = kept + walks
+    sums = np.array([w["basis_sums"] for w in everything], float)
+    model = sl.fit_model_from_sums(config.model, sums, [w["distance_m"] for w in everything])
+    fitted = StepConfig(model, config.detector_name, config.turn_half_deg)
+    for walk, row in zip(everything, sums):
+        walk["estimated_m"] = round(float(row @ model.theta()), 4)
+        walk["basis_sums"] = [round(float(v), 6) for v in row]
+    return fitted, everything
+
+
+def section(config: StepConfig, fitted_on: list[dict]) -> dict:
+    """The profile's ``step_length`` section for a fitted configuration."""
+    return {"model": config.model.name, "params": config.model.params(), "detector": config.detector_name,
+            "turn_half_deg": config.turn_half_deg, "fitted_on": fitted_on}
+
+
+def from_section(values: dict, path="profile") -> StepConfig:
+    """A :class:`StepConfig` from a profile's ``step_length`` section (:class:`ProfileError` if bad)."""
+    where = f"{path}: field 'step_length'"
+    model_name, params = values.get("model"), values.get("params")
+    if not isinstance(params, dict):
+        raise ProfileError(f"{where}.params: expected an object, got {type(params).__name__}")
+    try:
+        model = sl.model_from_params(model_name, params)
+    except (TypeError, ValueError) as error:
+        raise ProfileError(f"{where}: {error}") from None
+    detector = values.get("detector", "chapter6")
+    if detector not in DETECTOR_NAMES:
+        raise ProfileError(f"{where}.detector: expected one of {', '.join(DETECTOR_NAMES)}, got {detector!r}")
+    turn = values.get("turn_half_deg", sl.TURN_HALF_DEG)
+    if turn is not None and not (isinstance(turn, (int, float)) and turn > 0):
+        raise ProfileError(f"{where}.turn_half_deg: expected a positive number or null, got {turn!r}")
+    return StepConfig(model, detector, None if turn is None else float(turn))
