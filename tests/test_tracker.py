@@ -305,6 +305,7 @@ def test_pdr_track_on_a_written_simulated_walk_needs_no_options(tmp_path, capsys
 
     expected = route_run(walk=walk)["results"][IMPLEMENTATIONS[1]].track[-1]
     assert out["track"][-1] == pytest.approx(expected.tolist(), abs=0.05)
-    assert main(["track", str(path), "--json", "--declination", "0", "--K", "0.95", "--no-turn-shortening"]) == 0
+    thesis = ["--K", "0.95", "--no-turn-shortening"]
+    assert main(["track", str(path), "--json", "--declination", "0", *thesis]) == 0
     undeclined = json.loads(capsys.readouterr().out)["track"][-1]
     assert np.hypot(undeclined[1] - expected[1], undeclined[2] - expected[2]) > 0.5  # 3.61° turned
