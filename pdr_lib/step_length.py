@@ -22,6 +22,11 @@ The models (thesis section → class):
   trunk rising and falling by ``h`` over a step has moved ``2·sqrt(2lh − h²)``; ``L = c ·`` that.
 * :class:`HeightFrequency` — ``L = H · (a + b · f)``: 5.3 scaled by the person's height H.
 
+Uncalibrated parameters (:func:`default_model`): 5.1 and 5.2 the thesis's (0.5 m; K = 0.95 for ΔA
+in g); 5.3, 5.5 and the height model, which the thesis gives no numbers for, fitted once on the
+simulated users A–C at three paces (75 m, 20 Hz, seed 1; notebook 05 refits them) and, for 5.3
+and 5.5, scaled by height / 1.70 m.
+
 The default (:data:`DEFAULT_MODEL`, no calibration needed) is Zijlstra & Hof's with their published
 c = 1.25 and the sensor height taken as 0.60 × the person's height (``--height``; 1.70 m when
 unknown): on the straight mobgap walks it is within 2–6 % uncalibrated (notebook 05).
@@ -258,8 +263,8 @@ class Weinberg(StepLengthModel):
 class Frequency(StepLengthModel):
     """Ch. 5.3: ``L = a + b · f`` [m], f = step frequency [Hz]."""
 
-    a: float = 0.25
-    b: float = 0.25
+    a: float = -0.216
+    b: float = 0.437
     name = "frequency"
     param_names = ("a", "b")
 
@@ -271,9 +276,9 @@ class Frequency(StepLengthModel):
 class Ladetto(StepLengthModel):
     """Ch. 5.5: ``L = A + B · f + C · var`` (f in Hz, var in (m/s²)²)."""
 
-    A: float = 0.25
-    B: float = 0.25
-    C: float = 0.0
+    A: float = 0.145
+    B: float = 0.205
+    C: float = 0.0157
     name = "ladetto"
     param_names = ("A", "B", "C")
 
@@ -303,8 +308,8 @@ class HeightFrequency(StepLengthModel):
     once across the people in ``data/`` (notebook 05), so a new person needs only their height.
     """
 
-    a: float = 0.25
-    b: float = 0.10
+    a: float = -0.127
+    b: float = 0.257
     height_m: float = STANDARD_HEIGHT_M
     name = "height-frequency"
     param_names = ("a", "b")
@@ -336,8 +341,9 @@ def default_model(name: str = DEFAULT_MODEL, height_m: float | None = None) -> S
         return replace(model, height_m=height)
     if isinstance(model, ZijlstraHof):
         return replace(model, sensor_height_m=SENSOR_HEIGHT_PER_HEIGHT * height)
-    # The others scale with height from the standard person (step length ∝ stature).
-    return model.with_theta(model.theta() * height / STANDARD_HEIGHT_M)
+    if isinstance(model, (Frequency, Ladetto)):  # step length ∝ stature, from the standard person
+        return model.with_theta(model.theta() * height / STANDARD_HEIGHT_M)
+    return model  # 5.1 and 5.2 uncalibrated are the thesis's own constants (0.5 m, K 0.95 for g)
 
 
 def model_from_params(name: str, params: dict) -> StepLengthModel:

@@ -15,7 +15,7 @@ height) and calibrated on one walk of the same person (the others judged). Units
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
@@ -157,3 +157,33 @@ def summary(errors: pd.DataFrame) -> pd.DataFrame:
             row[f"{column[:-2]} per person %"] = f"{per_person.min():.1f}–{per_person.max():.1f}"
         out.append(row)
     return pd.DataFrame(out).set_index("model")
+
+
+def with_gyro_heading(recording: Recording) -> Recording:
+    """The recording with a ``heading`` column from the integrated yaw rate (for turn shortening only:
+    the heading *changes* are what matter, and a gyroscope gives them where an uncalibrated
+    magnetometer does not)."""
+    samples = recording.samples.copy()
+    samples["heading"] = np.mod(yaw_deg(recording), 360.0)
+    return replace(recording, samples=samples)
+
+
+def tracked_walks(recordings, config_for) -> list[Walk]:
+    """End to end: each recording tracked (``config_for(recording) -> StepConfig``), one :class:`Walk`
+    per recording from the steps inside its reference walking bouts (distance: the bouts' lengths)."""
+    walks = []
+    for recording in recordings:
+        bouts = recording.truth["walking_bouts"]
+        result = config_for(recording).track(with_gyro_heading(recording), declination_deg=0.0)
+        t = result.steps["t"].to_numpy()
+        inside = np.zeros(len(t), bool)
+        for bout in bouts:
+            inside |= (t >= bout["start"]) & (t <= bout["end"])
+        from .step_profile import features_of
+
+        features, turn = features_of(result)
+        person = recording.meta["participant"]
+        walks.append(Walk(recording.name, recording.name.split("-Test")[0], float(person["height_m"]),
+                          float(sum(b["length_m"] for b in bouts)), features.select(inside), turn[inside],
+                          "Test5" in recording.name))
+    return walks
