@@ -187,3 +187,83 @@ def tracked_walks(recordings, config_for) -> list[Walk]:
                           float(sum(b["length_m"] for b in bouts)), features.select(inside), turn[inside],
                           "Test5" in recording.name))
     return walks
+
+
+# --- the K puzzle: what (A_max − A_min) is depends on units, sample rate and filter -------------
+
+#: The setups K is measured under: name → (rate [Hz] or None for the native rate, smoothing [samples]).
+K_SETUPS = {"native rate, raw": (None, 1), "native rate, 0.4 s average": (None, "0.4s"),
+            "20 Hz, raw": (20.0, 1), "20 Hz, 8-sample average": (20.0, 8)}
+
+
+def delta_a_per_step(t, vertical, step_times, rate_hz: float | None, window) -> np.ndarray:
+    """(A_max − A_min) [m/s²] of each step (between consecutive ``step_times``) under one setup.
+
+    ``rate_hz``: resample linearly to it first (a slow poll of the sensor, as the thesis's 20 Hz
+    timer read the H48C); ``window``: trailing moving average in samples, or ``"0.4s"``.
+    """
+    t = np.asarray(t, float)
+    v = np.asarray(vertical, float)
+    if rate_hz is not None:
+        grid = np.arange(t[0], t[-1], 1.0 / rate_hz)
+        v, t = np.interp(grid, t, v), grid
+    fs = 1.0 / np.median(np.diff(t))
+    n = int(round(0.4 * fs)) if window == "0.4s" else int(window)
+    if n > 1:
+        v = np.convolve(v, np.ones(n) / n, mode="full")[: len(v)]
+        v[: n - 1] = np.nan  # not yet a full window
+    out = []
+    for start, end in zip(step_times[:-1], step_times[1:]):
+        inside = (t >= start) & (t <= end)
+        segment = v[inside]
+        segment = segment[np.isfinite(segment)]
+        out.append(np.ptp(segment) if segment.size >= 2 else np.nan)
+    return np.array(out)
+
+
+def k_by_setup(recording: Recording, step_times, step_lengths) -> dict:
+    """Weinberg's K (Σ L / Σ ΔA^¼, for ΔA in g and in m/s²) of one walk under every setup of
+    :data:`K_SETUPS`. ``step_lengths[i]`` is the step from ``step_times[i]`` to ``step_times[i + 1]``."""
+    vertical = vertical_acceleration(recording.acc, recording.rate_hz, "auto")
+    lengths = np.asarray(step_lengths, float)
+    row = {}
+    for name, (rate, window) in K_SETUPS.items():
+        delta = delta_a_per_step(recording.t, vertical, np.asarray(step_times, float), rate, window)
+        ok = np.isfinite(delta) & np.isfinite(lengths)
+        for units in ("g", "m/s2"):
+            row[(name, units)] = float(lengths[ok].sum() / sl.weinberg(delta[ok], 1.0, units).sum())
+    return row
+
+
+def simulated_k_rows(users, paces=("normal",), rates=(20.0, 100.0), seed: int = 1) -> list[dict]:
+    """:func:`k_by_setup` on simulated straight 75 m walks (true step times and lengths)."""
+    from .simulate import simulate_walk
+
+    rows = []
+    for user in users:
+        for pace in paces:
+            for rate in rates:
+                rec = simulate_walk(route="straight", user=user, pace=pace, rate_hz=rate, seed=seed).recording
+                times, lengths = np.asarray(rec.truth["step_times"]), np.asarray(rec.truth["step_lengths"])
+                # step_lengths[i] ends at step_times[i]: the step between times i and i + 1 is i + 1.
+                k = k_by_setup(rec, times, lengths[1:len(times)])
+                rows.append({"data": f"simulated {user}", "pace": pace, "recorded at Hz": rate, **k})
+    return rows
+
+
+def mobgap_k_rows(recordings, straight_only: bool = True) -> list[dict]:
+    """:func:`k_by_setup` on mobgap bouts: step length = half the reference stride it ends."""
+    rows = []
+    for rec in recordings:
+        if straight_only and "Test5" not in rec.name:
+            continue
+        for bout in rec.truth["walking_bouts"]:
+            heel = np.asarray(bout["step_times"], float)
+            halves = np.array([np.nan if s is None else s / 2 for s in bout["stride_lengths"]], float)
+            halves = np.concatenate((halves, np.full(max(len(heel) - len(halves), 0), np.nan)))
+            # Step i (heel i → i + 1) lies in strides i − 1 and i (each heel i → i + 2): their mean half.
+            lengths = np.nanmean(np.vstack((np.concatenate(([np.nan], halves[:len(heel) - 2])),
+                                            halves[:len(heel) - 1])), axis=0)
+            rows.append({"data": rec.name, "pace": "own", "recorded at Hz": rec.rate_hz,
+                         **k_by_setup(rec, heel, lengths)})
+    return rows
