@@ -397,11 +397,10 @@ _TYPICAL = StepFeatures(np.array([1.0, 10.0]), np.array([1 / 1.2, 1 / 2.4]), np.
                         np.array([0.01, 0.06]))
 
 
-#: Heading change over one step [deg] that halves its length: measured on the mobgap strides
-#: (notebook 05 §5): true stride / Weinberg's (K = 1) falls from 0.61 (< 10° per stride) to 0.48,
-#: 0.39 and 0.29 at 10–30°, 30–60° and 60–90°, i.e. ``1 / (1 + Δh/36°)`` per step (Δh per step
-#: being half the stride's).
-TURN_HALF_DEG = 36.0
+#: Heading change over one step [deg] that halves its length: fitted on the 172 mobgap reference
+#: strides (notebook 05 §6, ``step_length_eval.fit_turn_half_deg``): stride / Weinberg's (K = 1)
+#: is 0.61 below 5° of turn per step and 0.48 / 0.39 / 0.29 at 10 / 22 / 36°.
+TURN_HALF_DEG = 31.0
 
 
 def turn_factor(heading_change_deg, half_deg: float = TURN_HALF_DEG) -> np.ndarray:

@@ -90,6 +90,12 @@ def stride_turn_deg(heading_at_steps) -> np.ndarray:
     return np.rad2deg(np.abs(h - back2)) / np.maximum(span, 1)
 
 
+def crop(recording: Recording, t0: float, t1: float) -> Recording:
+    """The part of a recording between ``t0`` and ``t1`` [s] (e.g. one walk of known length)."""
+    inside = (recording.samples["t"] >= t0) & (recording.samples["t"] <= t1)
+    return replace(recording, samples=recording.samples[inside].reset_index(drop=True))
+
+
 def walk_length(model: sl.StepLengthModel, walk: Walk, turn_half_deg: float | None = None) -> float:
     """The walk's distance [m] under ``model``; turning steps shortened when ``turn_half_deg`` is set."""
     lengths = model.lengths(walk.features)
@@ -262,8 +268,138 @@ def mobgap_k_rows(recordings, straight_only: bool = True) -> list[dict]:
             halves = np.array([np.nan if s is None else s / 2 for s in bout["stride_lengths"]], float)
             halves = np.concatenate((halves, np.full(max(len(heel) - len(halves), 0), np.nan)))
             # Step i (heel i → i + 1) lies in strides i − 1 and i (each heel i → i + 2): their mean half.
-            lengths = np.nanmean(np.vstack((np.concatenate(([np.nan], halves[:len(heel) - 2])),
-                                            halves[:len(heel) - 1])), axis=0)
+            pair = np.vstack((np.concatenate(([np.nan], halves[:len(heel) - 2])), halves[:len(heel) - 1]))
+            known = np.isfinite(pair).sum(axis=0)
+            lengths = np.where(known > 0, np.nansum(pair, axis=0) / np.maximum(known, 1), np.nan)
             rows.append({"data": rec.name, "pace": "own", "recorded at Hz": rec.rate_hz,
                          **k_by_setup(rec, heel, lengths)})
     return rows
+
+
+# --- turning steps --------------------------------------------------------------------------------
+
+
+def stride_turn_table(recordings) -> pd.DataFrame:
+    """Per reference stride of mobgap: its length [m], Weinberg's two steps with K = 1 (ΔA in g),
+    and the heading change per step (half the stride's yaw change) [deg]."""
+    rows = []
+    for recording in recordings:
+        fs = recording.rate_hz
+        vertical = vertical_acceleration(recording.acc, fs, "auto")
+        yaw = yaw_deg(recording)
+        for bout in recording.truth["walking_bouts"]:
+            heel = np.asarray(bout["step_times"], float)
+            index = np.round((heel - recording.t[0]) * fs).astype(int)
+            root = sl.weinberg(sl.features_from_signal(vertical, fs, index).delta_a, 1.0, "g")
+            for i, stride in enumerate(bout["stride_lengths"]):
+                if stride is None or i + 2 >= len(index):
+                    continue
+                rows.append({"recording": recording.name, "stride_m": stride,
+                             "weinberg_K1_m": float(root[i + 1] + root[i + 2]),
+                             "turn_per_step_deg": abs(float(yaw[index[i + 2]] - yaw[index[i]])) / 2})
+    table = pd.DataFrame(rows)
+    table["K"] = table.stride_m / table.weinberg_K1_m
+    return table
+
+
+#: Heading-change bins [deg per step] for the turn table.
+TURN_BINS = (0.0, 5.0, 15.0, 30.0, 45.0, 200.0)
+
+
+def turn_bins(table: pd.DataFrame) -> pd.DataFrame:
+    """Median K (stride / Weinberg's with K = 1) per bin of heading change per step."""
+    labels = [f"{a:g}–{b:g}°" for a, b in zip(TURN_BINS[:-1], TURN_BINS[1:])]
+    binned = pd.cut(table.turn_per_step_deg, TURN_BINS, labels=labels, right=False)
+    out = table.groupby(binned, observed=False).agg(
+        strides=("K", "size"), median_turn_deg=("turn_per_step_deg", "median"), median_K=("K", "median"))
+    out["relative to straight"] = out.median_K / out.median_K.iloc[0]
+    return out
+
+
+def fit_turn_half_deg(table: pd.DataFrame, straight_deg: float = 5.0) -> float:
+    """The ``half`` of :func:`step_length.turn_factor` that best fits K(Δh) = K₀ / (1 + Δh/half).
+
+    K₀ is the median K of the strides turning less than ``straight_deg`` per step; then least
+    squares on ``K₀/K − 1 = Δh / half`` over all strides (a line through the origin).
+    """
+    k0 = float(table.K[table.turn_per_step_deg < straight_deg].median())
+    y = k0 / table.K.to_numpy() - 1.0
+    x = table.turn_per_step_deg.to_numpy()
+    return float(np.dot(x, x) / np.dot(x, y))
+
+
+# --- Table 5.2.2: 75 m at three paces by three users ----------------------------------------------
+
+#: The thesis's Table 5.2.2 [m estimated of 75 m]: user → (normal, slow, fast).
+THESIS_TABLE_5_2_2 = {"A": {"normal": 75.3, "slow": 74.2, "fast": 73.5},
+                      "B": {"normal": 75.5, "slow": 74.6, "fast": 73.3},
+                      "C": {"normal": 74.9, "slow": 76.0, "fast": 72.8}}
+
+
+def simulated_walk_features(user: str, pace: str, seed: int, detector: str = "chapter6",
+                            length_m: float = 75.0) -> Walk:
+    """A simulated straight walk, tracked (its detected steps' features), as a :class:`Walk`."""
+    from .simulate import USERS, simulate_walk
+    from .step_profile import StepConfig, features_of
+
+    walker = USERS[user]
+    recording = simulate_walk(route="straight", user=user, pace=pace, rate_hz=20.0, seed=seed,
+                              length_m=length_m).recording
+    result = StepConfig(sl.default_model(), detector, None).track(recording)
+    features, turn = features_of(result)
+    return Walk(f"sim {user} {pace} seed {seed}", user, float(walker.height), float(length_m), features,
+                turn, True)
+
+
+def table_5_2_2(users=("A", "B", "C"), paces=("normal", "slow", "fast"), seed: int = 1,
+                calibration_seed: int = 100, models=None) -> pd.DataFrame:
+    """Distance [m] each model gives for 75 m walked at each pace, calibrated on the user's own
+    normal-pace 75 m walk (another seed), and uncalibrated (height only) — beside the thesis's."""
+    rows = []
+    for user in users:
+        calibration = simulated_walk_features(user, "normal", calibration_seed)
+        for k, pace in enumerate(paces):
+            walk = simulated_walk_features(user, pace, seed + k)
+            row = {"user": user, "pace": pace, "thesis (Weinberg, own K)": THESIS_TABLE_5_2_2[user][pace]}
+            for name in models or sl.MODELS:
+                base = sl.default_model(name, walk.height_m)
+                row[f"{name} calibrated"] = walk_length(fit_on(base, [calibration]), walk)
+                if name == sl.DEFAULT_MODEL:
+                    row[f"{name} uncalibrated"] = walk_length(base, walk)
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+# --- Table 5.2.1: K per user ------------------------------------------------------------------------
+
+#: The thesis's Table 5.2.1: user → (leg length [m], K).
+THESIS_TABLE_5_2_1 = {"A": (0.94, 0.50), "B": (1.06, 0.55), "C": (1.08, 0.57)}
+#: The two setups of Table 5.2.1: the thesis's exact one, and the one its printed K fit.
+EXACT_SETUP = ("20 Hz, raw", "g")
+TABLE_SETUP = ("20 Hz, 8-sample average", "m/s2")
+
+
+def table_5_2_1(recordings, seed: int = 1) -> pd.DataFrame:
+    """K per simulated user (Table 5.2.1's leg lengths) and per real person, in the two setups."""
+    from .simulate import USERS
+
+    rows = []
+    for row in simulated_k_rows(list(THESIS_TABLE_5_2_1), rates=(20.0,), seed=seed):
+        user = row["data"].split()[-1]
+        leg, k_thesis = THESIS_TABLE_5_2_1[user]
+        rows.append({"who": f"simulated {user}", "leg_m": leg, "height_m": round(USERS[user].height, 3),
+                     "walks": "75 m straight, normal", "K thesis setup (g)": row[EXACT_SETUP],
+                     "K smoothed (m/s²)": row[TABLE_SETUP], "thesis K (Table 5.2.1)": k_thesis})
+    by_person: dict[str, list] = {}
+    for rec in recordings:
+        by_person.setdefault(rec.name.split("-Test")[0], []).append(rec)
+    for person, recs in sorted(by_person.items()):
+        straight = [r for r in recs if "Test5" in r.name]
+        k_rows = mobgap_k_rows(straight or recs, straight_only=bool(straight))
+        meta = recs[0].meta["participant"]
+        rows.append({"who": f"real {person}", "leg_m": np.nan, "height_m": meta["height_m"],
+                     "walks": f"{len(k_rows)} {'straight walks' if straight else 'daily-living bouts'}",
+                     "K thesis setup (g)": float(np.mean([r[EXACT_SETUP] for r in k_rows])),
+                     "K smoothed (m/s²)": float(np.mean([r[TABLE_SETUP] for r in k_rows])),
+                     "thesis K (Table 5.2.1)": np.nan})
+    return pd.DataFrame(rows).set_index("who")

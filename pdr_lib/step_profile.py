@@ -9,7 +9,7 @@ walk (another pace, another day) is added to them and the model refitted on all.
 Profile section ``step_length`` (:mod:`pdr_lib.profile`; SI units)::
 
     {"model": "zijlstra-hof", "params": {"c": 1.21, "sensor_height_m": 1.07},
-     "detector": "chapter6", "turn_half_deg": 36.0,
+     "detector": "chapter6", "turn_half_deg": 31.0,
      "fitted_on": [{"file": "walk.csv", "distance_m": 20.0, "pace": "normal", "n_steps": 29,
                     "estimated_m": 19.9, "basis_sums": [16.3]}]}
 

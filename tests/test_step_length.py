@@ -62,7 +62,7 @@ def test_zijlstra_hof_is_the_inverted_pendulum_chord():
 
 
 def test_turn_factor_and_the_stride_turn_across_north():
-    assert sl.turn_factor([0.0, 36.0, -72.0]) == pytest.approx([1.0, 0.5, 1 / 3])
+    assert sl.turn_factor([0.0, 31.0, -62.0]) == pytest.approx([1.0, 0.5, 1 / 3])
     from pdr_lib.step_length_eval import stride_turn_deg
 
     turns = stride_turn_deg([350.0, 10.0, 30.0, 30.0])  # a 20° turn per step, through north

@@ -1,0 +1,64 @@
+"""Drawing helpers for the chapter-5 figures (notebook 05), so the notebook shows the method.
+
+Units: K for ΔA in m/s² unless a label says g; errors in %; heading changes in degrees per step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import plotting
+from . import step_length as sl
+
+
+def k_by_setup(table, units: str = "m/s2", thesis=(0.50, 0.57)):
+    """Grouped bars: Weinberg's K per walk (rows of ``table``) under each setup (its columns)."""
+    fig, ax = plotting.figure(figsize=(9, 4))
+    setups = [c[0] for c in table.columns if c[1] == units]
+    labels = [f"{i[0]} ({i[-1]:g} Hz)" if isinstance(i, tuple) else str(i) for i in table.index]
+    width = 0.8 / len(setups)
+    x = np.arange(len(labels))
+    for j, setup in enumerate(setups):
+        ax.bar(x + (j - (len(setups) - 1) / 2) * width, table[(setup, units)], width, label=setup)
+    band = f"thesis Table 5.2.1: K {thesis[0]:.2f}–{thesis[1]:.2f}"
+    ax.axhspan(*thesis, color="0.85", zorder=0, label=band)
+    ax.axhline(sl.convert_K(sl.K_CODE, "g", units), color="C3", lw=1,
+               label=f"thesis code K 0.95 (g) in {units}: {sl.convert_K(sl.K_CODE, 'g', units):.3f}")
+    ax.set_xticks(x, labels, rotation=30, ha="right", fontsize=7)
+    ax.set(ylabel=f"K for ΔA in {units}", title="Weinberg's K of the same walks, read four ways")
+    ax.legend(fontsize=7, ncols=2, loc="upper left")
+    ax.set_ylim(0, table[[c for c in table.columns if c[1] == units]].to_numpy().max() * 1.35)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    return fig
+
+
+def model_errors(summary, targets=(5.0, 2.0)):
+    """Bars: mean |distance error| per model, uncalibrated and calibrated, with the two targets."""
+    fig, ax = plotting.figure(figsize=(8, 3.6))
+    x = np.arange(len(summary))
+    ax.bar(x - 0.2, summary["uncalibrated mean |err| %"], 0.4, label="uncalibrated (height only)")
+    ax.bar(x + 0.2, summary["calibrated mean |err| %"], 0.4, label="calibrated on one walk")
+    ax.axhline(targets[0], color="C3", lw=1, ls="--", label=f"target uncalibrated {targets[0]:g} %")
+    ax.axhline(targets[1], color="C2", lw=1, ls="--", label=f"target calibrated {targets[1]:g} %")
+    ax.set_xticks(x, summary.index, rotation=20, ha="right")
+    ax.set(ylabel="mean |distance error| [%]", title="Step-length models on the mobgap walks, end to end")
+    ax.legend(fontsize=7)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    return fig
+
+
+def turn_shortening(table, half_deg: float):
+    """Per stride: K (stride / Weinberg's with K = 1) against the heading change per step, and the
+    fitted ``K₀ / (1 + Δh / half)``."""
+    fig, ax = plotting.figure(figsize=(6.5, 3.8))
+    for name, group in table.groupby("recording"):
+        ax.scatter(group.turn_per_step_deg, group.K, s=10, alpha=0.7, label=name)
+    k0 = float(table.K[table.turn_per_step_deg < 5.0].median())
+    turn = np.linspace(0, table.turn_per_step_deg.max(), 100)
+    ax.plot(turn, k0 * sl.turn_factor(turn, half_deg), color="k", lw=1.5,
+            label=f"{k0:.2f} / (1 + Δh / {half_deg:.0f}°)")
+    ax.set(xlabel="heading change per step (half the stride's) [deg]", ylabel="stride / Weinberg (K = 1)",
+           title="Turning steps are shorter than their acceleration says")
+    ax.legend(fontsize=6, ncols=2)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    return fig
