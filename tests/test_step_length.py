@@ -186,3 +186,29 @@ def test_too_few_steps_to_calibrate_is_exit_2(tmp_path, capsys):
     assert "steps detected" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "p.json").exists()
     assert main(["calibrate", str(path), "--distance", "3", "4", "--profile", str(tmp_path / "p.json")]) == 2
+
+
+def test_delta_a_per_step_raw_and_smoothed_on_a_known_oscillation():
+    from pdr_lib.step_length_eval import delta_a_per_step
+
+    fs, f, amplitude = 100.0, 2.0, 3.0
+    t = np.arange(0, 10, 1 / fs)
+    a = amplitude * np.sin(2 * np.pi * f * t)
+    steps = np.arange(2.0, 9.0, 1 / f)
+    raw = delta_a_per_step(t, a, steps, None, 1)
+    assert raw == pytest.approx(2 * amplitude, rel=5e-3)  # peaks fall between samples
+    # A 0.4 s average keeps |sinc(f·0.4 s)| of a 2 Hz oscillation: sin(0.8π) / (0.8π) = 0.234.
+    smoothed = delta_a_per_step(t, a, steps, None, "0.4s")
+    assert smoothed == pytest.approx(2 * amplitude * np.sin(0.8 * np.pi) / (0.8 * np.pi), rel=0.02)
+    at_20 = delta_a_per_step(t, a, steps, 20.0, 8)  # 8 samples at 20 Hz: the same 0.4 s
+    assert at_20 == pytest.approx(smoothed, rel=0.05)
+
+
+def test_fit_turn_half_recovers_a_known_shortening():
+    import pandas as pd
+
+    from pdr_lib.step_length_eval import fit_turn_half_deg
+
+    turn = np.concatenate((np.zeros(50), np.linspace(5, 60, 200)))  # straight strides, then turning ones
+    table = pd.DataFrame({"turn_per_step_deg": turn, "K": 0.6 * sl.turn_factor(turn, 25.0)})
+    assert fit_turn_half_deg(table) == pytest.approx(25.0, rel=1e-6)
