@@ -153,12 +153,13 @@ def step_excursion(segment, fs: float) -> float:
     if a.size < 4:
         return 0.0
     a = a - a.mean()  # gravity and bias: over one whole step the mean vertical acceleration is ~0
+    ramp = np.arange(a.size) / (a.size - 1)
     v = np.cumsum(a) / fs
-    v = v - np.linspace(v[0], v[-1], v.size)
+    v = v - (v[0] + (v[-1] - v[0]) * ramp)
     v = v - v.mean()
     z = np.cumsum(v) / fs
-    z = z - np.linspace(z[0], z[-1], z.size)
-    return float(np.ptp(z))
+    z = z - (z[0] + (z[-1] - z[0]) * ramp)
+    return float(z.max() - z.min())
 
 
 def features_of_segment(segment, fs: float, duration: float) -> tuple[float, float, float, float]:
@@ -189,6 +190,13 @@ def features_from_signal(vertical, fs: float, index, max_step_s: float = 2.0) ->
     return StepFeatures(*columns)
 
 
+def _frequency(duration: float) -> float:
+    """Scalar :attr:`StepFeatures.frequency`."""
+    d = float(duration)
+    f = 1.0 / d if np.isfinite(d) and d > 0 else TYPICAL_STEP_HZ
+    return min(max(f, MIN_STEP_HZ), MAX_STEP_HZ)
+
+
 # ----------------------------------------------------------------------------------------------
 # Models
 
@@ -200,6 +208,8 @@ class StepLengthModel:
     name = "model"
     #: The parameter names, in the order of :meth:`basis`'s columns.
     param_names = ()
+    #: The features the model reads (the streaming tracker computes only these, unless asked for all).
+    features_used = frozenset({"delta_a", "duration", "variance", "excursion"})
 
     def basis(self, f: StepFeatures) -> np.ndarray:
         """(n_steps, n_params) matrix of the terms multiplying each parameter."""
@@ -215,7 +225,7 @@ class StepLengthModel:
         return np.maximum(self.basis(f) @ self.theta(), 0.0)
 
     def length(self, delta_a: float, duration: float, variance: float = 0.0, excursion: float = 0.0) -> float:
-        """One step's length [m] (the streaming tracker's call)."""
+        """One step's length [m] (the streaming tracker's call; subclasses do it without arrays)."""
         one = StepFeatures(*(np.array([v], float) for v in (delta_a, duration, variance, excursion)))
         return float(self.lengths(one)[0])
 
@@ -238,6 +248,10 @@ class ConstantLength(StepLengthModel):
     length_m: float = 0.5
     name = "constant"
     param_names = ("length_m",)
+    features_used = frozenset()
+
+    def length(self, delta_a, duration, variance=0.0, excursion=0.0) -> float:
+        return max(self.length_m, 0.0)
 
     def basis(self, f):
         return np.ones((len(f), 1))
@@ -251,9 +265,14 @@ class Weinberg(StepLengthModel):
     units: str = "g"
     name = "weinberg"
     param_names = ("K",)
+    features_used = frozenset({"delta_a"})
 
     def __post_init__(self):
         _check_units(self.units)
+
+    def length(self, delta_a, duration, variance=0.0, excursion=0.0) -> float:
+        delta = max(float(delta_a), 0.0) / (STANDARD_GRAVITY if self.units == "g" else 1.0)
+        return max(self.K * delta ** 0.25, 0.0)
 
     def basis(self, f):
         return weinberg(f.delta_a, 1.0, self.units).reshape(-1, 1)
@@ -267,6 +286,10 @@ class Frequency(StepLengthModel):
     b: float = 0.437
     name = "frequency"
     param_names = ("a", "b")
+    features_used = frozenset({"duration"})
+
+    def length(self, delta_a, duration, variance=0.0, excursion=0.0) -> float:
+        return max(self.a + self.b * _frequency(duration), 0.0)
 
     def basis(self, f):
         return np.column_stack((np.ones(len(f)), f.frequency))
@@ -281,6 +304,10 @@ class Ladetto(StepLengthModel):
     C: float = 0.0157
     name = "ladetto"
     param_names = ("A", "B", "C")
+    features_used = frozenset({"duration", "variance"})
+
+    def length(self, delta_a, duration, variance=0.0, excursion=0.0) -> float:
+        return max(self.A + self.B * _frequency(duration) + self.C * variance, 0.0)
 
     def basis(self, f):
         return np.column_stack((np.ones(len(f)), f.frequency, f.variance))
@@ -294,6 +321,11 @@ class ZijlstraHof(StepLengthModel):
     sensor_height_m: float = SENSOR_HEIGHT_PER_HEIGHT * STANDARD_HEIGHT_M
     name = "zijlstra-hof"
     param_names = ("c",)
+    features_used = frozenset({"excursion"})
+
+    def length(self, delta_a, duration, variance=0.0, excursion=0.0) -> float:
+        h = min(max(float(excursion), 0.0), self.sensor_height_m)
+        return max(self.c * 2.0 * (2.0 * self.sensor_height_m * h - h * h) ** 0.5, 0.0)
 
     def basis(self, f):
         h = np.clip(np.asarray(f.excursion, float), 0.0, self.sensor_height_m)
@@ -313,6 +345,10 @@ class HeightFrequency(StepLengthModel):
     height_m: float = STANDARD_HEIGHT_M
     name = "height-frequency"
     param_names = ("a", "b")
+    features_used = frozenset({"duration"})
+
+    def length(self, delta_a, duration, variance=0.0, excursion=0.0) -> float:
+        return max(self.height_m * (self.a + self.b * _frequency(duration)), 0.0)
 
     def basis(self, f):
         return self.height_m * np.column_stack((np.ones(len(f)), f.frequency))

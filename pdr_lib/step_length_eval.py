@@ -23,8 +23,11 @@ from scipy import signal
 
 from . import step_length as sl
 from .recording import Recording
+from .tracker import TrackerParams
 from .vertical import vertical_acceleration
 
+#: Tracker settings that keep every step feature, so every model can be fitted on the same steps.
+ALL_FEATURES = TrackerParams(step_features="all")
 #: Gravity estimate for the yaw rate: zero-phase low-pass at this cut-off [Hz].
 GRAVITY_LOWPASS_HZ = 0.2
 
@@ -180,7 +183,7 @@ def tracked_walks(recordings, config_for) -> list[Walk]:
     walks = []
     for recording in recordings:
         bouts = recording.truth["walking_bouts"]
-        result = config_for(recording).track(with_gyro_heading(recording), declination_deg=0.0)
+        result = config_for(recording).track(with_gyro_heading(recording), ALL_FEATURES, declination_deg=0.0)
         t = result.steps["t"].to_numpy()
         inside = np.zeros(len(t), bool)
         for bout in bouts:
@@ -345,7 +348,7 @@ def simulated_walk_features(user: str, pace: str, seed: int, detector: str = "ch
     walker = USERS[user]
     recording = simulate_walk(route="straight", user=user, pace=pace, rate_hz=20.0, seed=seed,
                               length_m=length_m).recording
-    result = StepConfig(sl.default_model(), detector, None).track(recording)
+    result = StepConfig(sl.default_model(), detector, None).track(recording, ALL_FEATURES)
     features, turn = features_of(result)
     return Walk(f"sim {user} {pace} seed {seed}", user, float(walker.height), float(length_m), features,
                 turn, True)

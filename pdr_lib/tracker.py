@@ -87,6 +87,9 @@ class TrackerParams:
     heading_offset_deg: float = 0.0
     #: Heading change [deg] that halves a step (None: no turn shortening; the thesis had none).
     turn_half_deg: float | None = None
+    #: Step features to compute: "model" (those the step-length model reads) or "all" (for refitting
+    #: other models on the same steps); the others are NaN in the step events.
+    step_features: str = "model"
 
     def with_rate(self, rate_hz: float) -> TrackerParams:
         return TrackerParams(**{**self.__dict__, "rate_hz": float(rate_hz)})
@@ -211,8 +214,14 @@ class Tracker:
         isolated = previous is None or index - previous > MAX_STEP_S * fs
         begin = max(index - int(round(fs / 1.8)), 0) if isolated else previous
         duration = float("nan") if isolated else (index - previous) / fs
-        segment = self._history.vertical(begin, index + 1)
-        _, _, variance, excursion = features_of_segment(segment, fs, duration)
+        used = self.model.features_used
+        variance = excursion = float("nan")
+        if p.step_features == "all" or used & {"variance", "excursion"}:
+            segment = self._history.vertical(begin, index + 1)
+            if p.step_features == "all" or "excursion" in used:
+                _, _, variance, excursion = features_of_segment(segment, fs, duration)
+            else:
+                variance = float(segment.var()) if segment.size else 0.0
         h = float(self._history.heading(index)) if heading is None else heading
         if isolated:
             self._step_headings = []
@@ -304,7 +313,7 @@ class _History:
     def trim(self) -> None:
         cut = len(self._vertical) - self.keep
         if cut > 0:
-            self._vertical, self._heading = self._vertical[cut:], self._heading[cut:]
+            self._vertical, self._heading = self._vertical[cut:].copy(), self._heading[cut:].copy()
             self.start += cut
 
     def vertical(self, begin: int, end: int) -> np.ndarray:
