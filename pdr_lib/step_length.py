@@ -34,8 +34,9 @@ unknown): on the straight mobgap walks it is within 2–6 % uncalibrated (notebo
 Every model is linear in its parameters, so a walk of known length is summarised by the per-walk sum
 of each basis term (:meth:`StepLengthModel.walk_sums`), and fitting is least squares on those sums
 (:func:`fit_model`): a walk of known distance constrains ``Σ L_i = D``; a step of known length is a
-walk of one step. With fewer walks than parameters only the model's overall scale is fitted (its
-shape kept from the uncalibrated model), so one calibration walk is enough for every model.
+walk of one step. With fewer than three walks per parameter only the model's overall scale is
+fitted (its shape kept from the uncalibrated model), so one calibration walk is enough for every
+model.
 
 Turning and stopping steps are shorter (ch. 5.4 "adapt the step length to the state"):
 :func:`turn_factor` shortens a step by its heading change (the tracker applies it when it has a
@@ -334,10 +335,10 @@ class ZijlstraHof(StepLengthModel):
 
 @dataclass(frozen=True)
 class HeightFrequency(StepLengthModel):
-    """The uncalibrated default: ``L = H · (a + b · f)``, H the person's height [m], f [Hz].
+    """``L = H · (a + b · f)``, H the person's height [m], f [Hz]: ch. 5.3 scaled by stature.
 
-    Step length scales with stature and rises with cadence (ch. 5.3); ``a`` and ``b`` are fitted
-    once across the people in ``data/`` (notebook 05), so a new person needs only their height.
+    Step length scales with stature and rises with cadence; the uncalibrated ``a`` and ``b`` are
+    fitted on the simulated users A–C at three paces (see the module docstring).
     """
 
     a: float = -0.127
@@ -401,8 +402,9 @@ def fit_model(model: StepLengthModel, walks) -> StepLengthModel:
     """``model`` with its parameters fitted to walks of known length.
 
     ``walks``: iterable of ``(StepFeatures, distance_m)``. Least squares on the walks' lengths. With
-    fewer walks than parameters (or walks too alike to separate the parameters) only the overall
-    scale of ``model`` is fitted, keeping the ratios of its current parameters.
+    fewer than three walks per parameter (or walks too alike to separate the parameters, or a fit
+    giving negative lengths for typical steps) only the overall scale of ``model`` is fitted,
+    keeping the ratios of its current parameters.
     """
     walks = list(walks)
     sums = np.array([model.walk_sums(f) for f, _ in walks]).reshape(len(walks), -1)

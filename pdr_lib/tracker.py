@@ -13,7 +13,9 @@
   (distance only: the track runs along one direction).
 
 With ``params.turn_half_deg`` set, a step is shortened by its heading change
-(:func:`pdr_lib.step_length.turn_factor`, half the change over the stride ending at it).
+(:func:`pdr_lib.step_length.turn_factor`, half the change over the stride ending at it). Only the
+features the model reads are computed (``params.step_features = "all"`` computes every one, to refit
+other models on the same steps: :mod:`pdr_lib.step_profile`, :mod:`pdr_lib.step_length_eval`).
 
 ``tracker.update(chunk) -> list[StepEvent]`` (chunk: column name → array: ``t``, ``ax, ay, az`` and
 the heading source's columns), ``tracker.flush()`` at the end. Whatever the chunking, the steps
