@@ -135,6 +135,7 @@ def test_help_shows_defaults(command, capsys):
     text = capsys.readouterr().out
     assert "(default: " in text
     if command == "track":
-        assert "(default: 0.95)" in text and "(default: g)" in " ".join(text.split())
+        # The step-length model's default (chapter 5); --K selects Weinberg, its unit defaults to g.
+        assert "(default: zijlstra" in " ".join(text.split()) and "(default: g)" in " ".join(text.split())
     if command == "simulate":
         assert "Froude" in text and "(default: normal)" in " ".join(text.split())

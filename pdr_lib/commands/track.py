@@ -53,7 +53,7 @@ def add_arguments(parser):
                         help="magnetic declination, east positive (default: sidecar declination_deg, else 0)")
     parser.add_argument("--profile", help="a person's profile (pdr calibrate): their step-length model")
     parser.add_argument("--model", choices=sl.MODELS,
-                        help=f"step-length model, uncalibrated (default {sl.DEFAULT_MODEL}; --K: weinberg)")
+                        help=f"step-length model, uncalibrated (default: {sl.DEFAULT_MODEL}; --K: weinberg)")
     parser.add_argument("--height", type=float_in(0.5, 2.6), metavar="M",
                         help="the walker's height [m], sizing the uncalibrated model (default 1.70)")
     parser.add_argument("--detector", choices=DETECTOR_NAMES,
