@@ -10,6 +10,12 @@ When the sidecar carries truth the command says how good the track is (:mod:`pdr
 the true distance and its error (inside the reference walking bouts for mobgap), and the error at
 each checkpoint (thesis Table 6.3.3 for the simulated route). ``--csv OUT.csv`` writes one row per
 step (``t, length_m, heading_deg, x, y``), ``--plot OUT.png`` draws the track beside the truth.
+
+Step length: ``--profile me.json`` uses the person's calibrated model (``pdr calibrate``); else
+``--model`` (default: the uncalibrated Zijlstra & Hof model, sized by ``--height``); ``--K`` means
+Weinberg with that constant. Steps are shortened by their heading change unless
+``--no-turn-shortening``. A recording without a heading source is tracked along one direction (the
+distance and step count hold; stderr says so).
 """
 
 from __future__ import annotations
@@ -17,16 +23,19 @@ from __future__ import annotations
 import math
 import sys
 
+from .. import step_length as sl
 from ..accuracy import track_accuracy, track_lines, track_placement_warning
 from ..cli import InputError, check_output_path, print_json, report_repairs, rounded_rows
+from ..profile import load_profile
 from ..recording import ensure_uniform, read_recording, resample_uniform
 from ..step_length import UNITS
+from ..step_profile import DETECTOR_NAMES, StepConfig, from_section
 from ..thesis import ThesisOptions, run_port
-from ..tracker import TrackerParams, track
+from ..tracker import TrackerParams, has_heading
 from ..validate import finite_float, float_in, rates_match
 
 NAME = "track"
-HELP = "Dead-reckon a recording: steps, Weinberg lengths, compass heading; print the track."
+HELP = "Dead-reckon a recording: steps, step lengths (a model or your profile), heading; print the track."
 
 
 def add_arguments(parser):
@@ -42,8 +51,17 @@ def add_arguments(parser):
                         help="degrees added to every heading (e.g. a known mounting offset)")
     parser.add_argument("--declination", type=float_in(-180.0, 180.0), metavar="DEG",
                         help="magnetic declination, east positive (default: sidecar declination_deg, else 0)")
-    parser.add_argument("--K", type=float_in(0.0, 10.0, low_open=True), default=0.95,
-                        help="Weinberg constant: L = K·ΔA^¼ [m], in (0, 10]")
+    parser.add_argument("--profile", help="a person's profile (pdr calibrate): their step-length model")
+    parser.add_argument("--model", choices=sl.MODELS,
+                        help=f"step-length model, uncalibrated (default: {sl.DEFAULT_MODEL}; --K: weinberg)")
+    parser.add_argument("--height", type=float_in(0.5, 2.6), metavar="M",
+                        help="the walker's height [m], sizing the uncalibrated model (default 1.70)")
+    parser.add_argument("--detector", choices=DETECTOR_NAMES,
+                        help="step detector (default chapter6, the tracker's own rules; or the profile's)")
+    parser.add_argument("--no-turn-shortening", action="store_true",
+                        help="do not shorten steps by their heading change")
+    parser.add_argument("--K", type=float_in(0.0, 10.0, low_open=True),
+                        help="Weinberg constant: L = K·ΔA^¼ [m], in (0, 10] (the thesis's: 0.95 for g)")
     parser.add_argument("--K-units", choices=UNITS, default="g",
                         help="unit of ΔA that K belongs to (the thesis's 0.95 is for ΔA in g; in m/s² "
                              "the same constant is 0.537)")
@@ -67,6 +85,28 @@ def parse_start(text, meta) -> tuple[float, float]:
     return x, y
 
 
+def step_config(args) -> StepConfig:
+    """Model, detector and turn shortening from ``--profile``, ``--K``, ``--model`` and ``--height``."""
+    if args.profile:
+        profile = load_profile(args.profile)
+        section = profile.get("step_length")
+        if not section:
+            raise InputError(f"{args.profile}: no 'step_length' section (run pdr calibrate steps first)")
+        config = from_section(section, args.profile)
+    else:
+        try:
+            if args.K is not None:
+                model = sl.Weinberg(args.K, args.K_units)
+            else:
+                model = sl.default_model(args.model or sl.DEFAULT_MODEL, args.height)
+        except ValueError as error:
+            raise InputError(f"--height: {error}") from None
+        config = StepConfig(model)
+    detector = args.detector or config.detector_name
+    turn = None if args.no_turn_shortening else config.turn_half_deg
+    return StepConfig(config.model, detector, turn)
+
+
 def run(args) -> int:
     recording = read_recording(args.recording, repair=args.repair)
     regular = recording.timing()["regular"]
@@ -79,7 +119,7 @@ def run(args) -> int:
         raise InputError(f"{recording.path}: --heading magnetometer needs the columns mx, my, mz")
     if len(recording.samples) < 2:
         raise InputError(f"{recording.path}: too few samples to track ({len(recording.samples)})")
-    if not (math.isfinite(args.K) and args.K > 0):
+    if args.K is not None and not (math.isfinite(args.K) and args.K > 0):
         raise InputError(f"--K must be a positive number, got {args.K}")
     warning = track_placement_warning(recording.meta)
     if warning:
@@ -93,14 +133,18 @@ def run(args) -> int:
         if not recording.has("heading"):
             raise InputError(f"{recording.path}: --faithful needs the compass column 'heading'")
         acc_units = "g" if args.K_units == "g" else "m/s2"
-        options = ThesisOptions(K=args.K, acc_units=acc_units, start_x=x0, start_y=y0,
+        K = sl.K_CODE if args.K is None else args.K
+        options = ThesisOptions(K=K, acc_units=acc_units, start_x=x0, start_y=y0,
                                 heading_offset_deg=args.heading_offset + declination)
         result = run_port(recording, options)
     else:
-        params = TrackerParams(K=args.K, K_units=args.K_units, start_x=x0, start_y=y0,
-                               heading_offset_deg=args.heading_offset)
+        config = step_config(args)
+        params = TrackerParams(start_x=x0, start_y=y0, heading_offset_deg=args.heading_offset)
+        if not has_heading(recording):
+            print(f"pdr: {recording.path}: no heading source (no 'heading' column, no mx, my, mz):"
+                  f" distance and steps only, the track runs along one direction", file=sys.stderr)
         try:
-            result = track(recording, params, declination_deg=declination, heading=args.heading)
+            result = config.track(recording, params, declination_deg=declination, heading=args.heading)
         except ValueError as error:
             raise InputError(f"{recording.path}: {error}") from None
     rows = rounded_rows(result.track, 4)
