@@ -132,9 +132,9 @@ def test_plot_into_a_missing_directory_is_one_clear_line(tmp_path, capsys):
 def test_help_shows_defaults(command, capsys):
     with pytest.raises(SystemExit):
         main([command, "--help"])
-    text = capsys.readouterr().out
+    text = " ".join(capsys.readouterr().out.split())  # help lines wrap anywhere
     assert "(default: " in text
     if command == "track":
-        assert "(default: 0.95)" in text and "(default: g)" in " ".join(text.split())
+        assert "(default: 0.95)" in text and "(default: g)" in text
     if command == "simulate":
-        assert "Froude" in text and "(default: normal)" in " ".join(text.split())
+        assert "Froude" in text and "(default: normal)" in text
