@@ -130,7 +130,7 @@ def plot_step_by_step(path, start, checkpoints, first_steps=6):
     n = min(first_steps, len(path)) + 1
     pad = 0.6
     zoom.set(xlim=(xs[:n].min() - pad, xs[:n].max() + 3.5), ylim=(ys[:n].min() - pad, ys[:n].max() + pad))
-    zoom.set_aspect("equal", adjustable="datalim")
+    zoom.set_aspect("equal", adjustable="box")  # the limits above stay; the box takes the aspect
     zoom.set(xlabel="map x [m]", title="x += L·sin h,  y += L·cos h")
     fig.tight_layout()
     return fig
