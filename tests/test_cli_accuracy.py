@@ -138,4 +138,4 @@ def test_help_shows_defaults(command, capsys):
         # The step-length model's default (chapter 5); --K selects Weinberg, its unit defaults to g.
         assert "(default: zijlstra" in text and "(default: g)" in text
     if command == "simulate":
-        assert "Froude" in text and "(default: normal)" in " ".join(text.split())
+        assert "Froude" in text and "(default: normal)" in text
