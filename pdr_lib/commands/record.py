@@ -1,0 +1,119 @@
+"""``pdr record --compass DEV --accel DEV --out OUT.csv``: record the belt's devices to a file.
+
+DEV is a port name (``/dev/ttyUSB0``, ``COM3``, a pty from ``pdr emulate``) or a pyserial URL
+(``socket://host:port``). Rows are written and flushed as they come, after the sidecar, so the file
+is valid at every moment. Stops with exit 0 when ``--duration`` has passed, when both devices have
+been silent for ``--idle`` seconds, or on Ctrl-C; with exit 1 and one line on stderr when a device
+disappears and is not back within ``--reconnect`` seconds (the file keeps every row read so far).
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import sys
+
+from ..cli import InputError, print_json
+
+NAME = "record"
+HELP = "Record the HMR3300 compass and the H48C accelerometer from serial ports (or emulators) to a file."
+
+
+def add_device_arguments(parser, compass_required: bool = False):
+    parser.add_argument("--compass", required=compass_required, metavar="DEV",
+                        help="the compass's port or pyserial URL (omit: accelerometer only)")
+    parser.add_argument("--accel", required=True, metavar="DEV", help="the accelerometer's port or URL")
+    parser.add_argument("--compass-mode", choices=("heading", "magnetometer"), default="heading",
+                        help="heading, pitch, roll (default) or the raw field mx, my, mz (sends *M)")
+    parser.add_argument("--compass-order", default="heading,pitch,roll",
+                        help="field order of the compass's sentences (sources disagree; default heading,pitch,roll)")
+    parser.add_argument("--mag-counts-per-uT", type=float, default=None, metavar="C",
+                        help="magnetometer counts per µT (default 10, unconfirmed for the HMR3300)")
+    parser.add_argument("--accel-axes", default="x,y,z",
+                        help="the module's axes in the body frame x forward, y left, z up (e.g. x,-y,-z)")
+    parser.add_argument("--reconnect", type=float, default=3.0, metavar="S",
+                        help="wait S seconds for a lost device to come back (3)")
+
+
+def device_specs(args):
+    from ..devices.h48c import AccelFormat
+    from ..devices.hmr3300 import COUNTS_PER_UT, CompassFormat
+    from ..devices.recorder import DeviceSpec
+
+    scale = args.mag_counts_per_uT if args.mag_counts_per_uT is not None else COUNTS_PER_UT
+    try:
+        if not (math.isfinite(scale) and scale > 0):
+            raise ValueError(f"--mag-counts-per-uT must be a positive number, got {scale}")
+        compass_format = CompassFormat(order=tuple(n.strip() for n in args.compass_order.split(",")),
+                                       mode=args.compass_mode, counts_per_uT=scale)
+        accel_format = AccelFormat(axes=tuple(a.strip() for a in args.accel_axes.split(",")))
+    except ValueError as error:
+        raise InputError(str(error).replace("order", "--compass-order").replace("axes", "--accel-axes", 1)) \
+            from None
+    if not (math.isfinite(args.reconnect) and args.reconnect >= 0):
+        raise InputError(f"--reconnect must be a number of seconds ≥ 0, got {args.reconnect}")
+    compass = DeviceSpec(args.compass, compass_format) if args.compass else None
+    return compass, DeviceSpec(args.accel, accel_format)
+
+
+def add_arguments(parser):
+    add_device_arguments(parser)
+    parser.add_argument("--out", required=True, help="output CSV; its .json sidecar is written beside it")
+    parser.add_argument("--duration", type=float, metavar="S", help="stop after S seconds")
+    parser.add_argument("--idle", type=float, default=2.0, metavar="S",
+                        help="stop when both devices have been silent for S seconds (2)")
+    parser.add_argument("--rate", type=float, metavar="HZ",
+                        help="thin a faster accelerometer to HZ rows per second (default: every sample)")
+    parser.add_argument("--declination", type=float, metavar="DEG",
+                        help="magnetic declination east positive, written to the sidecar for pdr track")
+    parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    parser.add_argument("--quiet", action="store_true", help="no messages about devices lost and back")
+
+
+def check_seconds(name, value, allow_none=True):
+    if value is None and allow_none:
+        return
+    if not (math.isfinite(value) and value > 0):
+        raise InputError(f"--{name} must be a positive number of seconds, got {value}")
+
+
+def interrupt_on_sigterm() -> None:
+    """SIGTERM stops a recording like Ctrl-C: the file is closed with its summary."""
+    def handler(*_):
+        raise KeyboardInterrupt
+    signal.signal(signal.SIGTERM, handler)
+
+
+def run(args) -> int:
+    from ..devices.recorder import record_to_file
+
+    compass, accel = device_specs(args)
+    check_seconds("duration", args.duration)
+    check_seconds("idle", args.idle, allow_none=False)
+    if args.rate is not None and not (math.isfinite(args.rate) and args.rate > 0):
+        raise InputError(f"--rate must be a positive number of Hz, got {args.rate}")
+
+    def say(event, t):
+        if not args.quiet and event.kind in ("lost", "back"):
+            print(f"pdr: {event.device} {event.kind} at t = {t:.2f} s"
+                  + (f" ({event.detail})" if event.detail else ""), file=sys.stderr)
+
+    interrupt_on_sigterm()
+    try:
+        result = record_to_file(args.out, accel, compass, declination_deg=args.declination,
+                                duration_s=args.duration, idle_s=args.idle, reconnect_s=args.reconnect,
+                                rate_hz=args.rate, on_event=say)
+    except OSError as error:
+        raise InputError(f"{args.out}: cannot write ({error.strerror})") from None
+    summary = {"file": str(args.out), "stop": result.stop, "rows": result.rows,
+               "duration_s": round(result.duration_s, 3), "counts": result.counts}
+    if result.stop == "unavailable":
+        raise InputError(result.message)
+    if not result.ok:
+        print(f"pdr: error: {result.message}; {args.out} holds {result.rows} rows", file=sys.stderr)
+        return 1
+    if args.json:
+        print_json(summary)
+    else:
+        print(f"{args.out}: {result.rows} rows in {result.duration_s:.1f} s (stopped: {result.stop})")
+    return 0

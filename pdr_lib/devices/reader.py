@@ -1,0 +1,212 @@
+"""Reading the devices: one thread per serial port, merged into recording rows on the host clock.
+
+:class:`DevicePort` opens a port by name (``/dev/ttyUSB0``, ``COM3``) or any pyserial URL
+(``loop://``, ``socket://host:port``, ``rfc2217://…``), feeds what it reads to its parser and puts
+the readings, stamped with the host's monotonic clock at the read that completed them, on a queue.
+A port that fails (cable pulled, emulator killed) is reported ``lost`` and reopened every
+``retry_s`` until it is back (``back``) or ``reconnect_s`` has passed (``gone``: the thread ends).
+
+:class:`RowMerger` turns readings into rows of the recording format (:mod:`pdr_lib.recording`):
+
+* the accelerometer paces the rows — each of its samples is one row, at the time it was read;
+  none is invented (a missing sample is a gap in ``t``, not a copy);
+* the compass (8 Hz) is *held*: each row carries the latest compass reading; rows wait for the
+  first one (the accelerometer samples before it are counted, not written);
+* ``rate_hz`` (optional) thins a faster accelerometer to that rate (its firmware should be set to
+  it: thinning without a low-pass aliases);
+* times are seconds of the host's ``time.monotonic`` since the session started; if two samples
+  are read at the same clock tick the second is moved 1 µs later (counted as ``time_nudged``).
+
+Units: s, m/s² (``ax, ay, az``, body frame x forward, y left, z up), degrees (``heading`` clockwise
+from magnetic north, ``pitch``, ``roll``), µT (``mx, my, mz`` in magnetometer mode).
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+import time
+from collections import Counter
+from dataclasses import dataclass, field
+
+import serial
+
+from .h48c import AccelReading, H48CParser
+from .hmr3300 import BAUD as COMPASS_BAUD
+from .hmr3300 import COMMANDS, CompassReading, HMR3300Parser, MagnetometerReading
+
+#: Read timeout [s]: how often a reading thread looks at its stop flag when the line is quiet.
+READ_TIMEOUT_S = 0.05
+
+
+class DeviceError(Exception):
+    """A device that disappeared and did not come back (exit status 1 of ``pdr record``)."""
+
+
+@dataclass(frozen=True)
+class Event:
+    """What a reading thread reports: ``kind`` is open / data / lost / back / gone."""
+
+    kind: str
+    device: str
+    t: float
+    readings: tuple = ()
+    detail: str = ""
+
+
+class DevicePort:
+    """A device on a serial port, read by its own thread; events go to ``events`` (a queue)."""
+
+    def __init__(self, name: str, port, parser, events: queue.Queue, clock=time.monotonic,
+                 baud: int = COMPASS_BAUD, reconnect_s: float = 3.0, retry_s: float = 0.2,
+                 commands: tuple[bytes, ...] = ()):
+        self.name, self.port, self.parser, self.events = name, port, parser, events
+        self.clock, self.baud = clock, int(baud)
+        self.reconnect_s, self.retry_s = float(reconnect_s), float(retry_s)
+        self.commands = tuple(commands)
+        self.reconnects = 0
+        self.bytes_read = 0
+        self.opened = False  # at least once
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name=f"pdr-{name}", daemon=True)
+        self._serial = None
+
+    @property
+    def label(self) -> str:
+        return self.port if isinstance(self.port, str) else getattr(self.port, "name", None) or repr(self.port)
+
+    def start(self) -> DevicePort:
+        self._thread.start()
+        return self
+
+    def stop(self, timeout: float = 2.0) -> None:
+        self._stop.set()
+        self._thread.join(timeout)
+        self._close()
+
+    def _open(self):
+        if not isinstance(self.port, str):
+            return self.port  # an open pyserial-like object (tests): no reopening
+        return serial.serial_for_url(self.port, baudrate=self.baud, timeout=READ_TIMEOUT_S)
+
+    def _close(self) -> None:
+        port, self._serial = self._serial, None
+        if port is not None and isinstance(self.port, str):
+            try:
+                port.close()
+            except (OSError, serial.SerialException):
+                pass
+
+    def _run(self) -> None:
+        lost_at, reason = None, ""
+        while not self._stop.is_set():
+            try:
+                self._serial = self._open()
+            except (OSError, serial.SerialException, ValueError) as error:
+                if lost_at is None:  # never opened: say so once, then keep trying like a lost device
+                    lost_at, reason = self.clock(), _reason(error)
+                    self.events.put(Event("lost", self.name, lost_at, detail=reason))
+                if self.clock() - lost_at > self.reconnect_s:
+                    self.events.put(Event("gone", self.name, lost_at, detail=reason))
+                    return
+                self._stop.wait(self.retry_s)
+                continue
+            self.parser.resync()
+            if lost_at is not None and self.opened:
+                self.reconnects += 1
+                self.events.put(Event("back", self.name, self.clock(), detail=f"after {reason}"))
+                lost_at = None
+            else:
+                self.events.put(Event("open", self.name, self.clock()))
+                lost_at, self.opened = None, True
+            try:
+                for command in self.commands:
+                    self._serial.write(command)
+                self._read_until_stopped()
+                return
+            except (OSError, serial.SerialException, TypeError, AttributeError) as error:
+                # pyserial raises TypeError/AttributeError from a port closed under it.
+                lost_at, reason = self.clock(), _reason(error)
+                self.events.put(Event("lost", self.name, lost_at, detail=reason))
+                self._close()
+                if not isinstance(self.port, str):
+                    self.events.put(Event("gone", self.name, lost_at, detail=reason))
+                    return
+
+    def _read_until_stopped(self) -> None:
+        port = self._serial
+        while not self._stop.is_set():
+            data = port.read(max(1, port.in_waiting))
+            if not data:
+                continue
+            t = self.clock()
+            self.bytes_read += len(data)
+            readings = self.parser.feed(data, t)
+            if readings:
+                self.events.put(Event("data", self.name, t, tuple(readings)))
+
+
+def _reason(error: Exception) -> str:
+    text = str(error).strip() or type(error).__name__
+    return text.splitlines()[0][:120]
+
+
+#: Row columns by compass mode (the accelerometer's three come first).
+COMPASS_COLUMNS = {"heading": ("heading", "pitch", "roll"), "magnetometer": ("mx", "my", "mz"), None: ()}
+
+
+@dataclass
+class RowMerger:
+    """Readings in arrival order → rows ``(t, ax, ay, az, compass…)``; see the module docstring."""
+
+    t0: float
+    compass_mode: str | None = "heading"  # None: no compass, rows from the accelerometer alone
+    rate_hz: float | None = None
+    stale_s: float = 0.5  # a held compass value older than this is counted as stale
+    counts: Counter = field(default_factory=Counter)
+
+    def __post_init__(self):
+        self.columns = ("t", "ax", "ay", "az", *COMPASS_COLUMNS[self.compass_mode])
+        self._compass = None
+        self._compass_t = None
+        self._last_t = -float("inf")
+        self._min_interval = 0.75 / self.rate_hz if self.rate_hz else 0.0
+
+    def add(self, readings) -> list[tuple]:
+        rows = []
+        for reading in readings:
+            if isinstance(reading, AccelReading):
+                row = self._row(reading)
+                if row is not None:
+                    rows.append(row)
+            elif isinstance(reading, CompassReading) and self.compass_mode == "heading":
+                self._compass, self._compass_t = (reading.heading, reading.pitch, reading.roll), reading.t
+            elif isinstance(reading, MagnetometerReading) and self.compass_mode == "magnetometer":
+                self._compass, self._compass_t = (reading.mx, reading.my, reading.mz), reading.t
+        return rows
+
+    def _row(self, reading: AccelReading):
+        if self.compass_mode is not None and self._compass is None:
+            self.counts["before_compass"] += 1
+            return None
+        t = reading.t - self.t0
+        if t - self._last_t < self._min_interval:
+            self.counts["thinned"] += 1
+            return None
+        if t <= self._last_t:
+            t = self._last_t + 1e-6
+            self.counts["time_nudged"] += 1
+        self._last_t = t
+        if self.compass_mode is not None and reading.t - self._compass_t > self.stale_s:
+            self.counts["compass_stale"] += 1
+        self.counts["rows"] += 1
+        return (t, reading.ax, reading.ay, reading.az, *(self._compass or ()))
+
+
+def compass_commands(mode: str) -> tuple[bytes, ...]:
+    """What to send the compass at open: nothing in heading mode (its default), ``*M`` otherwise."""
+    return (COMMANDS["magnetometer_mode"],) if mode == "magnetometer" else ()
+
+
+def parsers_for(compass_format, accel_format) -> dict:
+    return {"compass": HMR3300Parser(compass_format), "accel": H48CParser(accel_format)}
