@@ -50,7 +50,8 @@ def test_magnetometer_mode_counts_become_microtesla():
 
 def test_replies_banners_and_garbage_are_counted_not_read():
     parser = HMR3300Parser()
-    stream = SYNC + b"#I\r\n#Baud=19200\r\nHoneywell HMR3300 v1.2\r\n\r\n\xff\xfe\r\n1,2\r\n400.0, 0.0, 0.0\r\n"
+    stream = (SYNC + b"#I\r\n#Baud=19200\r\nHoneywell HMR3300 v1.2\r\n\r\n\xff\xfe\r\n1,2\r\n"
+              b"400.0, 0.0, 0.0\r\n")
     assert parser.feed(stream, t=0.0) == []
     counts = parser.counts
     assert (counts["invalid_command"], counts["reply"], counts["text"], counts["empty"],

@@ -26,7 +26,8 @@ def add_device_arguments(parser, compass_required: bool = False):
     parser.add_argument("--compass-mode", choices=("heading", "magnetometer"), default="heading",
                         help="heading, pitch, roll (default) or the raw field mx, my, mz (sends *M)")
     parser.add_argument("--compass-order", default="heading,pitch,roll",
-                        help="field order of the compass's sentences (sources disagree; default heading,pitch,roll)")
+                        help="field order of the compass's sentences (sources disagree; "
+                             "default heading,pitch,roll)")
     parser.add_argument("--mag-counts-per-uT", type=float, default=None, metavar="C",
                         help="magnetometer counts per µT (default 10, unconfirmed for the HMR3300)")
     parser.add_argument("--accel-axes", default="x,y,z",

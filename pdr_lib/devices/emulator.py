@@ -38,7 +38,9 @@ import numpy as np
 
 from ..heading import heading_from_magnetometer
 from ..recording import Recording
+from .h48c import DEFAULT_FORMAT as ACCEL_FORMAT
 from .h48c import AccelFormat, accel_sentence
+from .hmr3300 import DEFAULT_FORMAT as COMPASS_FORMAT
 from .hmr3300 import RATE_HZ as COMPASS_RATE_HZ
 from .hmr3300 import CompassFormat, heading_sentence, magnetometer_sentence
 
@@ -70,14 +72,15 @@ def parse_fault(text: str) -> list[Fault]:
         devices, spec = (head,), rest
     kind, colon, args = spec.partition(":")
     if kind not in FAULT_KINDS or not colon:
-        raise FaultError(f"--fault {text!r}: expected [compass.|accel.]KIND:ARGS with KIND one of "
+        raise FaultError(f"--fault {text!r}: expected [compass.|accel.]KIND:ARGS, KIND one of "
                          f"{', '.join(FAULT_KINDS)} (e.g. drop:0.05, pause:3+1.5, accel.disconnect:4)")
     try:
         start, plus, length = args.partition("+")
         value, length = float(start), (float(length) if plus else None)
     except ValueError:
         raise FaultError(f"--fault {text!r}: {args!r} is not a number (or T+D)") from None
-    if not np.isfinite(value) or value < 0 or (length is not None and not (np.isfinite(length) and length >= 0)):
+    bad_length = length is not None and not (np.isfinite(length) and length >= 0)
+    if not np.isfinite(value) or value < 0 or bad_length:
         raise FaultError(f"--fault {text!r}: times and probabilities must be finite and ≥ 0")
     if kind in ("drop", "garble"):
         if length is not None or value > 1:
@@ -163,7 +166,7 @@ class PtyPort:
 class CompassDevice:
     """The HMR3300's behaviour: output on/off, mode, and replies to commands."""
 
-    def __init__(self, fmt: CompassFormat = CompassFormat(), has_magnetometer: bool = True):
+    def __init__(self, fmt: CompassFormat = COMPASS_FORMAT, has_magnetometer: bool = True):
         self.format, self.has_magnetometer = fmt, has_magnetometer
         self.running, self.mode = True, "heading"
         self._pending = b""
@@ -208,7 +211,8 @@ def compass_values(recording: Recording) -> dict[str, np.ndarray]:
         window = max(1, int(round(recording.rate_hz)))
         kernel = np.ones(window) / window  # ~1 s of accelerometer leaves gravity
         gravity = np.column_stack([np.convolve(acc[:, i], kernel, mode="same") for i in range(3)])
-        values["heading"] = heading_from_magnetometer(samples[["mx", "my", "mz"]].to_numpy(dtype=float), gravity)
+        mag = samples[["mx", "my", "mz"]].to_numpy(dtype=float)
+        values["heading"] = heading_from_magnetometer(mag, gravity)
     else:
         raise ValueError("the compass needs a 'heading' column or 'mx, my, mz'")
     for name in ("pitch", "roll"):
@@ -244,7 +248,7 @@ class Emulator:
 
     def __init__(self, recording: Recording, speed: float | None = 1.0, faults: tuple[Fault, ...] = (),
                  seed: int = 0, repeat: int = 1, link_dir=None, wait_s: float = 30.0,
-                 compass_format: CompassFormat = CompassFormat(), accel_format: AccelFormat = AccelFormat()):
+                 compass_format: CompassFormat = COMPASS_FORMAT, accel_format: AccelFormat = ACCEL_FORMAT):
         if speed is not None and not (np.isfinite(speed) and speed > 0):
             raise ValueError(f"speed must be a positive number, got {speed}")
         self.recording, self.speed, self.faults = recording, speed, tuple(faults)

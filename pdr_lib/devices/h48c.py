@@ -57,6 +57,9 @@ class AccelFormat:
         return [("xyz".index(a.lstrip("-")), -1.0 if a.startswith("-") else 1.0) for a in self.axes]
 
 
+DEFAULT_FORMAT = AccelFormat()
+
+
 @dataclass(frozen=True)
 class AccelReading:
     """One sample: host time [s] and specific force in the body frame [m/s²]."""
@@ -70,7 +73,7 @@ class AccelReading:
 class H48CParser:
     """``feed(bytes, t)`` → the samples completed by those bytes, stamped with host time ``t``."""
 
-    def __init__(self, fmt: AccelFormat = AccelFormat()):
+    def __init__(self, fmt: AccelFormat = DEFAULT_FORMAT):
         self.format = fmt
         self._lines = LineAssembler()
         self._counts: Counter = Counter()
@@ -117,7 +120,8 @@ class H48CParser:
         return AccelReading(t, body[0], body[1], body[2])
 
 
-def counts_of(acc_body, vref: int = VREF_NOMINAL, fmt: AccelFormat = AccelFormat()) -> tuple[int, int, int]:
+def counts_of(acc_body, vref: int = VREF_NOMINAL,
+              fmt: AccelFormat = DEFAULT_FORMAT) -> tuple[int, int, int]:
     """The module's counts for a body-frame specific force [m/s²] (clipped to the ADC's range)."""
     module = [0.0, 0.0, 0.0]
     for value, (i, sign) in zip(acc_body, fmt.mapping()):
@@ -125,7 +129,7 @@ def counts_of(acc_body, vref: int = VREF_NOMINAL, fmt: AccelFormat = AccelFormat
     return tuple(max(0, min(4095, vref + int(round(a / (G_PER_COUNT * STANDARD_GRAVITY))))) for a in module)
 
 
-def accel_sentence(acc_body, vref: int = VREF_NOMINAL, fmt: AccelFormat = AccelFormat()) -> bytes:
+def accel_sentence(acc_body, vref: int = VREF_NOMINAL, fmt: AccelFormat = DEFAULT_FORMAT) -> bytes:
     """The line the firmware sends for a body-frame specific force [m/s²], checksum included."""
     body = ",".join(str(c) for c in (*counts_of(acc_body, vref, fmt), vref)).encode("ascii")
     return body + b"*%02X\r\n" % checksum(body)

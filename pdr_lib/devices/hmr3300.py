@@ -64,6 +64,9 @@ class CompassFormat:
             raise ValueError(f"mode must be 'heading' or 'magnetometer', got {self.mode!r}")
 
 
+DEFAULT_FORMAT = CompassFormat()
+
+
 @dataclass(frozen=True)
 class CompassReading:
     """A heading-mode sentence: host time [s], heading, pitch, roll [deg]."""
@@ -87,7 +90,7 @@ class MagnetometerReading:
 class HMR3300Parser:
     """``feed(bytes, t)`` → readings completed by those bytes, each stamped with host time ``t``."""
 
-    def __init__(self, fmt: CompassFormat = CompassFormat(), messages: int = 8):
+    def __init__(self, fmt: CompassFormat = DEFAULT_FORMAT, messages: int = 8):
         self.format = fmt
         self._lines = LineAssembler()
         self._counts: Counter = Counter()
@@ -156,13 +159,15 @@ class HMR3300Parser:
         return None
 
 
-def heading_sentence(heading: float, pitch: float, roll: float, fmt: CompassFormat = CompassFormat()) -> bytes:
+def heading_sentence(heading: float, pitch: float, roll: float,
+                     fmt: CompassFormat = DEFAULT_FORMAT) -> bytes:
     """The sentence a compass in heading mode sends (0.1° resolution), in ``fmt.order``."""
     values = {"heading": round(heading % 360.0, 1) % 360.0, "pitch": pitch, "roll": roll}
     return (", ".join(f"{values[name]:.1f}" for name in fmt.order) + "\r\n").encode("ascii")
 
 
-def magnetometer_sentence(mx: float, my: float, mz: float, fmt: CompassFormat = CompassFormat()) -> bytes:
+def magnetometer_sentence(mx: float, my: float, mz: float,
+                          fmt: CompassFormat = DEFAULT_FORMAT) -> bytes:
     """The sentence of magnetometer mode: the field [µT] as signed counts."""
     counts = (int(round(v * fmt.counts_per_uT)) for v in (mx, my, mz))
     return (", ".join(str(max(-32767, min(32767, c))) for c in counts) + "\r\n").encode("ascii")

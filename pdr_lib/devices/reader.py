@@ -73,7 +73,8 @@ class DevicePort:
 
     @property
     def label(self) -> str:
-        return self.port if isinstance(self.port, str) else getattr(self.port, "name", None) or repr(self.port)
+        port = self.port
+        return port if isinstance(port, str) else getattr(port, "name", None) or repr(port)
 
     def start(self) -> DevicePort:
         self._thread.start()

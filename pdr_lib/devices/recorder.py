@@ -148,7 +148,8 @@ def record(accel: DeviceSpec, compass: DeviceSpec | None = None, sinks: tuple[Ca
     events: queue.Queue = queue.Queue()
     compass_mode = compass.format.mode if compass is not None else None
     parsers = parsers_for(compass.format if compass else CompassFormat(), accel.format)
-    ports = {"accel": DevicePort("accel", accel.port, parsers["accel"], events, clock, reconnect_s=reconnect_s)}
+    ports = {"accel": DevicePort("accel", accel.port, parsers["accel"], events, clock,
+                                 reconnect_s=reconnect_s)}
     if compass is not None:
         ports["compass"] = DevicePort("compass", compass.port, parsers["compass"], events, clock,
                                       reconnect_s=reconnect_s, commands=compass_commands(compass_mode))
@@ -169,7 +170,8 @@ def record(accel: DeviceSpec, compass: DeviceSpec | None = None, sinks: tuple[Ca
                 stop = "idle" if merger.counts["rows"] else "no_data"
                 if stop == "no_data":
                     message = (f"no rows in {now - start:.1f} s: "
-                               + "; ".join(f"{n} {p.label} sent {p.bytes_read} bytes" for n, p in ports.items()))
+                               + "; ".join(f"{n} {p.label} sent {p.bytes_read} bytes"
+                                           for n, p in ports.items()))
                 break
             try:
                 event: Event = events.get(timeout=0.05)
@@ -194,7 +196,8 @@ def record(accel: DeviceSpec, compass: DeviceSpec | None = None, sinks: tuple[Ca
                 message = f"{event.device}: cannot open {ports[event.device].label} ({event.detail})"
             elif event.kind == "gone":
                 stop = "gone"
-                message = (f"{event.device} ({ports[event.device].label}) lost at t = {event.t - start:.2f} s "
+                label = ports[event.device].label
+                message = (f"{event.device} ({label}) lost at t = {event.t - start:.2f} s "
                            f"({event.detail}) and not back within {reconnect_s:g} s")
     except KeyboardInterrupt:
         stop = "interrupted"
