@@ -12,8 +12,8 @@ A port that fails (cable pulled, emulator killed) is reported ``lost`` and reope
   none is invented (a missing sample is a gap in ``t``, not a copy);
 * the compass (8 Hz) is *held*: each row carries the latest compass reading; rows wait for the
   first one (the accelerometer samples before it are counted, not written);
-* ``rate_hz`` (optional) thins a faster accelerometer to that rate (its firmware should be set to
-  it: thinning without a low-pass aliases);
+* ``rate_hz`` (optional) thins a faster accelerometer to that rate, one row per period of a fixed
+  grid (its firmware should be set to the rate: thinning without a low-pass aliases);
 * times are seconds of the host's ``time.monotonic`` since the session started; if two samples
   are read at the same clock tick the second is moved 1 µs later (counted as ``time_nudged``).
 
@@ -45,7 +45,7 @@ class DeviceError(Exception):
 
 @dataclass(frozen=True)
 class Event:
-    """What a reading thread reports: ``kind`` is open / data / lost / back / gone."""
+    """What a reading thread reports: ``kind`` is waiting (not open yet) / open / data / lost / back / gone."""
 
     kind: str
     device: str
@@ -106,7 +106,7 @@ class DevicePort:
             except (OSError, serial.SerialException, ValueError) as error:
                 if lost_at is None:  # never opened: say so once, then keep trying like a lost device
                     lost_at, reason = self.clock(), _reason(error)
-                    self.events.put(Event("lost", self.name, lost_at, detail=reason))
+                    self.events.put(Event("waiting", self.name, lost_at, detail=reason))
                 if self.clock() - lost_at > self.reconnect_s:
                     self.events.put(Event("gone", self.name, lost_at, detail=reason))
                     return
@@ -148,8 +148,11 @@ class DevicePort:
 
 
 def _reason(error: Exception) -> str:
-    text = str(error).strip() or type(error).__name__
-    return text.splitlines()[0][:120]
+    """The operating system's words (``[Errno 5] Input/output error``), not pyserial's preamble."""
+    text = (str(error).strip() or type(error).__name__).splitlines()[0]
+    if "[Errno" in text:
+        text = text[text.rindex("[Errno"):].split(": '")[0]
+    return text[:120]
 
 
 #: Row columns by compass mode (the accelerometer's three come first).
@@ -171,7 +174,8 @@ class RowMerger:
         self._compass = None
         self._compass_t = None
         self._last_t = -float("inf")
-        self._min_interval = 0.75 / self.rate_hz if self.rate_hz else 0.0
+        self._period = 1.0 / self.rate_hz if self.rate_hz else 0.0
+        self._due = -float("inf")  # thinning: the next row is due at this time (a fixed grid)
 
     def add(self, readings) -> list[tuple]:
         rows = []
@@ -191,9 +195,12 @@ class RowMerger:
             self.counts["before_compass"] += 1
             return None
         t = reading.t - self.t0
-        if t - self._last_t < self._min_interval:
-            self.counts["thinned"] += 1
-            return None
+        if self._period:
+            if t < self._due - 0.25 * self._period:  # a quarter period early is on time (jitter)
+                self.counts["thinned"] += 1
+                return None
+            first = self._due == -float("inf")
+            self._due = t + self._period if first else max(self._due + self._period, t + 0.5 * self._period)
         if t <= self._last_t:
             t = self._last_t + 1e-6
             self.counts["time_nudged"] += 1

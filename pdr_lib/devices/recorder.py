@@ -186,7 +186,7 @@ def record(accel: DeviceSpec, compass: DeviceSpec | None = None, sinks: tuple[Ca
                 continue
             if on_event is not None:
                 on_event(event, event.t - start)
-            if event.kind == "lost":
+            if event.kind in ("lost", "waiting"):
                 lost[event.device] = event
             elif event.kind in ("open", "back"):
                 lost.pop(event.device, None)
