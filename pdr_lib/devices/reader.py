@@ -45,7 +45,7 @@ class DeviceError(Exception):
 
 @dataclass(frozen=True)
 class Event:
-    """What a reading thread reports: ``kind`` is waiting (not open yet) / open / data / lost / back / gone."""
+    """What a reading thread reports: ``kind``: waiting (not yet open), open, data, lost, back, gone."""
 
     kind: str
     device: str
