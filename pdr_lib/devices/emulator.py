@@ -50,6 +50,8 @@ FAULT_KINDS = ("drop", "garble", "pause", "disconnect")
 SETTLE_S = 0.15
 #: The reader has gone when every port has been closed this long.
 CLOSED_FOR_S = 1.0
+#: At full speed, lines are written in blocks of about this many bytes.
+MAX_SPEED_BLOCK = 1024
 
 
 class FaultError(ValueError):
@@ -263,6 +265,7 @@ class Emulator:
         self.sent = {name: 0 for name in DEVICES}
         self.dropped = {name: 0 for name in DEVICES}
         self._stopping = False
+        self._out = {name: b"" for name in DEVICES}
 
     def paths(self) -> dict[str, str]:
         return {name: port.path for name, port in self.ports.items()}
@@ -339,7 +342,18 @@ class Emulator:
                 data = bytearray(line)
                 data[int(self.rng.integers(len(data)))] = int(self.rng.integers(256))
                 line = bytes(data)
+        if self.speed is None:  # as fast as possible: whole blocks of lines per write, both devices
+            self._out[device] += line
+            if len(self._out[device]) >= MAX_SPEED_BLOCK:
+                self._flush()
+            return True
         return self.ports[device].write(line)
+
+    def _flush(self) -> None:
+        for device, pending in self._out.items():
+            if pending and self.ports[device].master is not None:
+                self.ports[device].write(pending)
+            self._out[device] = b""
 
     def _answer_commands(self, row: int) -> None:
         port = self.ports["compass"]
@@ -359,6 +373,7 @@ class Emulator:
 
     def _rest(self, row: int) -> int:
         """Open and silent until every port has been closed by the reader for CLOSED_FOR_S."""
+        self._flush()
         closed_since = None
         while not self._stopping:
             self._answer_commands(row)

@@ -106,19 +106,19 @@ class DevicePort:
             except (OSError, serial.SerialException, ValueError) as error:
                 if lost_at is None:  # never opened: say so once, then keep trying like a lost device
                     lost_at, reason = self.clock(), _reason(error)
-                    self.events.put(Event("waiting", self.name, lost_at, detail=reason))
+                    self._put(Event("waiting", self.name, lost_at, detail=reason))
                 if self.clock() - lost_at > self.reconnect_s:
-                    self.events.put(Event("gone", self.name, lost_at, detail=reason))
+                    self._put(Event("gone", self.name, lost_at, detail=reason))
                     return
                 self._stop.wait(self.retry_s)
                 continue
             self.parser.resync()
             if lost_at is not None and self.opened:
                 self.reconnects += 1
-                self.events.put(Event("back", self.name, self.clock(), detail=f"after {reason}"))
+                self._put(Event("back", self.name, self.clock(), detail=f"after {reason}"))
                 lost_at = None
             else:
-                self.events.put(Event("open", self.name, self.clock()))
+                self._put(Event("open", self.name, self.clock()))
                 lost_at, self.opened = None, True
             try:
                 for command in self.commands:
@@ -128,10 +128,10 @@ class DevicePort:
             except (OSError, serial.SerialException, TypeError, AttributeError) as error:
                 # pyserial raises TypeError/AttributeError from a port closed under it.
                 lost_at, reason = self.clock(), _reason(error)
-                self.events.put(Event("lost", self.name, lost_at, detail=reason))
+                self._put(Event("lost", self.name, lost_at, detail=reason))
                 self._close()
                 if not isinstance(self.port, str):
-                    self.events.put(Event("gone", self.name, lost_at, detail=reason))
+                    self._put(Event("gone", self.name, lost_at, detail=reason))
                     return
 
     def _read_until_stopped(self) -> None:
@@ -144,7 +144,16 @@ class DevicePort:
             self.bytes_read += len(data)
             readings = self.parser.feed(data, t)
             if readings:
-                self.events.put(Event("data", self.name, t, tuple(readings)))
+                self._put(Event("data", self.name, t, tuple(readings)))
+
+    def _put(self, event: Event) -> None:
+        """Wait while the queue is full (the reader is behind: back-pressure, not unbounded memory)."""
+        while not self._stop.is_set():
+            try:
+                self.events.put(event, timeout=0.1)
+                return
+            except queue.Full:
+                continue
 
 
 def _reason(error: Exception) -> str:

@@ -30,6 +30,8 @@ from .hmr3300 import CompassFormat
 from .reader import DevicePort, Event, RowMerger, compass_commands, parsers_for
 
 FSYNC_EVERY_S = 1.0
+#: Readings waiting for the merger, at most (then the reading threads wait: memory stays bounded).
+QUEUE_EVENTS = 2000
 
 
 class RecordingWriter:
@@ -145,7 +147,7 @@ def record(accel: DeviceSpec, compass: DeviceSpec | None = None, sinks: tuple[Ca
     ``columns_ready(columns)`` is called once, before the first row (a writer needs the header).
     ``on_event(event, t_session)`` sees open / lost / back / gone events (for messages).
     """
-    events: queue.Queue = queue.Queue()
+    events: queue.Queue = queue.Queue(maxsize=QUEUE_EVENTS)
     compass_mode = compass.format.mode if compass is not None else None
     parsers = parsers_for(compass.format if compass else CompassFormat(), accel.format)
     ports = {"accel": DevicePort("accel", accel.port, parsers["accel"], events, clock,
