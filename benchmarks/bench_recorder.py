@@ -52,12 +52,14 @@ def main(argv=None) -> int:
         state["rows"] += len(rows)
         if state["rows"] // rows_per_hour > before // rows_per_hour:
             gc.collect()
-            samples.append((state["rows"] // rows_per_hour, sys.getallocatedblocks(), process.memory_info().rss))
+            hour = state["rows"] // rows_per_hour
+            samples.append((hour, sys.getallocatedblocks(), process.memory_info().rss))
 
     with tempfile.TemporaryDirectory() as folder:
         source = write_recording(walk, Path(folder) / "walk.csv")
-        emulator = subprocess.Popen([sys.executable, "-m", "pdr_lib", "emulate", str(source), "--speed", "max",
-                                     "--repeat", str(repeat)], stdout=subprocess.PIPE, text=True)
+        command = [sys.executable, "-m", "pdr_lib", "emulate", str(source), "--speed", "max",
+                   "--repeat", str(repeat)]
+        emulator = subprocess.Popen(command, stdout=subprocess.PIPE, text=True)
         try:
             ports = json.loads(emulator.stdout.readline())
             began = time.perf_counter()
@@ -70,7 +72,8 @@ def main(argv=None) -> int:
             emulator.wait(timeout=30)
     sent = repeat * len(walk.samples)
     print(f"replayed {sent:,} rows ({sent / RATE_HZ / 3600:.1f} h at {RATE_HZ:g} Hz) at full speed: "
-          f"recorded {result.rows:,} ({result.rows / sent:.4%}) in {wall:.0f} s = {result.rows / wall:,.0f} rows/s; "
+          f"recorded {result.rows:,} ({result.rows / sent:.4%}) in {wall:.0f} s "
+          f"= {result.rows / wall:,.0f} rows/s; "
           f"file {size / 2**20:.0f} MiB; stop: {result.stop}")
     print(f"counts: {result.counts}")
     if len(samples) < 2:
