@@ -4,8 +4,9 @@ A simulated walk of the thesis's route is replayed back to back by ``pdr emulate
 --repeat N`` (a separate process, on pseudo-terminals) until 24 h of 20 Hz rows have been sent,
 and recorded by :func:`pdr_lib.devices.recorder.record_to_file` in this process. At every recorded
 hour the recorder's memory is sampled: Python's allocated blocks (``sys.getallocatedblocks``)
-and the process's resident size. Target: flat — hour 24 within 1 % of hour 1 (blocks) and within
-5 MiB (resident). Also printed: rows per second of wall time, and rows recorded of rows sent.
+and the process's resident size. Target: flat — the trend (least-squares line over the hours)
+grows the blocks by less than 1 % and the resident size by less than 5 MiB over the day. Also
+printed: rows per second of wall time, and rows recorded of rows sent.
 
 Run: ``make bench`` or ``.venv/bin/python benchmarks/bench_recorder.py [--hours H]``.
 """
@@ -22,6 +23,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 import psutil
 
 from pdr_lib.devices.h48c import AccelFormat
@@ -82,9 +84,15 @@ def main(argv=None) -> int:
     first, last = samples[0], samples[-1]
     for hour, blocks, rss in (first, last):
         print(f"memory hour {hour:2d}: {blocks:,} Python blocks, resident {rss / 2**20:.1f} MiB")
-    growth_blocks = (last[1] - first[1]) / first[1]
-    growth_rss = last[2] - first[2]
-    print(f"memory growth hour {first[0]} -> {last[0]}: blocks {growth_blocks:+.2%}, "
+    hours, blocks, rss = (np.array(column, dtype=float) for column in zip(*samples))
+    print(f"memory over hours {first[0]}-{last[0]}: blocks {blocks.min():,.0f}-{blocks.max():,.0f} "
+          f"(the queue of readings fills and empties), "
+          f"resident {rss.min() / 2**20:.1f}-{rss.max() / 2**20:.1f} MiB")
+    # Growth as the trend over the day (a least-squares line), not two noisy samples.
+    span = hours[-1] - hours[0]
+    growth_blocks = np.polyfit(hours, blocks, 1)[0] * span / blocks.mean()
+    growth_rss = np.polyfit(hours, rss, 1)[0] * span
+    print(f"memory trend hour {first[0]} -> {last[0]}: blocks {growth_blocks:+.2%}, "
           f"resident {growth_rss / 2**20:+.1f} MiB")
     ok = result.stop == "idle" and result.rows >= 0.999 * sent
     if not ok:

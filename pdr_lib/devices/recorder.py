@@ -141,11 +141,12 @@ def _label(port) -> str:
 def record(accel: DeviceSpec, compass: DeviceSpec | None = None, sinks: tuple[Callable, ...] = (),
            duration_s: float | None = None, idle_s: float = 2.0, reconnect_s: float = 3.0,
            rate_hz: float | None = None, clock=time.monotonic, on_event: Callable | None = None,
-           columns_ready: Callable | None = None) -> SessionResult:
+           columns_ready: Callable | None = None, stop_event=None) -> SessionResult:
     """Read both devices until a stop condition; every batch of rows goes to each of ``sinks``.
 
     ``columns_ready(columns)`` is called once, before the first row (a writer needs the header).
     ``on_event(event, t_session)`` sees open / lost / back / gone events (for messages).
+    ``stop_event`` (a ``threading.Event``): set it to stop as Ctrl-C would (from another thread).
     """
     events: queue.Queue = queue.Queue(maxsize=QUEUE_EVENTS)
     compass_mode = compass.format.mode if compass is not None else None
@@ -165,6 +166,9 @@ def record(accel: DeviceSpec, compass: DeviceSpec | None = None, sinks: tuple[Ca
     try:
         while stop is None:
             now = clock()
+            if stop_event is not None and stop_event.is_set():
+                stop = "interrupted"
+                break
             if duration_s is not None and now - start >= duration_s:
                 stop = "duration"
                 break
