@@ -9,47 +9,61 @@ from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
 
 from .plotting import figure
 
-#: Boxes of the redrawn Fig 6.1.3: name → (x, y, label); the arrows follow the data.
+#: Boxes of the redrawn Fig 6.1.3: name → (x, y, label, kind); kind picks the colour (outside the
+#: library, pdr_lib.devices, pdr_lib.tracker). The arrows follow the data; dashed ones are alternatives.
 PIPELINE_BOXES = {
-    "device": (0.06, 0.78, "H48C + HMR3300\n(serial, 20 Hz)"),
-    "reader": (0.06, 0.45, "reader thread\n(pyserial)"),
-    "file": (0.06, 0.12, "recording CSV\nor simulator"),
-    "queue": (0.27, 0.45, "queue of chunks\n(blocking get)"),
-    "smooth": (0.48, 0.70, "moving average\nof a_z (0.40 s)"),
-    "heading": (0.48, 0.20, "heading source\ncircular mean,\ndeclination"),
-    "steps": (0.68, 0.70, "extrema with\nhysteresis → step\n(raw ranges checked)"),
-    "length": (0.68, 0.45, "Weinberg\nL = K·ΔA^¼"),
-    "position": (0.88, 0.45, "x += L·sin h\ny += L·cos h"),
-    "events": (0.88, 0.12, "step events\n(t, L, h, x, y)"),
+    "compass": (0.07, 0.84, "HMR3300 compass\nserial 19200 8N1\n8 Hz, degrees", "outside"),
+    "accel": (0.07, 0.62, "H48C accelerometer\n(microcontroller)\n20 Hz, ADC counts", "outside"),
+    "emulator": (0.07, 0.40, "pdr emulate:\nboth devices on\nptys, faults", "devices"),
+    "file": (0.07, 0.13, "recording CSV\n+ sidecar, or\nthe simulator", "outside"),
+    "read_compass": (0.25, 0.84, "reader thread\n(pyserial)\nHMR3300 parser", "devices"),
+    "read_accel": (0.25, 0.62, "reader thread\n(pyserial)\nH48C parser", "devices"),
+    "merger": (0.43, 0.73, "rows: one per\naccel. sample,\ncompass held,\nmonotonic t", "devices"),
+    "writer": (0.25, 0.33, "recorder: sidecar\nfirst, rows\nflushed", "devices"),
+    "chunks": (0.43, 0.33, "chunks of rows\n(queue, or a\nreplay)", "devices"),
+    "smooth": (0.61, 0.80, "moving average\nof a_z (0.40 s)", "tracker"),
+    "heading": (0.61, 0.40, "heading source\ncircular mean,\ndeclination", "tracker"),
+    "steps": (0.78, 0.80, "extrema with\nhysteresis → step\n(raw ranges)", "tracker"),
+    "length": (0.78, 0.58, "Weinberg\nL = K·ΔA^¼", "tracker"),
+    "position": (0.95, 0.40, "x += L·sin h\ny += L·cos h", "tracker"),
+    "live": (0.95, 0.13, "live view: track,\nsteps, heading\n(notebook, window,\nterminal, PNG)", "devices"),
 }
-PIPELINE_ARROWS = [("device", "reader"), ("reader", "queue"), ("file", "queue"), ("queue", "smooth"),
-                   ("queue", "heading"), ("smooth", "steps"), ("steps", "length"), ("length", "position"),
-                   ("heading", "position"), ("position", "events")]
+PIPELINE_ARROWS = [("compass", "read_compass", "-"), ("accel", "read_accel", "-"),
+                   ("emulator", "read_compass", "--"), ("emulator", "read_accel", "--"),
+                   ("file", "emulator", "-"),
+                   ("read_compass", "merger", "-"), ("read_accel", "merger", "-"), ("merger", "writer", "-"),
+                   ("writer", "file", "-"), ("merger", "chunks", "-"), ("file", "chunks", "--"),
+                   ("chunks", "smooth", "-"), ("chunks", "heading", "-"), ("smooth", "steps", "-"),
+                   ("steps", "length", "-"), ("length", "position", "-"), ("heading", "position", "-"),
+                   ("position", "live", "-")]
+BOX_COLOURS = {"outside": "#f4f4f4", "devices": "#fbeedd", "tracker": "#e8f0fa"}
 
 
 def draw_pipeline():
-    """Fig 6.1.3 for the new design: one pipeline fed by a queue instead of three locked threads."""
-    fig, ax = figure(figsize=(9.0, 3.8))
+    """Fig 6.1.3 for the design as it is: devices (or their emulators, or a file) → readers → rows →
+    recorder and the streaming tracker → live view; no shared lists, no busy waiting."""
+    fig, ax = figure(figsize=(10.5, 4.6))
     ax.set_axis_off()
-    ax.set_xlim(-0.04, 1.0)
-    ax.set_ylim(0.0, 0.95)
-    width, height = 0.15, 0.17
-    for name, (x, y, label) in PIPELINE_BOXES.items():
-        inside = name not in ("device", "reader", "file")
-        ax.add_patch(FancyBboxPatch((x - width / 2, y - height / 2), width, height, boxstyle="round,pad=0.01",
-                                    fc="#e8f0fa" if inside else "#f4f4f4", ec="0.3", lw=0.8))
-        ax.text(x, y, label, ha="center", va="center", fontsize=7.5)
-    for a, b in PIPELINE_ARROWS:
-        (xa, ya, _), (xb, yb, _) = PIPELINE_BOXES[a], PIPELINE_BOXES[b]
+    ax.set_xlim(-0.01, 1.03)
+    ax.set_ylim(0.02, 0.97)
+    width, height = 0.14, 0.165
+    for x, y, label, kind in PIPELINE_BOXES.values():
+        ax.add_patch(FancyBboxPatch((x - width / 2, y - height / 2), width, height,
+                                    boxstyle="round,pad=0.008", fc=BOX_COLOURS[kind], ec="0.3", lw=0.8))
+        ax.text(x, y, label, ha="center", va="center", fontsize=7)
+    for a, b, style in PIPELINE_ARROWS:
+        (xa, ya, *_), (xb, yb, *_) = PIPELINE_BOXES[a], PIPELINE_BOXES[b]
         begin = _box_edge(xa, ya, xb - xa, yb - ya, width, height)
         end = _box_edge(xb, yb, xa - xb, ya - yb, width, height)
-        ax.add_patch(FancyArrowPatch(begin, end, arrowstyle="-|>", mutation_scale=9, lw=0.8, color="0.25"))
-    ax.add_patch(FancyBboxPatch((0.385, 0.04), 0.585, 0.86, boxstyle="round,pad=0.005", fc="none",
+        ax.add_patch(FancyArrowPatch(begin, end, arrowstyle="-|>", mutation_scale=9, lw=0.8, color="0.25",
+                                     linestyle=style))
+    ax.add_patch(FancyBboxPatch((0.527, 0.295), 0.50, 0.615, boxstyle="round,pad=0.005", fc="none",
                                 ec="C0", lw=0.8, ls="--"))
-    ax.text(0.39, 0.915, "pdr_lib.tracker.Tracker.update(chunk): numpy on the chunk, a small state carried",
-            fontsize=7.5, color="C0", va="bottom")
-    ax.set_title("Fig 6.1.3 redrawn: the system as one streaming pipeline (the thesis had three "
-                 "busy-waiting threads)", fontsize=9)
+    ax.text(0.53, 0.925, "pdr_lib.tracker.Tracker.update(chunk): numpy on the chunk, a small state carried",
+            fontsize=7, color="C0", va="bottom")
+    ax.text(0.36, 0.925, "pdr_lib.devices", fontsize=7, color="#b0651a", va="bottom")
+    ax.set_title("Fig 6.1.3 redrawn: devices, emulators and files feed one streaming pipeline (the thesis "
+                 "had three busy-waiting threads); dashed arrows: alternatives", fontsize=9)
     return fig
 
 
