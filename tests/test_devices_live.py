@@ -80,7 +80,7 @@ def test_terminal_and_png_views(walk, tmp_path):
 def test_pdr_live_replay_headless(walk, tmp_path):
     source = write_recording(walk, tmp_path / "walk.csv")
     env = {"PATH": "/usr/bin:/bin", "MPLBACKEND": "Agg", "PYTHONPATH": ":".join(sys.path)}
-    result = subprocess.run([*PDR, "live", "--replay", str(source), "--speed", "max", "--png",
+    result = subprocess.run([*PDR, "live", "--replay", str(source), "--speed", "max", "--every", "5", "--png",
                              str(tmp_path / "f.png")], capture_output=True, text=True, timeout=60, env=env)
     assert result.returncode == 0, result.stderr
     steps = [line for line in result.stdout.splitlines() if line.startswith("step")]

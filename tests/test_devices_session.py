@@ -167,8 +167,12 @@ def test_emulator_killed_mid_walk_stops_the_recorder_with_one_line(short_walk, t
         recorder = subprocess.Popen([*PDR, "record", "--compass", ports["compass"], "--accel", ports["accel"],
                                      "--out", str(out), "--reconnect", "1", "--quiet"],
                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        time.sleep(4.0)  # about 3 s of walking streamed
-        emulator.send_signal(signal.SIGKILL)
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and recorder.poll() is None:  # until 1.5 s of rows are in
+            if out.exists() and len(out.read_bytes().splitlines()) > 30:
+                break
+            time.sleep(0.1)
+        emulator.send_signal(signal.SIGKILL)  # mid-walk: the walk lasts 7 s
         stdout, stderr = recorder.communicate(timeout=20)
     finally:
         emulator.kill()
@@ -180,7 +184,7 @@ def test_emulator_killed_mid_walk_stops_the_recorder_with_one_line(short_walk, t
     assert "lost at t = " in lines[0] and ("accel" in lines[0] or "compass" in lines[0])
     recorded = read_recording(out)  # valid
     held = int(lines[0].rsplit(" holds ", 1)[1].split()[0])
-    assert len(recorded.samples) == held >= 20  # ≥ 1 s of walking (both processes take ~1 s to start)
+    assert len(recorded.samples) == held >= 30
     index = source_index(recorded, short_walk)
     assert (index >= 0).all() and (np.diff(index) == 1).all()  # every row up to the kill
     assert recorded.t[-1] < short_walk.duration - 1.0

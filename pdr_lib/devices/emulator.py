@@ -29,6 +29,7 @@ from __future__ import annotations
 import errno
 import os
 import select
+import threading
 import time
 import tty
 from dataclasses import dataclass
@@ -270,6 +271,13 @@ class Emulator:
     def paths(self) -> dict[str, str]:
         return {name: port.path for name, port in self.ports.items()}
 
+    def specs(self):
+        """(accelerometer, compass) :class:`~pdr_lib.devices.recorder.DeviceSpec` for these ports."""
+        from .recorder import DeviceSpec
+
+        return (DeviceSpec(self.ports["accel"].path, self.accel_format),
+                DeviceSpec(self.ports["compass"].path, self.compass.format))
+
     def stop(self) -> None:
         self._stopping = True
 
@@ -386,3 +394,25 @@ class Emulator:
             time.sleep(0.05)
         self.close()
         return 0
+
+
+class emulated:
+    """``with emulated(recording, speed=2) as devices:`` — an :class:`Emulator` running in a thread.
+
+    ``devices.paths()`` are the two ports; ``devices.specs()`` the recorder's
+    :class:`~pdr_lib.devices.recorder.DeviceSpec` pair (accelerometer, compass). Leaving the block
+    stops the emulator and closes its ports.
+    """
+
+    def __init__(self, recording: Recording, **options):
+        self.emulator = Emulator(recording, **options)
+        self._thread = threading.Thread(target=self.emulator.run, name="pdr-emulator", daemon=True)
+
+    def __enter__(self) -> Emulator:
+        self._thread.start()
+        return self.emulator
+
+    def __exit__(self, *exc) -> None:
+        self.emulator.stop()
+        self._thread.join(5.0)
+        self.emulator.close()

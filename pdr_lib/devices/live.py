@@ -140,6 +140,7 @@ class LiveFigure:
         self._status = ax.text(0.0, 1.015, "", transform=ax.transAxes, fontsize=8, family="monospace",
                                va="bottom")
         self._extent = extent
+        self._truth = None if truth_xy is None else np.column_stack([np.asarray(v, float) for v in truth_xy])
 
     def draw(self):
         live, ax = self.live, self.ax
@@ -160,7 +161,8 @@ class LiveFigure:
             ax.set_xlim(*self._extent[:2])
             ax.set_ylim(*self._extent[2:])
         else:
-            low, high = track.min(axis=0) - 3.0, track.max(axis=0) + 3.0
+            shown = track if self._truth is None else np.vstack((track, self._truth))
+            low, high = shown.min(axis=0) - 3.0, shown.max(axis=0) + 3.0  # the arrow's length of margin
             ax.set_xlim(low[0], high[0])
             ax.set_ylim(low[1], high[1])
         return self.fig

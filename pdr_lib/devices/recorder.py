@@ -104,6 +104,14 @@ class SessionResult:
     def ok(self) -> bool:
         return self.stop in ("duration", "idle", "interrupted")
 
+    def table(self):
+        """Every counter as rows (device, count, n): readings, drops by reason, rows and what the
+        merger skipped — what a session lost, and why."""
+        import pandas as pd
+
+        return pd.DataFrame([{"device": device, "count": name, "n": n}
+                             for device, counts in self.counts.items() for name, n in counts.items()])
+
     def summary(self) -> dict:
         return {"state": "closed", "stop": self.stop, "message": self.message, "rows": self.rows,
                 "duration_s": round(self.duration_s, 3), "counts": self.counts, "reconnects": self.reconnects}
