@@ -164,3 +164,10 @@ def test_fuzz_random_cuts_and_garbage_between_lines(seed, cuts, garbage, where):
         # All 30 valid sentences read, plus at most the garbage line if it happens to be valid.
         assert 30 <= len(whole) <= 31
         assert sum(parser.counts.values()) == len(lines)
+
+
+def test_the_documented_examples_hold():
+    """docs/devices.md and the module docstrings quote these lines: they must parse as stated."""
+    assert accel_sentence((0.0, 0.0, STANDARD_GRAVITY)) == b"2048,2048,2503,2048*26\r\n"
+    (sample,) = H48CParser().feed(SYNC + b"2051,2040,2501,2048*24\r\n", t=0.0)
+    assert sample.ax == pytest.approx(3 * G_PER_COUNT * STANDARD_GRAVITY)

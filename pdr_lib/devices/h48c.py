@@ -4,7 +4,7 @@ The H48C is not a serial device: its MCP3204 12-bit ADC is read over SPI (channe
 Z = 2, VRef = 3) by a microcontroller whose firmware chooses the line format. This project defines
 it (``docs/devices.md``), at 19200 baud 8N1, one line per sample::
 
-    AX,AY,AZ,VREF*HH<CR><LF>        e.g.  2051,2040,2501,2048*5C
+    AX,AY,AZ,VREF*HH<CR><LF>        e.g.  2051,2040,2501,2048*24
 
 four ADC counts (0–4095), then ``*`` and the XOR of every byte before the ``*`` as two hex
 digits (as NMEA does), so a garbled line is caught; a line without ``*HH`` is accepted. Counts
