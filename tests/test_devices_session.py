@@ -268,3 +268,38 @@ def test_bad_faults_and_ports_exit_2_with_one_line(tmp_path, short_walk):
     assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1, result.stderr
     assert "no-such-port" in result.stderr and "Traceback" not in result.stderr
     assert os.path.exists(tmp_path / "x.json")  # the sidecar came first; the file is valid but empty
+
+
+def test_magnetometer_mode_is_asked_for_and_recorded_in_microtesla(short_walk, tmp_path):
+    """The recorder sends *M; the emulated compass switches and sends counts; rows carry µT."""
+    emulator = Emulator(short_walk, speed=4.0)
+    thread = start(emulator)
+    try:
+        accel = DeviceSpec(emulator.paths()["accel"], AccelFormat())
+        compass = DeviceSpec(emulator.paths()["compass"], CompassFormat(mode="magnetometer"))
+        result = record_to_file(tmp_path / "mag.csv", accel, compass, idle_s=1.0)
+    finally:
+        emulator.stop()
+        thread.join(5)
+    recorded = read_recording(tmp_path / "mag.csv")
+    assert list(recorded.samples.columns) == ["t", "ax", "ay", "az", "mx", "my", "mz"]
+    assert result.counts["compass"]["magnetometer"] > 10
+    # Every recorded field is one the walk had (counts of 0.1 µT), held between 8 Hz readings.
+    walk_field = short_walk.samples[["mx", "my", "mz"]].to_numpy()
+    for row in recorded.samples[["mx", "my", "mz"]].to_numpy()[::10]:
+        assert np.min(np.max(np.abs(walk_field - row), axis=1)) <= 0.05 + 1e-9
+
+
+def test_a_stopped_session_closes_its_file_with_the_reason(short_walk, tmp_path):
+    emulator = Emulator(short_walk, speed=1.0)
+    thread = start(emulator)
+    stop = threading.Event()
+    threading.Timer(2.5, stop.set).start()
+    try:
+        result = record_to_file(tmp_path / "r.csv", *specs(emulator.paths()), stop_event=stop)
+    finally:
+        emulator.stop()
+        thread.join(5)
+    meta = json.loads((tmp_path / "r.json").read_text())
+    assert result.stop == "interrupted" and meta["recorder"]["stop"] == "interrupted"
+    assert len(read_recording(tmp_path / "r.csv").samples) == result.rows > 20
