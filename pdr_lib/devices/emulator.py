@@ -9,9 +9,9 @@ heading from ``mx, my, mz``), both divided by ``speed`` (``speed=None``: as fast
 takes them). The compass answers ``*S`` (output off/on), ``*Q`` (one reading), ``*H``/``*M``
 (heading / magnetometer mode) and anything else with ``#I``, as the real one does.
 
-Streaming starts when a reader has opened every port (a pty drops what is written before); after
-the recording the ports stay open and silent, like devices at rest, until the reader has closed
-them all for a second. Faults on demand, each for one device (``compass.`` / ``accel.``) or both:
+Streaming starts when a reader has opened every port (a pty drops what is written before), or
+one of them for a second (a reader of one device); after the recording the ports stay open and
+silent, like devices at rest, until the reader has closed them all for a second. Faults on demand, each for one device (``compass.`` / ``accel.``) or both:
 
 ==========================  ===============================================================
 ``drop:P``                  each line lost with probability P
@@ -49,6 +49,8 @@ DEVICES = ("compass", "accel")
 FAULT_KINDS = ("drop", "garble", "pause", "disconnect")
 #: After a reader opens a port, wait this long before writing (pyserial flushes input on open).
 SETTLE_S = 0.15
+#: With only one port opened, start streaming after this long (a reader of one device).
+ONE_PORT_GRACE_S = 1.0
 #: The reader has gone when every port has been closed this long.
 CLOSED_FOR_S = 1.0
 #: At full speed, lines are written in blocks of about this many bytes.
@@ -294,8 +296,14 @@ class Emulator:
     def run(self) -> int:
         """Wait for a reader, stream, stay silent until the reader has gone; 0, or 1 if none came."""
         deadline = time.monotonic() + self.wait_s
+        first_open = None
         while not all(p.connected() for p in self.ports.values()):
-            if self._stopping or time.monotonic() > deadline:
+            now = time.monotonic()
+            if first_open is None and any(p.connected() for p in self.ports.values()):
+                first_open = now
+            if first_open is not None and now - first_open >= ONE_PORT_GRACE_S:
+                break  # a reader of one device only (e.g. the accelerometer alone)
+            if self._stopping or now > deadline:
                 return 1
             time.sleep(0.02)
         time.sleep(SETTLE_S)
