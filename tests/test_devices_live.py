@@ -8,6 +8,7 @@ import threading
 import numpy as np
 import pytest
 
+from pdr_lib.cli import main
 from pdr_lib.devices.emulator import Emulator
 from pdr_lib.devices.live import (
     LiveFigure,
@@ -77,7 +78,7 @@ def test_terminal_and_png_views(walk, tmp_path):
     assert LiveFigure(live).png() == LiveFigure(live).png()
 
 
-def test_pdr_live_replay_headless(walk, tmp_path):
+def test_pdr_live_replay_headless(walk, tmp_path, monkeypatch, capsys):
     source = write_recording(walk, tmp_path / "walk.csv")
     env = {"PATH": "/usr/bin:/bin", "MPLBACKEND": "Agg", "PYTHONPATH": ":".join(sys.path)}
     result = subprocess.run([*PDR, "live", "--replay", str(source), "--speed", "max", "--every", "5", "--png",
@@ -85,10 +86,11 @@ def test_pdr_live_replay_headless(walk, tmp_path):
     assert result.returncode == 0, result.stderr
     steps = [line for line in result.stdout.splitlines() if line.startswith("step")]
     assert len(steps) == len(track(walk).steps) and (tmp_path / "f.png").exists()
-    window = subprocess.run([*PDR, "live", "--replay", str(source), "--view", "window"], capture_output=True,
-                            text=True, timeout=60, env=env)
-    assert window.returncode == 2 and len(window.stderr.strip().splitlines()) == 1
-    assert "no screen" in window.stderr
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(["live", "--replay", str(source), "--view", "window"]) == 2
+    error = capsys.readouterr().err
+    assert len(error.strip().splitlines()) == 1 and "no screen" in error
 
 
 def test_pdr_live_from_emulated_devices(walk, tmp_path):

@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 import serial
 
+from pdr_lib.cli import main
 from pdr_lib.conventions import STANDARD_GRAVITY
 from pdr_lib.devices.emulator import Emulator, FaultError, parse_fault
 from pdr_lib.devices.h48c import G_PER_COUNT, AccelFormat, AccelReading, H48CParser, accel_sentence, counts_of
@@ -253,15 +254,16 @@ def test_the_emulated_compass_answers_commands(short_walk):
         thread.join(5)
 
 
-def test_bad_faults_and_ports_exit_2_with_one_line(tmp_path, short_walk):
+def test_bad_faults_and_ports_exit_2_with_one_line(tmp_path, short_walk, capsys):
     with pytest.raises(FaultError):
         parse_fault("explode:1")
     source = tmp_path / "walk.csv"
     write_recording(short_walk, source)
-    result = subprocess.run([*PDR, "emulate", str(source), "--fault", "drop:2"], capture_output=True,
-                            text=True, timeout=30)
-    assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1
-    assert "drop" in result.stderr and result.stdout == ""
+    for fault in ("drop:2", "pause:3", "accel.disconnect:x", "wobble:1"):
+        assert main(["emulate", str(source), "--fault", fault]) == 2
+        captured = capsys.readouterr()
+        assert captured.out == "" and len(captured.err.strip().splitlines()) == 1, captured.err
+        assert fault in captured.err
     result = subprocess.run([*PDR, "record", "--accel", str(tmp_path / "no-such-port"), "--out",
                              str(tmp_path / "x.csv"), "--reconnect", "0.3"], capture_output=True, text=True,
                             timeout=30)
