@@ -55,7 +55,7 @@ def views_for(args, live, figure_factory):
     if args.view == "window" and not window:
         raise InputError("--view window: no screen or no interactive matplotlib backend here "
                          "(use --view terminal, with --png PATH for pictures)")
-    figure = figure_factory() if (window or args.png) else None
+    figure = figure_factory(window) if (window or args.png) else None
     if window:
         views.append(WindowView(figure))
     else:
@@ -85,8 +85,8 @@ def run(args) -> int:
             points = recording.truth["checkpoints"]
             truth = ([p["x"] for p in points], [p["y"] for p in points])
 
-        def make_figure():
-            return LiveFigure(live, title=f"live: replay of {recording.name}", truth_xy=truth)
+        def make_figure(window):
+            return LiveFigure(live, title=f"live: replay of {recording.name}", truth_xy=truth, window=window)
 
         views = views_for(args, live, make_figure)
         interrupt_on_sigterm()
@@ -132,7 +132,7 @@ def _run_devices(args, LiveFigure, LiveTrack, chunk_of, run_live) -> int:
             yield chunk_of(columns, rows)
 
     live = LiveTrack(columns, args.rate, declination_deg=args.declination or 0.0)
-    views = views_for(args, live, lambda: LiveFigure(live, title="live: devices"))
+    views = views_for(args, live, lambda window: LiveFigure(live, title="live: devices", window=window))
     interrupt_on_sigterm()
     thread = threading.Thread(target=session, daemon=True)
     thread.start()

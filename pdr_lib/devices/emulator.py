@@ -11,7 +11,8 @@ takes them). The compass answers ``*S`` (output off/on), ``*Q`` (one reading), `
 
 Streaming starts when a reader has opened every port (a pty drops what is written before), or
 one of them for a second (a reader of one device); after the recording the ports stay open and
-silent, like devices at rest, until the reader has closed them all for a second. Faults on demand, each for one device (``compass.`` / ``accel.``) or both:
+silent, like devices at rest, until the reader has closed them all for a second. Faults on
+demand, each for one device (``compass.`` / ``accel.``) or both:
 
 ==========================  ===============================================================
 ``drop:P``                  each line lost with probability P

@@ -27,10 +27,11 @@ import time
 from collections.abc import Iterable, Iterator
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from ..files import atomic_write
 from ..heading import source_for
-from ..plotting import PNG_METADATA, figure
+from ..plotting import PNG_METADATA, figure, use_style
 from ..recording import Recording
 from ..tracker import StepEvent, Tracker, TrackerParams, columns_of, iter_chunks
 
@@ -120,9 +121,15 @@ def replay_chunks(recording: Recording, chunk_s: float = 0.25, speed: float | No
 class LiveFigure:
     """The track (line), step marks (dots), current position and heading (arrow), and a status line."""
 
-    def __init__(self, live: LiveTrack, title: str = "live track", truth_xy=None, extent=None):
+    def __init__(self, live: LiveTrack, title: str = "live track", truth_xy=None, extent=None,
+                 window: bool = False):
         self.live = live
-        self.fig, self.ax = figure(figsize=(8.0, 6.4))
+        if window:  # a pyplot figure, for a window
+            self.fig, self.ax = figure(figsize=(8.0, 6.4))
+        else:  # not pyplot's: nothing shows it behind our back (a notebook's inline backend would)
+            use_style()
+            self.fig = Figure(figsize=(8.0, 6.4))
+            self.ax = self.fig.subplots()
         self.fig.subplots_adjust(left=0.09, right=0.78, top=0.88, bottom=0.09)
         ax = self.ax
         if truth_xy is not None:
@@ -246,23 +253,32 @@ class PngView(View):
 
 
 class NotebookView(View):
-    """The figure in a notebook cell, redrawn in place at every frame (PNG, works headless)."""
+    """The figure in a notebook cell, redrawn in place at every frame (PNG, works headless).
 
-    def __init__(self, figure_: LiveFigure):
-        from IPython.display import Image, display
+    ``keep_last=False`` replaces the last frame by a line of text when the run ends — for a cell
+    that then shows (and saves) the figure itself, so it does not appear twice."""
 
-        self.figure, self._image = figure_, Image
-        self.frames = 0
+    def __init__(self, figure_: LiveFigure, keep_last: bool = True):
+        from IPython.display import Image, Markdown, display
+
+        self.figure, self._image, self._text = figure_, Image, Markdown
+        self.frames, self.keep_last = 0, keep_last
         self._handle = display(Image(data=figure_.png()), display_id=True)
 
     def frame(self) -> None:
         self.frames += 1
         self._handle.update(self._image(data=self.figure.png()))
 
+    def close(self) -> None:
+        if not self.keep_last:
+            self._handle.update(self._text(f"*live view: {self.frames} frames drawn here; the last one "
+                                           "is the figure below*"))
 
-def show_in_notebook(live: LiveTrack, chunks, every_s: float = 10.0, **figure_options) -> LiveFigure:
-    """Run the live view in a notebook cell; returns the figure (its last frame)."""
-    view = NotebookView(LiveFigure(live, **figure_options))
+
+def show_in_notebook(live: LiveTrack, chunks, every_s: float = 10.0, keep_last: bool = True,
+                     **figure_options) -> LiveFigure:
+    """Run the live view in a notebook cell; returns the figure (its last frame), with ``frames``."""
+    view = NotebookView(LiveFigure(live, **figure_options), keep_last)
     run(live, chunks, (view,), every_s)
     view.figure.frames = view.frames
     return view.figure
