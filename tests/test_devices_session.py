@@ -305,3 +305,21 @@ def test_a_stopped_session_closes_its_file_with_the_reason(short_walk, tmp_path)
     meta = json.loads((tmp_path / "r.json").read_text())
     assert result.stop == "interrupted" and meta["recorder"]["stop"] == "interrupted"
     assert len(read_recording(tmp_path / "r.csv").samples) == result.rows > 20
+
+
+def test_pdr_emulate_contract_json_first_then_exit_0_when_the_reader_is_done(short_walk, tmp_path):
+    source = tmp_path / "walk.csv"
+    write_recording(short_walk, source)
+    emulator = subprocess.Popen([*PDR, "emulate", str(source), "--speed", "4"], stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True)
+    try:
+        first = emulator.stdout.readline()
+        ports = json.loads(first)
+        assert set(ports) == {"compass", "accel"} and all(p.startswith("/dev/") for p in ports.values())
+        result = record_to_file(tmp_path / "r.csv", DeviceSpec(ports["accel"], AccelFormat()),
+                                DeviceSpec(ports["compass"], CompassFormat()), idle_s=1.0)
+        rest, errors = emulator.communicate(timeout=15)  # the reader closed both ports: it ends
+    finally:
+        emulator.kill()
+    assert emulator.returncode == 0 and rest == "" and errors == ""
+    assert result.stop == "idle" and result.rows >= 0.95 * len(short_walk.samples)

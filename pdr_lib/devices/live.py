@@ -315,7 +315,6 @@ class WindowView(View):
         import matplotlib.pyplot as plt
 
         self.figure, self._plt = figure_, plt
-        plt.figure(figure_.fig.number) if plt.fignum_exists(figure_.fig.number) else None
         figure_.fig.show()
 
     def frame(self) -> None:
