@@ -14,8 +14,11 @@ A port that fails (cable pulled, emulator killed) is reported ``lost`` and reope
   first one (the accelerometer samples before it are counted, not written);
 * ``rate_hz`` (optional) thins a faster accelerometer to that rate, one row per period of a fixed
   grid (its firmware should be set to the rate: thinning without a low-pass aliases);
-* times are seconds of the host's ``time.monotonic`` since the session started; if two samples
-  are read at the same clock tick the second is moved 1 µs later (counted as ``time_nudged``).
+* times are seconds of the host's ``time.monotonic`` since the session started; samples completed
+  by the same read share its time, so each later one is moved 1 µs after the one before (counted
+  as ``time_nudged``: at real time rarely, at full replay speed nearly always);
+* a row whose held compass value is older than ``stale_s`` (0.5 s) is counted ``compass_stale``
+  (a compass that went quiet while the accelerometer goes on).
 
 Units: s, m/s² (``ax, ay, az``, body frame x forward, y left, z up), degrees (``heading`` clockwise
 from magnetic north, ``pitch``, ``roll``), µT (``mx, my, mz`` in magnetometer mode).
