@@ -1,8 +1,6 @@
 """The live view: the streaming tracker fed like a live device gives the batch result; the views
 draw (terminal lines, PNG frames) and ``pdr live`` runs headless on a replay and on emulators."""
 
-import subprocess
-import sys
 import threading
 
 import numpy as np
@@ -23,8 +21,6 @@ from pdr_lib.devices.live import (
 from pdr_lib.recording import write_recording
 from pdr_lib.simulate import simulate_walk
 from pdr_lib.tracker import TrackerParams, track
-
-PDR = [sys.executable, "-m", "pdr_lib"]
 
 
 @pytest.fixture(scope="module")
@@ -78,35 +74,43 @@ def test_terminal_and_png_views(walk, tmp_path):
     assert LiveFigure(live).png() == LiveFigure(live).png()
 
 
-def test_pdr_live_replay_headless(walk, tmp_path, monkeypatch, capsys):
-    source = write_recording(walk, tmp_path / "walk.csv")
-    env = {"PATH": "/usr/bin:/bin", "MPLBACKEND": "Agg", "PYTHONPATH": ":".join(sys.path)}
-    result = subprocess.run([*PDR, "live", "--replay", str(source), "--speed", "max", "--every", "5", "--png",
-                             str(tmp_path / "f.png")], capture_output=True, text=True, timeout=60, env=env)
-    assert result.returncode == 0, result.stderr
-    steps = [line for line in result.stdout.splitlines() if line.startswith("step")]
-    assert len(steps) == len(track(walk).steps) and (tmp_path / "f.png").exists()
+@pytest.fixture
+def headless(monkeypatch):
+    """No screen, and SIGTERM's handler given back after `pdr live` installed its own."""
+    import signal
+
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    sigterm = signal.getsignal(signal.SIGTERM)
+    yield
+    signal.signal(signal.SIGTERM, sigterm)
+
+
+def test_pdr_live_replay_headless(walk, tmp_path, headless, capsys):
+    source = write_recording(walk, tmp_path / "walk.csv")
+    assert main(["live", "--replay", str(source), "--speed", "max", "--every", "5", "--png",
+                 str(tmp_path / "f.png")]) == 0
+    steps = [line for line in capsys.readouterr().out.splitlines() if line.startswith("step")]
+    assert len(steps) == len(track(walk).steps) and (tmp_path / "f.png").exists()
     assert main(["live", "--replay", str(source), "--view", "window"]) == 2
     error = capsys.readouterr().err
     assert len(error.strip().splitlines()) == 1 and "no screen" in error
 
 
-def test_pdr_live_from_emulated_devices(walk, tmp_path):
+def test_pdr_live_from_emulated_devices(walk, tmp_path, headless, capsys):
     emulator = Emulator(walk, speed=3.0)
     thread = threading.Thread(target=emulator.run, daemon=True)
     thread.start()
     try:
         ports = emulator.paths()
-        result = subprocess.run([*PDR, "live", "--compass", ports["compass"], "--accel", ports["accel"],
-                                 "--idle", "1", "--out", str(tmp_path / "r.csv")],
-                                capture_output=True, text=True, timeout=60)
+        status = main(["live", "--compass", ports["compass"], "--accel", ports["accel"], "--idle", "1",
+                       "--out", str(tmp_path / "r.csv")])
     finally:
         emulator.stop()
         thread.join(5)
-    assert result.returncode == 0, result.stderr
-    steps = [line for line in result.stdout.splitlines() if line.startswith("step")]
+    captured = capsys.readouterr()
+    assert status == 0, captured.err
+    steps = [line for line in captured.out.splitlines() if line.startswith("step")]
     # The tracker counts in samples (--rate 20, the device's own rate), so 3× speed finds the same
     # steps (±1); only the printed times are 3× shorter.
     assert abs(len(steps) - len(track(walk).steps)) <= 1

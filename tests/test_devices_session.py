@@ -157,29 +157,33 @@ def test_replayed_walk_recorded_in_real_time_keeps_steps_and_rows(short_walk, tm
     assert meta["recorder"]["stop"] == "idle" and meta["recorder"]["rows"] == result.rows
 
 
-def test_emulator_killed_mid_walk_stops_the_recorder_with_one_line(short_walk, tmp_path):
+def test_emulator_killed_mid_walk_stops_the_recorder_with_one_line(short_walk, tmp_path, capsys):
+    """The emulator is a process, killed with SIGKILL; the recorder is `pdr record` (in this process)."""
     source = tmp_path / "walk.csv"
     write_recording(short_walk, source)
     emulator = subprocess.Popen([*PDR, "emulate", str(source)], stdout=subprocess.PIPE, text=True)
-    recorder = None
-    try:
-        ports = json.loads(emulator.stdout.readline())
-        out = tmp_path / "out.csv"
-        recorder = subprocess.Popen([*PDR, "record", "--compass", ports["compass"], "--accel", ports["accel"],
-                                     "--out", str(out), "--reconnect", "1", "--quiet"],
-                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    out = tmp_path / "out.csv"
+
+    def kill_mid_walk():
         deadline = time.monotonic() + 30
-        while time.monotonic() < deadline and recorder.poll() is None:  # until 1.5 s of rows are in
+        while time.monotonic() < deadline:  # until 1.5 s of rows are in
             if out.exists() and len(out.read_bytes().splitlines()) > 30:
                 break
-            time.sleep(0.1)
+            time.sleep(0.05)
         emulator.send_signal(signal.SIGKILL)  # mid-walk: the walk lasts 7 s
-        stdout, stderr = recorder.communicate(timeout=20)
+
+    sigterm = signal.getsignal(signal.SIGTERM)
+    try:
+        ports = json.loads(emulator.stdout.readline())
+        threading.Thread(target=kill_mid_walk, daemon=True).start()
+        status = main(["record", "--compass", ports["compass"], "--accel", ports["accel"], "--out", str(out),
+                       "--reconnect", "1", "--quiet"])
     finally:
         emulator.kill()
-        if recorder is not None and recorder.poll() is None:
-            recorder.kill()
-    assert recorder.returncode == 1, stderr
+        emulator.wait(10)
+        signal.signal(signal.SIGTERM, sigterm)
+    stderr = capsys.readouterr().err
+    assert status == 1, stderr
     lines = stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in stderr
     assert "lost at t = " in lines[0] and ("accel" in lines[0] or "compass" in lines[0])
