@@ -23,18 +23,18 @@ HELP = "Emulate the compass and accelerometer on pseudo-terminals, replaying a r
 def add_arguments(parser):
     parser.add_argument("recording", help="a recording CSV: ax, ay, az and heading (or mx, my, mz)")
     parser.add_argument("--speed", default="1", metavar="X",
-                        help="replay X times faster than real time (1), or 'max' for as fast as read")
-    parser.add_argument("--fault", action="append", default=[], metavar="SPEC",
+                        help="replay X times faster than real time, or 'max' for as fast as read")
+    parser.add_argument("--fault", action="append", default=None, metavar="SPEC",
                         help="[compass.|accel.]drop:P | garble:P | pause:T+D | disconnect:T[+D] (repeatable)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the drop and garble faults (0)")
-    parser.add_argument("--repeat", type=int, default=1, help="replay the recording N times back to back (1)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the drop and garble faults")
+    parser.add_argument("--repeat", type=int, default=1, help="replay the recording N times back to back")
     parser.add_argument("--link", metavar="DIR",
                         help="make DIR/compass and DIR/accel links to the ports and print those (stable "
                              "paths across a disconnect:T+D)")
     parser.add_argument("--wait", type=float, default=30.0, metavar="S",
-                        help="give up if no reader opens both ports within S seconds (30)")
+                        help="give up if no reader opens both ports within S seconds")
     parser.add_argument("--compass-order", default="heading,pitch,roll",
-                        help="field order of the compass sentences (heading,pitch,roll)")
+                        help="field order of the compass sentences")
 
 
 def parse_speed(text: str) -> float | None:
@@ -55,7 +55,7 @@ def run(args) -> int:
 
     speed = parse_speed(args.speed)
     try:
-        faults = tuple(f for text in args.fault for f in parse_fault(text))
+        faults = tuple(f for text in args.fault or () for f in parse_fault(text))
         compass_format = CompassFormat(order=tuple(n.strip() for n in args.compass_order.split(",")))
     except (FaultError, ValueError) as error:
         raise InputError(str(error)) from None

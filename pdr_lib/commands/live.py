@@ -25,7 +25,8 @@ HELP = "Watch the track grow (steps, heading) from the devices or a replayed rec
 
 def add_arguments(parser):
     parser.add_argument("--replay", metavar="REC.csv", help="replay a recording instead of reading devices")
-    parser.add_argument("--speed", default="1", metavar="X", help="replay speed (1 = real time; 'max')")
+    parser.add_argument("--speed", default="1", metavar="X",
+                        help="replay speed (1 = real time; 'max': as fast as drawn)")
     parser.add_argument("--compass", metavar="DEV", help="the compass's port or pyserial URL")
     parser.add_argument("--accel", metavar="DEV", help="the accelerometer's port or URL")
     parser.add_argument("--out", metavar="OUT.csv", help="with devices: also record to this file")
@@ -33,15 +34,15 @@ def add_arguments(parser):
                         help="where to draw (auto: a window if there is a screen, else the terminal)")
     parser.add_argument("--png", metavar="PATH", help="also write the figure to PATH at every frame")
     parser.add_argument("--every", type=float, default=1.0, metavar="S",
-                        help="seconds of data between frames (1)")
+                        help="seconds of data between frames")
     parser.add_argument("--rate", type=float, default=20.0, metavar="HZ",
-                        help="with devices: the accelerometer's rate the tracker is set for (20)")
+                        help="with devices: the accelerometer's rate the tracker is set for")
     parser.add_argument("--declination", type=float, metavar="DEG",
                         help="magnetic declination, east positive (default: the replay's sidecar, else 0)")
     parser.add_argument("--idle", type=float, default=2.0, metavar="S",
-                        help="with devices: stop when both have been silent for S seconds (2)")
+                        help="with devices: stop when both have been silent for S seconds")
     parser.add_argument("--reconnect", type=float, default=3.0, metavar="S",
-                        help="with devices: wait S seconds for a lost device to come back (3)")
+                        help="with devices: wait S seconds for a lost device to come back")
     # The devices' formats are pdr record's defaults (record with pdr record to change them).
     parser.set_defaults(compass_mode="heading", compass_order="heading,pitch,roll", mag_counts_per_uT=None,
                         accel_axes="x,y,z")

@@ -13,7 +13,7 @@ import math
 import signal
 import sys
 
-from ..cli import InputError, print_json
+from ..cli import InputError, check_output_path, print_json
 
 NAME = "record"
 HELP = "Record the HMR3300 compass and the H48C accelerometer from serial ports (or emulators) to a file."
@@ -24,16 +24,16 @@ def add_device_arguments(parser, compass_required: bool = False):
                         help="the compass's port or pyserial URL (omit: accelerometer only)")
     parser.add_argument("--accel", required=True, metavar="DEV", help="the accelerometer's port or URL")
     parser.add_argument("--compass-mode", choices=("heading", "magnetometer"), default="heading",
-                        help="heading, pitch, roll (default) or the raw field mx, my, mz (sends *M)")
+                        help="heading: heading, pitch, roll; magnetometer: the raw field mx, my, mz "
+                             "(sends *M)")
     parser.add_argument("--compass-order", default="heading,pitch,roll",
-                        help="field order of the compass's sentences (sources disagree; "
-                             "default heading,pitch,roll)")
-    parser.add_argument("--mag-counts-per-uT", type=float, default=None, metavar="C",
-                        help="magnetometer counts per µT (default 10, unconfirmed for the HMR3300)")
+                        help="field order of the compass's sentences (the sources disagree)")
+    parser.add_argument("--mag-counts-per-uT", type=float, default=10.0, metavar="C",
+                        help="magnetometer counts per µT (unconfirmed for the HMR3300)")
     parser.add_argument("--accel-axes", default="x,y,z",
                         help="the module's axes in the body frame x forward, y left, z up (e.g. x,-y,-z)")
     parser.add_argument("--reconnect", type=float, default=3.0, metavar="S",
-                        help="wait S seconds for a lost device to come back (3)")
+                        help="wait S seconds for a lost device to come back")
 
 
 def device_specs(args):
@@ -42,6 +42,7 @@ def device_specs(args):
     from ..devices.recorder import DeviceSpec
 
     scale = args.mag_counts_per_uT if args.mag_counts_per_uT is not None else COUNTS_PER_UT
+    check_output_path(getattr(args, "out", None), "--out")
     try:
         if not (math.isfinite(scale) and scale > 0):
             raise ValueError(f"--mag-counts-per-uT must be a positive number, got {scale}")
@@ -62,7 +63,7 @@ def add_arguments(parser):
     parser.add_argument("--out", required=True, help="output CSV; its .json sidecar is written beside it")
     parser.add_argument("--duration", type=float, metavar="S", help="stop after S seconds")
     parser.add_argument("--idle", type=float, default=2.0, metavar="S",
-                        help="stop when both devices have been silent for S seconds (2)")
+                        help="stop when both devices have been silent for S seconds")
     parser.add_argument("--rate", type=float, metavar="HZ",
                         help="thin a faster accelerometer to HZ rows per second (default: every sample)")
     parser.add_argument("--declination", type=float, metavar="DEG",

@@ -129,8 +129,10 @@ def recording_meta(compass: DeviceSpec | None, accel: DeviceSpec, declination_de
                               "mode": compass.format.mode, "field_order": list(compass.format.order)}
         if compass.format.mode == "magnetometer":
             devices["compass"]["counts_per_uT"] = compass.format.counts_per_uT
+    names = " + ".join(d["model"] for d in devices.values())
     meta = {"source": "recorded with pdr record (pdr_lib.devices)",
-            "device": devices,
+            "device": names,
+            "devices": devices,
             "units": {"t": "s (host monotonic clock since the recording started)", "acc": "m/s^2",
                       "heading": "deg (magnetic, cw from north; the compass's latest reading, held)",
                       "pitch": "deg", "roll": "deg", "mag": "uT"},

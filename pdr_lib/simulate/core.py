@@ -18,7 +18,9 @@ import numpy as np
 import pandas as pd
 
 from ..conventions import STANDARD_GRAVITY, wrap_degrees
+from ..files import atomic_write, directory_lock
 from ..recording import Recording, RecordingError, read_recording, write_recording
+from ..validate import MIN_RATE_HZ
 from . import sensors
 from .route import Polyline, route_polyline
 from .walker import (
@@ -34,6 +36,9 @@ from .walker import (
 
 #: The internal grid is an integer multiple of the output rate, at least this fast.
 INTERNAL_MIN_HZ = 400.0
+#: Bounds of one run (the work and memory grow with them): a 10 km route, an hour standing.
+MAX_ROUTE_M = 10_000.0
+MAX_STANDING_S = 3600.0
 
 
 @dataclass
@@ -94,12 +99,19 @@ def body_motion(walker: Walker, pace: str, plan, route: Polyline, t: np.ndarray,
     vn = speed * np.cos(c) + sway_speed * np.sin(c)
     acc = np.stack([np.gradient(ve, dt), np.gradient(vn, dt), np.gradient(vz, dt)], axis=1)
     # Heel-strike transients: a damped oscillation at each initial contact, ∝ speed², braking forward.
+    # Each transient touches only its own few samples: the range found by bisection (then the exact
+    # test on it) keeps this linear in the walk instead of scanning the whole grid for every step.
+    duration = 8 * walker.heel_strike_tau_s
+    firsts = np.searchsorted(t, plan.times[1:], side="left")
+    lasts = np.searchsorted(t, plan.times[1:] + duration + 2 * dt, side="right")
     for k, (hs, foot) in enumerate(zip(plan.times[1:], plan.feet), start=1):
-        since = t - hs
-        on = (since >= 0) & (since < 8 * walker.heel_strike_tau_s)
+        window = np.arange(firsts[k - 1], lasts[k - 1])
+        since = t[window] - hs
+        inside = (since >= 0) & (since < duration)
+        on, since = window[inside], since[inside]
         v = plan.lengths[k - 1] / (plan.times[k] - plan.times[k - 1])
-        pulse = (walker.heel_strike_ms2 * (v / 1.25) ** 2 * np.exp(-since[on] / walker.heel_strike_tau_s)
-                 * np.sin(2 * np.pi * walker.heel_strike_hz * since[on]))
+        pulse = (walker.heel_strike_ms2 * (v / 1.25) ** 2 * np.exp(-since / walker.heel_strike_tau_s)
+                 * np.sin(2 * np.pi * walker.heel_strike_hz * since))
         lateral = 0.3 if foot == "L" else -0.3  # the jolt pushes toward the landing foot's side
         acc[on, 0] += pulse * (-0.5 * np.sin(c[on]) - lateral * np.cos(c[on]))
         acc[on, 1] += pulse * (-0.5 * np.cos(c[on]) + lateral * np.sin(c[on]))
@@ -130,14 +142,19 @@ def simulate_walk(route="thesis", user="B", pace="normal", rate_hz: float = 20.0
     ``truth_path`` (per-sample true position and headings) and ``hidden`` (the drawn mounting
     rotation, wearer distortion, anomalies and step plan — for teaching, not for estimators).
     """
-    if not (np.isfinite(rate_hz) and 1.0 <= rate_hz <= 1000.0):
-        raise ValueError(f"rate must be between 1 and 1000 Hz, got {rate_hz!r}")
-    if len(standing_s) != 2 or min(standing_s) < 0:
-        raise ValueError("standing_s must be two non-negative durations (before, after)")
+    if not (np.isfinite(rate_hz) and MIN_RATE_HZ <= rate_hz <= 1000.0):
+        raise ValueError(f"rate must be between {MIN_RATE_HZ:g} and 1000 Hz (slower, no step can be "
+                         f"detected), got {rate_hz!r}")
+    if len(standing_s) != 2 or not all(np.isfinite(s) and 0 <= s <= MAX_STANDING_S for s in standing_s):
+        raise ValueError(f"standing_s must be two durations between 0 and {MAX_STANDING_S:g} s "
+                         f"(before, after), got {tuple(standing_s)!r}")
     rng = _generator(seed)
     walker = _walker(user)
     effects = sensors.effects_with(effects)
     polyline = Polyline(route_polyline(route, length_m))
+    if polyline.length > MAX_ROUTE_M:  # the work grows with the route: bound it before planning
+        raise ValueError(f"the route is {polyline.length:.4g} m long; the simulator walks at most "
+                         f"{MAX_ROUTE_M:g} m in one run")
     plan = plan_steps(walker, pace, polyline, float(standing_s[0]), rng)
     duration = float(plan.times[-1] + standing_s[1])
     factor = int(np.ceil(INTERNAL_MIN_HZ / rate_hz))
@@ -238,12 +255,22 @@ def truth_path_file(csv_path) -> Path:
 
 
 def write_walk(walk: Walk, path) -> Path:
-    """Write the recording (CSV + JSON sidecar) and ``<name>.truth.csv``; byte-identical per seed."""
-    path = write_recording(walk.recording, path)
+    """Write the recording (CSV + JSON sidecar) and ``<name>.truth.csv``; byte-identical per seed.
+
+    The samples are written exactly (shortest round-trip decimals): read back, they are the walk in
+    memory bit for bit, so ``pdr track`` on the file and a notebook on ``simulate_walk`` agree.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
     truth = walk.truth_path
     formats = ["%.6f" if c == "t" else "%.5f" for c in truth.columns]
-    np.savetxt(truth_path_file(path), truth.to_numpy(dtype=float), fmt=formats, delimiter=",",
-               header=",".join(truth.columns), comments="")
+    # Each file is replaced whole (atomic_write); the folder lock keeps two runs writing the same
+    # walk from leaving one's CSV beside the other's truth.
+    with directory_lock(path.parent):
+        path = write_recording(walk.recording, path, exact=True)
+        with atomic_write(truth_path_file(path)) as stream:
+            np.savetxt(stream, truth.to_numpy(dtype=float), fmt=formats, delimiter=",",
+                       header=",".join(truth.columns), comments="")
     return path
 
 
