@@ -171,3 +171,26 @@ def test_the_documented_examples_hold():
     assert accel_sentence((0.0, 0.0, STANDARD_GRAVITY)) == b"2048,2048,2503,2048*26\r\n"
     (sample,) = H48CParser().feed(SYNC + b"2051,2040,2501,2048*24\r\n", t=0.0)
     assert sample.ax == pytest.approx(3 * G_PER_COUNT * STANDARD_GRAVITY)
+
+
+@pytest.mark.parametrize("heading_deg, pitch_deg, roll_deg",
+                         [(0.0, 0.0, 0.0), (90.0, 0.0, 0.0), (225.0, 20.0, -10.0), (359.0, -15.0, 25.0)])
+def test_emulated_compass_from_a_magnetometer_follows_the_conventions(heading_deg, pitch_deg, roll_deg):
+    """A sensor turned to ``heading_deg`` (clockwise from north) and tilted, in a field pointing north
+    and down: without a heading column the emulated compass derives the heading from mx, my, mz
+    (tilt-compensated with gravity from ax, ay, az), and its sentence reads back as that heading."""
+    from pdr_lib.conventions import rotation_body_to_map
+    from pdr_lib.devices.emulator import compass_values
+    from pdr_lib.recording import from_arrays
+
+    field_map = np.array([0.0, 25.0, -40.0])  # east, north, up [µT]
+    rotation = rotation_body_to_map(heading_deg, pitch_deg, roll_deg)
+    field_body = rotation.T @ field_map
+    up_body = rotation.T @ np.array([0.0, 0.0, STANDARD_GRAVITY])  # a still sensor reads +g up
+    n = 40
+    mag = {name: np.full(n, value) for name, value in zip(("mx", "my", "mz"), field_body)}
+    rec = from_arrays(np.arange(n) / 20.0, np.tile(up_body, (n, 1)), {"rate_hz": 20.0}, **mag)
+    values = compass_values(rec)
+    assert np.allclose((values["heading"] - heading_deg + 180) % 360 - 180, 0.0, atol=1e-6)
+    (reading,) = HMR3300Parser().feed(SYNC + heading_sentence(values["heading"][0], 0.0, 0.0), t=0.0)
+    assert abs((reading.heading - heading_deg + 180) % 360 - 180) <= 0.05
