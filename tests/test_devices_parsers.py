@@ -194,3 +194,9 @@ def test_emulated_compass_from_a_magnetometer_follows_the_conventions(heading_de
     assert np.allclose((values["heading"] - heading_deg + 180) % 360 - 180, 0.0, atol=1e-6)
     (reading,) = HMR3300Parser().feed(SYNC + heading_sentence(values["heading"][0], 0.0, 0.0), t=0.0)
     assert abs((reading.heading - heading_deg + 180) % 360 - 180) <= 0.05
+
+
+def test_the_emulated_module_saturates_at_three_g_and_the_parser_reads_it():
+    (sample,) = H48CParser().feed(SYNC + accel_sentence((40.0, -40.0, 9.8)), t=0.0)
+    full_scale = 1363 * G_PER_COUNT * STANDARD_GRAVITY  # 3 g in whole counts
+    assert (sample.ax, sample.ay) == pytest.approx((full_scale, -full_scale))

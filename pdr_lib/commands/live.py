@@ -15,6 +15,7 @@ import queue
 import sys
 import threading
 
+from .. import step_length as sl
 from ..cli import InputError
 from ..recording import read_recording
 from .record import check_seconds, device_specs, interrupt_on_sigterm
@@ -43,8 +44,17 @@ def add_arguments(parser):
                         help="with devices: stop when both have been silent for S seconds")
     parser.add_argument("--reconnect", type=float, default=3.0, metavar="S",
                         help="with devices: wait S seconds for a lost device to come back")
-    # The devices' formats are pdr record's defaults (record with pdr record to change them).
-    parser.set_defaults(compass_mode="heading", compass_order="heading,pitch,roll", mag_counts_per_uT=None,
+    parser.add_argument("--profile", help="a person's profile (pdr calibrate): their step-length model")
+    parser.add_argument("--model", choices=sl.MODELS,
+                        help=f"step-length model, uncalibrated (default: {sl.DEFAULT_MODEL}, as pdr track)")
+    parser.add_argument("--height", type=float, metavar="M",
+                        help="the walker's height [m], sizing the uncalibrated model (default 1.70)")
+    parser.add_argument("--K", type=float, default=None, help="Weinberg's K instead of a model")
+    parser.add_argument("--K-units", choices=sl.UNITS, default="g", help="unit of ΔA that K belongs to")
+    # As pdr track without options: its detector and turn shortening; the devices' formats are
+    # pdr record's defaults (record with pdr record to change them).
+    parser.set_defaults(detector=None, no_turn_shortening=False, compass_mode="heading",
+                        compass_order="heading,pitch,roll", mag_counts_per_uT=None,
                         accel_axes="x,y,z")
 
 
@@ -69,14 +79,23 @@ def views_for(args, live, figure_factory):
 def run(args) -> int:
     from ..devices.live import LiveFigure, LiveTrack, chunk_of, replay_chunks
     from ..devices.live import run as run_live
+    from ..tracker import TrackerParams
     from .emulate import parse_speed
+    from .track import step_config
 
     check_seconds("every", args.every, allow_none=False)
+    if args.K is not None and not (math.isfinite(args.K) and args.K > 0):
+        raise InputError(f"--K must be a positive number, got {args.K}")
+    config = step_config(args)  # the step-length model and detector pdr track would use
+    sizing = {"model": config.model, "detector": config.detector(),
+              "params": TrackerParams(turn_half_deg=config.turn_half_deg)}
     if args.replay:
         if args.compass or args.accel:
             raise InputError("give either --replay REC.csv or --compass/--accel devices, not both")
         recording = read_recording(args.replay)
-        options = {} if args.declination is None else {"declination_deg": args.declination}
+        options = dict(sizing)
+        if args.declination is not None:
+            options["declination_deg"] = args.declination
         try:
             live = LiveTrack.for_recording(recording, **options)
         except ValueError as error:
@@ -100,10 +119,10 @@ def run(args) -> int:
         raise InputError("give --replay REC.csv, or --accel DEV (and --compass DEV) for live devices")
     if not (math.isfinite(args.rate) and args.rate > 0):
         raise InputError(f"--rate must be a positive number of Hz, got {args.rate}")
-    return _run_devices(args, LiveFigure, LiveTrack, chunk_of, run_live)
+    return _run_devices(args, LiveFigure, LiveTrack, chunk_of, run_live, sizing)
 
 
-def _run_devices(args, LiveFigure, LiveTrack, chunk_of, run_live) -> int:
+def _run_devices(args, LiveFigure, LiveTrack, chunk_of, run_live, sizing) -> int:
     """The session (reader threads, merger, optional file) in a thread; the view in this one."""
     from ..devices.recorder import record, record_to_file
 
@@ -132,7 +151,7 @@ def _run_devices(args, LiveFigure, LiveTrack, chunk_of, run_live) -> int:
         while (rows := rows_queue.get()) is not done:
             yield chunk_of(columns, rows)
 
-    live = LiveTrack(columns, args.rate, declination_deg=args.declination or 0.0)
+    live = LiveTrack(columns, args.rate, declination_deg=args.declination or 0.0, **sizing)
     views = views_for(args, live, lambda window: LiveFigure(live, title="live: devices", window=window))
     interrupt_on_sigterm()
     thread = threading.Thread(target=session, daemon=True)

@@ -122,11 +122,13 @@ class H48CParser:
 
 def counts_of(acc_body, vref: int = VREF_NOMINAL,
               fmt: AccelFormat = DEFAULT_FORMAT) -> tuple[int, int, int]:
-    """The module's counts for a body-frame specific force [m/s²] (clipped to the ADC's range)."""
+    """The module's counts for a body-frame specific force [m/s²], saturated at ±3 g as the module is."""
     module = [0.0, 0.0, 0.0]
     for value, (i, sign) in zip(acc_body, fmt.mapping()):
         module[i] = sign * value
-    return tuple(max(0, min(4095, vref + int(round(a / (G_PER_COUNT * STANDARD_GRAVITY))))) for a in module)
+    full_scale = int(RANGE_G / G_PER_COUNT)  # 1363 counts
+    counts = (int(round(a / (G_PER_COUNT * STANDARD_GRAVITY))) for a in module)
+    return tuple(max(0, min(4095, vref + max(-full_scale, min(full_scale, c)))) for c in counts)
 
 
 def accel_sentence(acc_body, vref: int = VREF_NOMINAL, fmt: AccelFormat = DEFAULT_FORMAT) -> bytes:

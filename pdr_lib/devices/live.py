@@ -40,12 +40,15 @@ class LiveTrack:
     """The tracker and its latest state; ``feed(chunk)`` returns the steps completed in it."""
 
     def __init__(self, columns, rate_hz: float, declination_deg: float = 0.0, start=(0.0, 0.0),
-                 params: TrackerParams | None = None, heading: str = "compass"):
+                 params: TrackerParams | None = None, heading: str = "compass", detector=None, model=None):
+        """``params``, ``detector``, ``model``: as :class:`pdr_lib.tracker.Tracker` takes them (the
+        defaults: the chapter-6 step rules and Weinberg with the thesis's K = 0.95)."""
         params = params or TrackerParams()
         params = TrackerParams(**{**params.__dict__, "rate_hz": float(rate_hz),
                                   "start_x": float(start[0]), "start_y": float(start[1])})
         self.start = (float(start[0]), float(start[1]))
-        self.tracker = Tracker(params, source_for(columns, rate_hz, declination_deg, prefer=heading))
+        self.tracker = Tracker(params, source_for(columns, rate_hz, declination_deg, prefer=heading),
+                               detector, model)
         self._heading = source_for(columns, rate_hz, declination_deg, prefer=heading)
         self.steps: list[StepEvent] = []
         self.t = None
