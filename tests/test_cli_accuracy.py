@@ -135,6 +135,7 @@ def test_help_shows_defaults(command, capsys):
     text = " ".join(capsys.readouterr().out.split())  # argparse wraps lines anywhere
     assert "(default: " in text
     if command == "track":
-        assert "(default: 0.95)" in text and "(default: g)" in text
+        # The step-length model's default (chapter 5); --K selects Weinberg, its unit defaults to g.
+        assert "(default: zijlstra" in text and "(default: g)" in text
     if command == "simulate":
-        assert "Froude" in text and "(default: normal)" in " ".join(text.split())
+        assert "Froude" in text and "(default: normal)" in text
