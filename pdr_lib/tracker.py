@@ -65,11 +65,11 @@ import numpy as np
 import pandas as pd
 
 from .conventions import wrap_degrees_signed
+from .filters import MovingSum, samples_for
 from .heading import THESIS_WINDOW_S, HeadingSource, source_for
 from .recording import Recording, ensure_uniform
 from .step_length import StepLengthModel, Weinberg, features_of_segment, turn_factor
 from .steps.base import MAX_STEP_S, StepDetector
-from .streaming import MovingSum, samples_for
 from .vertical import VerticalStream
 
 #: Samples per update in the batch form :func:`track`.
