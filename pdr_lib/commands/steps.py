@@ -28,9 +28,9 @@ HELP = "Detect steps: the five methods of thesis ch. 2 and two modern ones (defa
 def add_arguments(parser):
     parser.add_argument("recording", help="a recording CSV (with its optional .json sidecar)")
     parser.add_argument("--method", default="auto", choices=["auto", *METHODS],
-                        help="detector: auto (by the sidecar's placement: phones band-peaks-bouts, "
-                             "waist band-peaks, feet combined), "
-                             + ", ".join(f"{n} ({ORIGINS[n]})" for n in METHODS))
+                        help="auto: by the sidecar's placement (phones band-peaks-bouts, waist "
+                             "band-peaks, feet combined); peak … combined are thesis 2.1–2.5, the "
+                             "band-peaks pair is modern (not in the thesis)")
     parser.add_argument("--vertical", default="auto", choices=MODES,
                         help="auto: project on the estimated gravity (any orientation; default); "
                              "z: the sensor's z axis is vertical (the thesis's assumption)")
