@@ -207,7 +207,9 @@ def test_a_1_hz_recording_is_refused(capsys, tmp_path, walk):
 def test_the_same_csv_gives_the_same_steps_with_and_without_its_sidecar(capsys, tmp_path, walk):
     bare = variant(walk, tmp_path, name="bare")  # no sidecar: rate measured, 20.00000000000007 before
     assert read_recording(bare).rate_hz == 20.0
-    for argv in (["steps"], ["track", "--declination", "0"], ["track", "--faithful", "--declination", "0"]):
+    # The method is pinned: `pdr steps` picks its default by the sidecar's placement (D-2.8).
+    for argv in (["steps", "--method", "peak"], ["track", "--declination", "0"],
+                 ["track", "--faithful", "--declination", "0"]):
         with_sidecar = json.loads(succeeds(capsys, *argv, walk, "--json")[0])
         without = json.loads(succeeds(capsys, *argv, bare, "--json")[0])
         assert with_sidecar["n_steps"] == without["n_steps"]
