@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .filters import MovingSum
+
 #: Default matching tolerance [s]: under half of a fast step (≈ 0.5 s), so one detection cannot
 #: sit between two reference steps and match either.
 TOLERANCE_S = 0.2
@@ -150,10 +152,9 @@ def still_segments(acc, fs: float, window_s: float = 1.0, max_std: float = 0.1,
     n = max(2, int(round(window_s * fs)))
     if len(magnitude) < n:
         return []
-    cumulative = np.concatenate([[0.0], np.cumsum(magnitude)])
-    squares = np.concatenate([[0.0], np.cumsum(magnitude**2)])
-    mean = (cumulative[n:] - cumulative[:-n]) / n
-    std = np.sqrt(np.maximum((squares[n:] - squares[:-n]) / n - mean**2, 0.0))
+    sums, _ = MovingSum(n, width=2).update(np.column_stack((magnitude, magnitude**2)))
+    mean = sums[n - 1:, 0] / n  # full windows only: window k covers samples k .. k + n − 1
+    std = np.sqrt(np.maximum(sums[n - 1:, 1] / n - mean**2, 0.0))
     quiet = np.concatenate([[False], std < max_std, [False]])
     edges = np.flatnonzero(np.diff(quiet.astype(int)))
     segments = []

@@ -1,0 +1,409 @@
+"""Measuring the step-length models (thesis ch. 5) on real walks and simulated users.
+
+Walks of known length become :class:`Walk` records — the per-step features of
+:mod:`pdr_lib.step_length`, each step's heading change, the walked distance, who walked it — from:
+
+* mobgap's INDIP walking bouts (:func:`mobgap_walks`): the reference heel strikes are the steps,
+  the bout's reference length the distance, so the models are judged on step *length* alone; the
+  heading change per step is the yaw rate (gyroscope projected on the gravity estimate) integrated
+  over the step;
+* any recording run through the tracker (:func:`tracked_walk`): detected steps, end to end.
+
+:func:`evaluate` then gives each model's distance error per walk, uncalibrated (only the person's
+height) and calibrated on one walk of the same person (the others judged). Units: m, s, m/s², deg.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+import pandas as pd
+from scipy import signal
+
+from . import step_length as sl
+from .filters import moving_average_causal
+from .recording import Recording
+from .tracker import TrackerParams
+from .vertical import vertical_acceleration
+
+#: Tracker settings that keep every step feature, so every model can be fitted on the same steps.
+ALL_FEATURES = TrackerParams(step_features="all")
+#: Gravity estimate for the yaw rate: zero-phase low-pass at this cut-off [Hz].
+GRAVITY_LOWPASS_HZ = 0.2
+
+
+@dataclass
+class Walk:
+    """One walk of known length: features per step, heading change per step [deg], distance [m]."""
+
+    name: str
+    person: str
+    height_m: float
+    distance_m: float
+    features: sl.StepFeatures
+    turn_deg: np.ndarray
+    straight: bool
+
+    @property
+    def n_steps(self) -> int:
+        return len(self.features)
+
+
+def yaw_deg(recording: Recording) -> np.ndarray:
+    """Heading change [deg, cumulative, clockwise positive] from the gyroscope about the vertical."""
+    fs = recording.rate_hz
+    sos = signal.butter(2, GRAVITY_LOWPASS_HZ, fs=fs, output="sos")
+    up = signal.sosfiltfilt(sos, recording.acc, axis=0)
+    up /= np.linalg.norm(up, axis=1, keepdims=True)
+    rate = (recording.samples[["gx", "gy", "gz"]].to_numpy() * up).sum(axis=1)  # rad/s about up
+    return -np.rad2deg(np.cumsum(rate) / fs)  # counter-clockwise about up is a heading decrease
+
+
+def mobgap_walks(recordings, min_steps: int = 4) -> list[Walk]:
+    """Every INDIP walking bout with at least ``min_steps`` heel strikes, as a :class:`Walk`.
+
+    The bout's n heel strikes make n − 1 steps (each from one heel strike to the next), which cover
+    the bout's reference length.
+    """
+    walks = []
+    for recording in recordings:
+        fs = recording.rate_hz
+        vertical = vertical_acceleration(recording.acc, fs, "auto")
+        yaw = yaw_deg(recording)
+        person = recording.meta["participant"]
+        for k, bout in enumerate(recording.truth["walking_bouts"]):
+            heel = np.asarray(bout["step_times"], float)
+            if len(heel) < min_steps:
+                continue
+            index = np.round((heel - recording.t[0]) * fs).astype(int)
+            features = sl.features_from_signal(vertical, fs, index).select(slice(1, None))
+            turn = stride_turn_deg(yaw[index])[1:]
+            walks.append(Walk(f"{recording.name} bout {k + 1}", recording.name.split("-Test")[0],
+                              float(person["height_m"]), float(bout["length_m"]), features, turn,
+                              "Test5" in recording.name))
+    return walks
+
+
+def stride_turn_deg(heading_at_steps) -> np.ndarray:
+    """Heading change per step [deg]: half the change over the stride ending at it (two steps), so
+    the trunk's left-right yaw within a stride (±4°) cancels; the first two steps use what there is."""
+    h = np.unwrap(np.deg2rad(np.asarray(heading_at_steps, dtype=float)))
+    back2 = np.concatenate((h[:1], h[:1], h[:-2]))[: len(h)]
+    span = np.minimum(np.arange(len(h)), 2)
+    return np.rad2deg(np.abs(h - back2)) / np.maximum(span, 1)
+
+
+def crop(recording: Recording, t0: float, t1: float) -> Recording:
+    """The part of a recording between ``t0`` and ``t1`` [s] (e.g. one walk of known length)."""
+    inside = (recording.samples["t"] >= t0) & (recording.samples["t"] <= t1)
+    return replace(recording, samples=recording.samples[inside].reset_index(drop=True))
+
+
+def walk_length(model: sl.StepLengthModel, walk: Walk, turn_half_deg: float | None = None) -> float:
+    """The walk's distance [m] under ``model``; turning steps shortened when ``turn_half_deg`` is set."""
+    lengths = model.lengths(walk.features)
+    if turn_half_deg is not None:
+        lengths = lengths * sl.turn_factor(walk.turn_deg, turn_half_deg)
+    return float(lengths.sum())
+
+
+
+
+def fit_on(model: sl.StepLengthModel, walks, turn_half_deg: float | None = None) -> sl.StepLengthModel:
+    """:func:`step_length.fit_model` on walks, with turning steps' basis terms shortened too."""
+    sums, distances = [], []
+    for walk in walks:
+        basis = model.basis(walk.features)
+        if turn_half_deg is not None:
+            basis = basis * sl.turn_factor(walk.turn_deg, turn_half_deg)[:, None]
+        sums.append(basis.sum(axis=0))
+        distances.append(walk.distance_m)
+    return sl.fit_model_from_sums(model, np.array(sums), np.array(distances))
+
+
+def evaluate(walks: list[Walk], models=None, turn_half_deg: float | None = None,
+             calibration: str = "longest") -> pd.DataFrame:
+    """Signed distance error [%] of every model on every walk, uncalibrated and calibrated.
+
+    Uncalibrated: :func:`step_length.default_model` with the person's height. Calibrated: that
+    model fitted on one walk of the same person (``calibration``: ``"longest"`` walk, or
+    ``"straight"`` — their first straight walk, else their longest) and judged on their other walks.
+    """
+    rows = []
+    for name in models or sl.MODELS:
+        for person in sorted({w.person for w in walks}):
+            mine = [w for w in walks if w.person == person]
+            base = sl.default_model(name, mine[0].height_m)
+            pick = _calibration_walk(mine, calibration)
+            calibrated = fit_on(base, [pick], turn_half_deg)
+            for walk in mine:
+                row = {"model": name, "person": person, "walk": walk.name, "straight": walk.straight,
+                       "distance_m": walk.distance_m, "n_steps": walk.n_steps,
+                       "uncalibrated_%": 100 * (walk_length(base, walk, turn_half_deg) / walk.distance_m - 1)}
+                if walk is not pick:
+                    estimate = walk_length(calibrated, walk, turn_half_deg)
+                    row["calibrated_%"] = 100 * (estimate / walk.distance_m - 1)
+                rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _calibration_walk(walks: list[Walk], how: str) -> Walk:
+    if how == "straight":
+        straight = [w for w in walks if w.straight]
+        if straight:
+            return straight[0]
+    return max(walks, key=lambda w: w.distance_m)
+
+
+def summary(errors: pd.DataFrame) -> pd.DataFrame:
+    """Mean |error| [%] per model (over walks), and its spread over people (min–max of their means)."""
+    out = []
+    for model, group in errors.groupby("model", sort=False):
+        row = {"model": model}
+        for column in ("uncalibrated_%", "calibrated_%"):
+            per_person = group.groupby("person")[column].apply(lambda e: e.abs().mean())
+            row[f"{column[:-2]} mean |err| %"] = group[column].abs().mean()
+            row[f"{column[:-2]} per person %"] = f"{per_person.min():.1f}–{per_person.max():.1f}"
+        out.append(row)
+    return pd.DataFrame(out).set_index("model")
+
+
+def with_gyro_heading(recording: Recording) -> Recording:
+    """The recording with a ``heading`` column from the integrated yaw rate (for turn shortening only:
+    the heading *changes* are what matter, and a gyroscope gives them where an uncalibrated
+    magnetometer does not)."""
+    samples = recording.samples.copy()
+    samples["heading"] = np.mod(yaw_deg(recording), 360.0)
+    return replace(recording, samples=samples)
+
+
+def tracked_walks(recordings, config_for) -> list[Walk]:
+    """End to end: each recording tracked (``config_for(recording) -> StepConfig``), one :class:`Walk`
+    per recording from the steps inside its reference walking bouts (distance: the bouts' lengths)."""
+    walks = []
+    for recording in recordings:
+        bouts = recording.truth["walking_bouts"]
+        result = config_for(recording).track(with_gyro_heading(recording), ALL_FEATURES, declination_deg=0.0)
+        t = result.steps["t"].to_numpy()
+        inside = np.zeros(len(t), bool)
+        for bout in bouts:
+            inside |= (t >= bout["start"]) & (t <= bout["end"])
+        from .step_profile import features_of
+
+        features, turn = features_of(result)
+        person = recording.meta["participant"]
+        walks.append(Walk(recording.name, recording.name.split("-Test")[0], float(person["height_m"]),
+                          float(sum(b["length_m"] for b in bouts)), features.select(inside), turn[inside],
+                          "Test5" in recording.name))
+    return walks
+
+
+# --- the K puzzle: what (A_max − A_min) is depends on units, sample rate and filter -------------
+
+#: The setups K is measured under: name → (rate [Hz] or None for the native rate, smoothing [samples]).
+K_SETUPS = {"native rate, raw": (None, 1), "native rate, 0.4 s average": (None, "0.4s"),
+            "20 Hz, raw": (20.0, 1), "20 Hz, 8-sample average": (20.0, 8)}
+
+
+def delta_a_per_step(t, vertical, step_times, rate_hz: float | None, window) -> np.ndarray:
+    """(A_max − A_min) [m/s²] of each step (between consecutive ``step_times``) under one setup.
+
+    ``rate_hz``: resample linearly to it first (a slow poll of the sensor, as the thesis's 20 Hz
+    timer read the H48C); ``window``: trailing moving average in samples, or ``"0.4s"``.
+    """
+    t = np.asarray(t, float)
+    v = np.asarray(vertical, float)
+    if rate_hz is not None:
+        grid = np.arange(t[0], t[-1], 1.0 / rate_hz)
+        v, t = np.interp(grid, t, v), grid
+    fs = 1.0 / np.median(np.diff(t))
+    n = int(round(0.4 * fs)) if window == "0.4s" else int(window)
+    if n > 1:
+        v = moving_average_causal(v, n)
+        v[: n - 1] = np.nan  # not yet a full window
+    out = []
+    for start, end in zip(step_times[:-1], step_times[1:]):
+        inside = (t >= start) & (t <= end)
+        segment = v[inside]
+        segment = segment[np.isfinite(segment)]
+        out.append(np.ptp(segment) if segment.size >= 2 else np.nan)
+    return np.array(out)
+
+
+def k_by_setup(recording: Recording, step_times, step_lengths) -> dict:
+    """Weinberg's K (Σ L / Σ ΔA^¼, for ΔA in g and in m/s²) of one walk under every setup of
+    :data:`K_SETUPS`. ``step_lengths[i]`` is the step from ``step_times[i]`` to ``step_times[i + 1]``."""
+    vertical = vertical_acceleration(recording.acc, recording.rate_hz, "auto")
+    lengths = np.asarray(step_lengths, float)
+    row = {}
+    for name, (rate, window) in K_SETUPS.items():
+        delta = delta_a_per_step(recording.t, vertical, np.asarray(step_times, float), rate, window)
+        ok = np.isfinite(delta) & np.isfinite(lengths)
+        for units in ("g", "m/s2"):
+            row[(name, units)] = float(lengths[ok].sum() / sl.weinberg(delta[ok], 1.0, units).sum())
+    return row
+
+
+def simulated_k_rows(users, paces=("normal",), rates=(20.0, 100.0), seed: int = 1) -> list[dict]:
+    """:func:`k_by_setup` on simulated straight 75 m walks (true step times and lengths)."""
+    from .simulate import simulate_walk
+
+    rows = []
+    for user in users:
+        for pace in paces:
+            for rate in rates:
+                rec = simulate_walk(route="straight", user=user, pace=pace, rate_hz=rate, seed=seed).recording
+                times, lengths = np.asarray(rec.truth["step_times"]), np.asarray(rec.truth["step_lengths"])
+                # step_lengths[i] ends at step_times[i]: the step between times i and i + 1 is i + 1.
+                k = k_by_setup(rec, times, lengths[1:len(times)])
+                rows.append({"data": f"simulated {user}", "pace": pace, "recorded at Hz": rate, **k})
+    return rows
+
+
+def mobgap_k_rows(recordings, straight_only: bool = True) -> list[dict]:
+    """:func:`k_by_setup` on mobgap bouts: step length = half the reference stride it ends."""
+    rows = []
+    for rec in recordings:
+        if straight_only and "Test5" not in rec.name:
+            continue
+        for bout in rec.truth["walking_bouts"]:
+            heel = np.asarray(bout["step_times"], float)
+            halves = np.array([np.nan if s is None else s / 2 for s in bout["stride_lengths"]], float)
+            halves = np.concatenate((halves, np.full(max(len(heel) - len(halves), 0), np.nan)))
+            # Step i (heel i → i + 1) lies in strides i − 1 and i (each heel i → i + 2): their mean half.
+            pair = np.vstack((np.concatenate(([np.nan], halves[:len(heel) - 2])), halves[:len(heel) - 1]))
+            known = np.isfinite(pair).sum(axis=0)
+            lengths = np.where(known > 0, np.nansum(pair, axis=0) / np.maximum(known, 1), np.nan)
+            rows.append({"data": rec.name, "pace": "own", "recorded at Hz": rec.rate_hz,
+                         **k_by_setup(rec, heel, lengths)})
+    return rows
+
+
+# --- turning steps --------------------------------------------------------------------------------
+
+
+def stride_turn_table(recordings) -> pd.DataFrame:
+    """Per reference stride of mobgap: its length [m], Weinberg's two steps with K = 1 (ΔA in g),
+    and the heading change per step (half the stride's yaw change) [deg]."""
+    rows = []
+    for recording in recordings:
+        fs = recording.rate_hz
+        vertical = vertical_acceleration(recording.acc, fs, "auto")
+        yaw = yaw_deg(recording)
+        for bout in recording.truth["walking_bouts"]:
+            heel = np.asarray(bout["step_times"], float)
+            index = np.round((heel - recording.t[0]) * fs).astype(int)
+            root = sl.weinberg(sl.features_from_signal(vertical, fs, index).delta_a, 1.0, "g")
+            for i, stride in enumerate(bout["stride_lengths"]):
+                if stride is None or i + 2 >= len(index):
+                    continue
+                rows.append({"recording": recording.name, "stride_m": stride,
+                             "weinberg_K1_m": float(root[i + 1] + root[i + 2]),
+                             "turn_per_step_deg": abs(float(yaw[index[i + 2]] - yaw[index[i]])) / 2})
+    table = pd.DataFrame(rows)
+    table["K"] = table.stride_m / table.weinberg_K1_m
+    return table
+
+
+#: Heading-change bins [deg per step] for the turn table.
+TURN_BINS = (0.0, 5.0, 15.0, 30.0, 45.0, 200.0)
+
+
+def turn_bins(table: pd.DataFrame) -> pd.DataFrame:
+    """Median K (stride / Weinberg's with K = 1) per bin of heading change per step."""
+    labels = [f"{a:g}–{b:g}°" for a, b in zip(TURN_BINS[:-1], TURN_BINS[1:])]
+    binned = pd.cut(table.turn_per_step_deg, TURN_BINS, labels=labels, right=False)
+    out = table.groupby(binned, observed=False).agg(
+        strides=("K", "size"), median_turn_deg=("turn_per_step_deg", "median"), median_K=("K", "median"))
+    out["relative to straight"] = out.median_K / out.median_K.iloc[0]
+    return out
+
+
+def fit_turn_half_deg(table: pd.DataFrame, straight_deg: float = 5.0) -> float:
+    """The ``half`` of :func:`step_length.turn_factor` that best fits K(Δh) = K₀ / (1 + Δh/half).
+
+    K₀ is the median K of the strides turning less than ``straight_deg`` per step; then least
+    squares on ``K₀/K − 1 = Δh / half`` over all strides (a line through the origin).
+    """
+    k0 = float(table.K[table.turn_per_step_deg < straight_deg].median())
+    y = k0 / table.K.to_numpy() - 1.0
+    x = table.turn_per_step_deg.to_numpy()
+    return float(np.dot(x, x) / np.dot(x, y))
+
+
+# --- Table 5.2.2: 75 m at three paces by three users ----------------------------------------------
+
+#: The thesis's Table 5.2.2 [m estimated of 75 m]: user → (normal, slow, fast).
+THESIS_TABLE_5_2_2 = {"A": {"normal": 75.3, "slow": 74.2, "fast": 73.5},
+                      "B": {"normal": 75.5, "slow": 74.6, "fast": 73.3},
+                      "C": {"normal": 74.9, "slow": 76.0, "fast": 72.8}}
+
+
+def simulated_walk_features(user: str, pace: str, seed: int, detector: str = "chapter6",
+                            length_m: float = 75.0) -> Walk:
+    """A simulated straight walk, tracked (its detected steps' features), as a :class:`Walk`."""
+    from .simulate import USERS, simulate_walk
+    from .step_profile import StepConfig, features_of
+
+    walker = USERS[user]
+    recording = simulate_walk(route="straight", user=user, pace=pace, rate_hz=20.0, seed=seed,
+                              length_m=length_m).recording
+    result = StepConfig(sl.default_model(), detector, None).track(recording, ALL_FEATURES)
+    features, turn = features_of(result)
+    return Walk(f"sim {user} {pace} seed {seed}", user, float(walker.height), float(length_m), features,
+                turn, True)
+
+
+def table_5_2_2(users=("A", "B", "C"), paces=("normal", "slow", "fast"), seed: int = 1,
+                calibration_seed: int = 100, models=None) -> pd.DataFrame:
+    """Distance [m] each model gives for 75 m walked at each pace, calibrated on the user's own
+    normal-pace 75 m walk (another seed), and uncalibrated (height only) — beside the thesis's."""
+    rows = []
+    for user in users:
+        calibration = simulated_walk_features(user, "normal", calibration_seed)
+        for k, pace in enumerate(paces):
+            walk = simulated_walk_features(user, pace, seed + k)
+            row = {"user": user, "pace": pace, "thesis (Weinberg, own K)": THESIS_TABLE_5_2_2[user][pace]}
+            for name in models or sl.MODELS:
+                base = sl.default_model(name, walk.height_m)
+                row[f"{name} calibrated"] = walk_length(fit_on(base, [calibration]), walk)
+                if name == sl.DEFAULT_MODEL:
+                    row[f"{name} uncalibrated"] = walk_length(base, walk)
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+# --- Table 5.2.1: K per user ------------------------------------------------------------------------
+
+#: The thesis's Table 5.2.1: user → (leg length [m], K).
+THESIS_TABLE_5_2_1 = {"A": (0.94, 0.50), "B": (1.06, 0.55), "C": (1.08, 0.57)}
+#: The two setups of Table 5.2.1: the thesis's exact one, and the one its printed K fit.
+EXACT_SETUP = ("20 Hz, raw", "g")
+TABLE_SETUP = ("20 Hz, 8-sample average", "m/s2")
+
+
+def table_5_2_1(recordings, seed: int = 1) -> pd.DataFrame:
+    """K per simulated user (Table 5.2.1's leg lengths) and per real person, in the two setups."""
+    from .simulate import USERS
+
+    rows = []
+    for row in simulated_k_rows(list(THESIS_TABLE_5_2_1), rates=(20.0,), seed=seed):
+        user = row["data"].split()[-1]
+        leg, k_thesis = THESIS_TABLE_5_2_1[user]
+        rows.append({"who": f"simulated {user}", "leg_m": leg, "height_m": round(USERS[user].height, 3),
+                     "walks": "75 m straight, normal", "K thesis setup (g)": row[EXACT_SETUP],
+                     "K smoothed (m/s²)": row[TABLE_SETUP], "thesis K (Table 5.2.1)": k_thesis})
+    by_person: dict[str, list] = {}
+    for rec in recordings:
+        by_person.setdefault(rec.name.split("-Test")[0], []).append(rec)
+    for person, recs in sorted(by_person.items()):
+        straight = [r for r in recs if "Test5" in r.name]
+        k_rows = mobgap_k_rows(straight or recs, straight_only=bool(straight))
+        meta = recs[0].meta["participant"]
+        rows.append({"who": f"real {person}", "leg_m": np.nan, "height_m": meta["height_m"],
+                     "walks": f"{len(k_rows)} {'straight walks' if straight else 'daily-living bouts'}",
+                     "K thesis setup (g)": float(np.mean([r[EXACT_SETUP] for r in k_rows])),
+                     "K smoothed (m/s²)": float(np.mean([r[TABLE_SETUP] for r in k_rows])),
+                     "thesis K (Table 5.2.1)": np.nan})
+    return pd.DataFrame(rows).set_index("who")
