@@ -13,10 +13,26 @@ A heading source is anything with ``reset()`` and ``update(chunk) -> headings``,
 maps column names (``t``, ``ax``…, ``mx``…, ``heading``) to equal-length arrays and the result is
 the true heading [deg] of each sample. Sources are streaming (bounded state) so the tracker can
 run live; ``source.update(whole_recording_columns)`` is the batch form and gives the same values.
-The chapter-4 corrections (tilt, hard/soft iron) can be added as further sources.
+
+Sources (one class each, all streaming; :data:`SOURCES` names them for ``pdr track --heading``):
+
+* :class:`CompassHeading` — a compass's own ``heading`` column, smoothed (4.1), declination added;
+* :class:`MagnetometerHeading` — ``mx, my, mz`` tilt-compensated with gravity from the
+  accelerometer (4.2), optionally hard/soft-iron calibrated (4.3, :mod:`pdr_lib.magcal`);
+* :class:`FusedHeading` — the gyroscope's rate about the vertical carries the turns, the calibrated
+  magnetometer the long term, in the Kalman filter of ch. 3.2 (:mod:`pdr_lib.kalman`), with blocks
+  whose field magnitude or dip strays from the local model (:mod:`pdr_lib.geomag`) down-weighted.
+
+Tilt compensation (4.2), three equal forms, pinned by ``tests/test_heading.py``:
+:func:`tilt_printed` is the thesis's weights ``w = ā/|ā|``, ``Hz = w·m̄``, ``Hy = wy·Z̄ − wz·Ȳ``,
+``Hx = X̄ − wx·Hz`` exactly; :func:`heading_from_magnetometer` the vector form (east = m × up);
+:func:`heading_from_pitch_roll` the rotation form (pitch and roll from the accelerometer, then the
+field levelled). With ``ā`` the specific force (up, as every accelerometer reads it) the printed
+azimuth ``atan2(Hy, Hx)`` is the heading mirrored (−h): the printed weights are exact at any tilt,
+the printed azimuth's sign is not; ``atan2(−Hy, Hx)`` is the heading (DEVIATIONS.md D-4.2).
 
 References: M. J. Caruso, "Applications of magnetic sensors for low cost compass systems",
-IEEE PLANS 2000 (tilt compensation); NOAA NCEI geomagnetic models for declination.
+IEEE PLANS 2000 (tilt compensation); NOAA NCEI / IAGA IGRF for declination.
 """
 
 from __future__ import annotations
@@ -27,6 +43,8 @@ from typing import Protocol
 import numpy as np
 
 from .conventions import wrap_degrees
+from .kalman import KalmanFilter, wrap_angle_residual
+from .magcal import Calibration
 from .streaming import MovingSum, samples_for
 
 #: The thesis's smoothing window: 8 samples at 20 Hz (appendix P2), as a duration.
@@ -81,8 +99,86 @@ def heading_from_magnetometer(mag, gravity) -> np.ndarray:
     return wrap_degrees(np.rad2deg(np.arctan2(east[:, 0], north[:, 0])))
 
 
+def thesis_angle_average(heading_deg, n: int) -> np.ndarray:
+    """The appendix's moving average of angles (P3, faithful): each value in the last ``n`` is
+    shifted by ±360° when it is over 180° from the window's first, then the plain mean is taken.
+
+    It agrees with the circular mean while the window spans < 180°; when the values straddle the
+    window's first ±180° (e.g. 0°, 170°, 350° — a fast turn or noise around south) they differ."""
+    h = np.asarray(heading_deg, dtype=float)
+    out = np.empty(len(h))
+    for k in range(len(h)):
+        window = h[max(0, k - n + 1):k + 1]
+        first = window[0]
+        shifted = window - 360.0 * (window - first > 180) + 360.0 * (window - first < -180)
+        out[k] = shifted.mean()
+    return wrap_degrees(out)
+
+
+def tilt_printed(mag_mean, acc_mean):
+    """Ch. 4.2 exactly as printed: weights ``w = ā/|ā|``, ``Hz = wx·X̄ + wy·Ȳ + wz·Z̄``,
+    ``Hy = wy·Z̄ − wz·Ȳ``, ``Hx = X̄ − wx·Hz``. Returns (Hx, Hy, Hz), arrays of µT."""
+    m = np.atleast_2d(np.asarray(mag_mean, dtype=float))
+    a = np.atleast_2d(np.asarray(acc_mean, dtype=float))
+    w = a / np.linalg.norm(a, axis=1, keepdims=True)
+    hz = np.sum(w * m, axis=1)
+    hy = w[:, 1] * m[:, 2] - w[:, 2] * m[:, 1]
+    hx = m[:, 0] - w[:, 0] * hz
+    return hx, hy, hz
+
+
+def azimuth_printed(hx, hy) -> np.ndarray:
+    """Ch. 4.3's azimuth ``atan2(Hy, Hx)`` in degrees [0, 360) — with ā pointing up, this is −heading."""
+    return wrap_degrees(np.rad2deg(np.arctan2(hy, hx)))
+
+
+def heading_from_pitch_roll(mag, acc) -> np.ndarray:
+    """Rotation form of tilt compensation: pitch θ and roll φ from the accelerometer (FLU, specific
+    force up), the field levelled by them, heading = atan2(left, forward) of the level field [deg]."""
+    m = np.atleast_2d(np.asarray(mag, dtype=float))
+    a = np.atleast_2d(np.asarray(acc, dtype=float))
+    pitch = np.arctan2(a[:, 0], np.hypot(a[:, 1], a[:, 2]))  # nose up positive
+    roll = np.arctan2(a[:, 1], a[:, 2])  # right side down positive
+    left = np.cos(roll) * m[:, 1] - np.sin(roll) * m[:, 2]
+    up_r = np.sin(roll) * m[:, 1] + np.cos(roll) * m[:, 2]
+    forward = np.cos(pitch) * m[:, 0] - np.sin(pitch) * up_r
+    return wrap_degrees(np.rad2deg(np.arctan2(left, forward)))
+
+
+def horizontal_components(mag, up) -> np.ndarray:
+    """(N, 2) horizontal field along the body's forward axis and 90° to its left, ``(Hx, −Hy)`` of
+    4.2 with ``w`` = up; the magnetic heading is ``atan2(left, forward)`` (:func:`magcal.heading_of`)."""
+    hx, hy, _ = tilt_printed(mag, up)
+    return np.column_stack((hx, -hy))
+
+
+def dip_deg(mag, up) -> np.ndarray:
+    """Inclination of the measured field below the horizontal [deg], from the body-frame up vector."""
+    m = np.atleast_2d(np.asarray(mag, dtype=float))
+    u = np.atleast_2d(np.asarray(up, dtype=float))
+    u = u / np.linalg.norm(u, axis=1, keepdims=True)
+    return np.rad2deg(np.arcsin(np.clip(-np.sum(m * u, axis=1) / np.linalg.norm(m, axis=1), -1, 1)))
+
+
+def _calibrated_heading(mag, up, calibration: Calibration | None) -> np.ndarray:
+    """Magnetic heading [deg] of the forward axis; a 3-D calibration acts on the body-frame field,
+    a 2-D one on the horizontal components (the thesis's order: 4.2 then 4.3)."""
+    if calibration is not None and calibration.dims == 3:
+        mag = calibration.apply(mag)
+    horizontal = horizontal_components(mag, up)
+    if calibration is not None and calibration.dims == 2:
+        horizontal = calibration.apply(horizontal)
+    return wrap_degrees(np.rad2deg(np.arctan2(horizontal[:, 1], horizontal[:, 0])))
+
+
+def _columns(chunk, names):
+    return np.column_stack([np.asarray(chunk[name], dtype=float) for name in names])
+
+
 class CompassHeading:
     """The compass's ``heading`` column, circular-averaged over ``window_s``, declination added."""
+
+    name = "compass"
 
     def __init__(self, rate_hz: float, window_s: float = THESIS_WINDOW_S, declination_deg: float = 0.0):
         self.declination_deg = float(declination_deg)
@@ -99,37 +195,208 @@ class MagnetometerHeading:
     """Heading from ``mx, my, mz`` tilt-compensated with gravity from ``ax, ay, az``.
 
     Gravity is the accelerometer averaged over ``gravity_window_s`` (walking accelerations average
-    out over a second or so); the heading is then circular-averaged over ``window_s``.
+    out over a second or so); a ``calibration`` (:mod:`pdr_lib.magcal`) removes hard/soft iron; the
+    heading is then circular-averaged over ``window_s``.
     """
 
+    name = "magnetometer"
+
     def __init__(self, rate_hz: float, window_s: float = THESIS_WINDOW_S, gravity_window_s: float = 1.0,
-                 declination_deg: float = 0.0):
+                 declination_deg: float = 0.0, calibration: Calibration | None = None, field=None,
+                 sigma_intensity_uT: float = 4.0, sigma_dip_deg: float = 4.0):
         self.declination_deg = float(declination_deg)
+        self.calibration = calibration
+        self.field = field
+        self.sigma_F, self.sigma_I = float(sigma_intensity_uT), float(sigma_dip_deg)
         self._gravity = MovingSum(samples_for(gravity_window_s, rate_hz), width=3)
-        self._mean = _CircularMean(samples_for(window_s, rate_hz))
+        self._mean = MovingSum(samples_for(window_s, rate_hz), width=2)
+        self.reset()
 
     def reset(self) -> None:
         self._gravity.reset()
         self._mean.reset()
+        self._last = None
 
     def update(self, chunk: Mapping[str, np.ndarray]) -> np.ndarray:
-        acc = np.column_stack((chunk["ax"], chunk["ay"], chunk["az"]))
-        mag = np.column_stack((chunk["mx"], chunk["my"], chunk["mz"]))
+        acc = _columns(chunk, ("ax", "ay", "az"))
+        mag = _columns(chunk, ("mx", "my", "mz"))
         gravity, _ = self._gravity.update(acc)  # a sum points the same way as the mean
-        magnetic = heading_from_magnetometer(mag, gravity)
-        return apply_declination(self._mean.update(magnetic), self.declination_deg)
+        magnetic = np.deg2rad(_calibrated_heading(mag, gravity, self.calibration))
+        weight = np.ones(len(mag))
+        if self.field is not None:  # samples whose field strays from the local model count less
+            if self.calibration is not None and self.calibration.dims == 3:
+                mag = self.calibration.apply(mag)
+            dF = (np.linalg.norm(mag, axis=1) - self.field.intensity_uT) / self.sigma_F
+            dI = (dip_deg(mag, gravity) - self.field.inclination_deg) / self.sigma_I
+            weight = 1.0 / (1.0 + dF * dF + dI * dI)
+        total, _ = self._mean.update(np.column_stack((weight * np.sin(magnetic), weight * np.cos(magnetic))))
+        return apply_declination(np.rad2deg(np.arctan2(total[:, 0], total[:, 1])), self.declination_deg)
 
 
-def source_for(columns, rate_hz: float, declination_deg: float = 0.0, prefer: str = "compass",
-               window_s: float = THESIS_WINDOW_S) -> HeadingSource:
-    """The default source for a recording's columns: the compass column, else the magnetometer."""
+class FusedHeading:
+    """Gyroscope + magnetometer heading: a two-state Kalman filter (heading, gyro bias about the
+    vertical) predicted by the gyro and corrected by the magnetometer every ``update_s``.
+
+    Per sample the heading turns by ``−(ω·up)·dt`` (clockwise from above is positive) minus the bias;
+    the output is that prediction, so the gyro carries every turn without lag. Every ``update_s``
+    the block's circular-mean magnetometer heading (tilt-compensated, calibrated, declination added)
+    updates the filter with variance ``σ_mag²·(1 + (ΔF/σ_F)² + (ΔI/σ_I)²)``, where ΔF and ΔI are
+    the block's field intensity and dip minus the reference: the local IGRF field when ``field`` is
+    given (:class:`pdr_lib.geomag.Field`), else a running mean of the accepted blocks. Blocks with
+    ΔF > 3σ_F or ΔI > 3σ_I (steel, lifts) or an innovation beyond ``gate`` σ are skipped — unless
+    ``resync_s`` has passed without a magnetometer update, when the next block is taken anyway.
+
+    Blocks are counted from the first sample, so any chunking gives the same headings as the batch.
+    """
+
+    name = "fused"
+
+    def __init__(self, rate_hz: float, declination_deg: float = 0.0, calibration: Calibration | None = None,
+                 field=None, update_s: float = 0.2, gravity_window_s: float = 1.0,
+                 sigma_mag_deg: float = 6.0, gyro_noise_deg_s: float = 1.0, bias_walk_deg_s2: float = 0.01,
+                 sigma_intensity_uT: float = 4.0, sigma_dip_deg: float = 4.0, gate: float = 3.0,
+                 resync_s: float = 10.0):
+        self.rate_hz = float(rate_hz)
+        self.dt = 1.0 / self.rate_hz
+        self.declination_deg = float(declination_deg)
+        self.calibration = calibration
+        self.field = field
+        self.block = samples_for(update_s, rate_hz)
+        self.block_s = self.block * self.dt
+        self.sigma_mag = np.deg2rad(sigma_mag_deg)
+        self.q = np.diag([np.deg2rad(gyro_noise_deg_s) ** 2 * self.block_s,
+                          np.deg2rad(bias_walk_deg_s2) ** 2 * self.block_s])
+        self.sigma_F, self.sigma_I = float(sigma_intensity_uT), float(sigma_dip_deg)
+        self.gate2 = float(gate) ** 2
+        self._F = np.array([[1.0, -self.block_s], [0.0, 1.0]])
+        self._H = np.array([[1.0, 0.0]])
+        self.resync_blocks = max(1, int(round(resync_s / self.block_s)))
+        self._gravity = MovingSum(samples_for(gravity_window_s, rate_hz), width=3)
+        self.reset()
+
+    def reset(self) -> None:
+        self._gravity.reset()
+        self._kf = None
+        self._pending = np.empty((0, 5))  # rate, sin, cos, intensity, dip of the unfinished block
+        field = self.field
+        self._reference = None if field is None else (field.intensity_uT, field.inclination_deg)
+        self._skipped = 0
+        self.blocks = 0
+        self.blocks_disturbed = 0
+        self.blocks_gated = 0
+
+    def _per_sample(self, chunk):
+        acc = _columns(chunk, ("ax", "ay", "az"))
+        gyr = _columns(chunk, ("gx", "gy", "gz"))
+        mag = _columns(chunk, ("mx", "my", "mz"))
+        gravity, _ = self._gravity.update(acc)
+        up = gravity / np.linalg.norm(gravity, axis=1, keepdims=True)
+        rate = -np.sum(gyr * up, axis=1)  # rad/s, clockwise seen from above
+        if self.calibration is not None and self.calibration.dims == 3:
+            mag = self.calibration.apply(mag)
+            heading = _calibrated_heading(mag, up, None)
+        else:
+            heading = _calibrated_heading(mag, up, self.calibration)
+        heading = np.deg2rad(heading + self.declination_deg)
+        return np.column_stack((rate, np.sin(heading), np.cos(heading),
+                                np.linalg.norm(mag, axis=1), dip_deg(mag, up)))
+
+    def _measurement(self, sin_sum, cos_sum, intensity, dip):
+        """(heading rad, variance) of one block, or None when the block is disturbed."""
+        z = float(np.arctan2(sin_sum, cos_sum))
+        if self._reference is None:
+            self._reference = (intensity, dip)
+        dF = (intensity - self._reference[0]) / self.sigma_F
+        dI = (dip - self._reference[1]) / self.sigma_I
+        disturbed = abs(dF) > 3 or abs(dI) > 3
+        if disturbed and self._skipped < self.resync_blocks:
+            self.blocks_disturbed += 1
+            return None
+        if self.field is None and not disturbed:  # learn the building's field slowly
+            a = 0.05
+            F0, I0 = self._reference
+            self._reference = ((1 - a) * F0 + a * intensity, (1 - a) * I0 + a * dip)
+        return z, self.sigma_mag ** 2 * (1.0 + dF * dF + dI * dI)
+
+    def _close_block(self, turned, sin_sum, cos_sum, intensity, dip):
+        kf = self._kf
+        T = self.block_s
+        kf.predict(F=self._F, Q=self.q, x_pred=[kf.x[0] + turned * self.dt - kf.x[1] * T, kf.x[1]])
+        self.blocks += 1
+        measured = self._measurement(sin_sum, cos_sum, intensity, dip)
+        if measured is None:
+            self._skipped += 1
+            return
+        z, variance = measured
+        innovation = float(wrap_angle_residual(z, kf.x[0]))
+        if innovation ** 2 / (kf.P[0, 0] + variance) > self.gate2 and self._skipped < self.resync_blocks:
+            self.blocks_gated += 1  # χ² gate, the scalar case of KalmanFilter.mahalanobis2
+            self._skipped += 1
+            return
+        kf.update(z, self._H, np.array([[variance]]), wrap_angle_residual)
+        self._skipped = 0
+
+    def update(self, chunk: Mapping[str, np.ndarray]) -> np.ndarray:
+        rows = self._per_sample(chunk)
+        if len(rows) == 0:
+            return np.empty(0)
+        if self._kf is None:
+            h0 = float(np.arctan2(rows[0, 1], rows[0, 2]))
+            self._kf = KalmanFilter([h0, 0.0], np.diag([self.sigma_mag ** 2, np.deg2rad(0.5) ** 2]))
+        already = len(self._pending)  # samples of the open block already output
+        rows = np.concatenate((self._pending, rows))
+        B = self.block
+        n_full = len(rows) // B
+        # Running sums along each block (sequential, so every chunking gives the same bits).
+        blocks = rows[:n_full * B].reshape(n_full, B, 5)
+        running = np.cumsum(blocks, axis=1)
+        totals = running[:, -1, :].tolist()
+        starts = np.empty((n_full + 1, 2))
+        for j, (turned, sin_sum, cos_sum, intensity, dip) in enumerate(totals):
+            starts[j] = self._kf.x
+            self._close_block(turned, sin_sum, cos_sum, intensity / B, dip / B)
+        starts[n_full] = self._kf.x
+        self._pending = rows[n_full * B:]
+        count = np.arange(1, B + 1)
+        out = (starts[:n_full, :1] + (running[:, :, 0] - starts[:n_full, 1:] * count) * self.dt).ravel()
+        if len(self._pending):
+            h, bias = starts[n_full]
+            tail = h + (np.cumsum(self._pending[:, 0]) - bias * count[:len(self._pending)]) * self.dt
+            out = np.concatenate((out, tail))
+        return wrap_degrees(np.rad2deg(out[already:]))
+
+
+#: The heading sources by name (``pdr track --heading NAME``), and the columns each needs.
+SOURCES = {"compass": ("heading",), "fused": ("gx", "gy", "gz", "mx", "my", "mz"),
+           "magnetometer": ("mx", "my", "mz")}
+
+
+def best_source_name(columns) -> str:
+    """The default for a recording's columns: the compass column, else gyro + magnetometer, else
+    the magnetometer (the order of DEVIATIONS.md D-4.6)."""
     columns = set(columns)
-    has_compass = "heading" in columns
-    has_mag = {"mx", "my", "mz"} <= columns
-    if prefer not in ("compass", "magnetometer"):
-        raise ValueError(f"heading source must be 'compass' or 'magnetometer', got {prefer!r}")
-    if has_compass and (prefer == "compass" or not has_mag):
-        return CompassHeading(rate_hz, window_s, declination_deg)
-    if has_mag:
-        return MagnetometerHeading(rate_hz, window_s, declination_deg=declination_deg)
+    for name in ("compass", "fused", "magnetometer"):
+        if set(SOURCES[name]) <= columns:
+            return name
     raise ValueError("no heading: the recording has neither a 'heading' column nor 'mx, my, mz'")
+
+
+def source_for(columns, rate_hz: float, declination_deg: float = 0.0, prefer: str = "auto",
+               window_s: float = THESIS_WINDOW_S, calibration: Calibration | None = None,
+               field=None) -> HeadingSource:
+    """The heading source ``prefer`` (a name of :data:`SOURCES`, or ``auto``: :func:`best_source_name`)
+    for a recording's columns; a source whose columns are missing is an error, never a fallback."""
+    columns = set(columns)
+    name = best_source_name(columns) if prefer == "auto" else prefer  # also: no source at all is an error
+    if name not in SOURCES:
+        raise ValueError(f"heading source must be one of auto, {', '.join(SOURCES)}; got {prefer!r}")
+    missing = [c for c in SOURCES[name] if c not in columns]
+    if missing:
+        best_source_name(columns)  # "no heading" when the recording has none at all
+        raise ValueError(f"--heading {name} needs the column(s) {', '.join(missing)}, "
+                         "which the recording lacks")
+    if name == "compass":
+        return CompassHeading(rate_hz, window_s, declination_deg)
+    if name == "fused":
+        return FusedHeading(rate_hz, declination_deg, calibration=calibration, field=field)
+    return MagnetometerHeading(rate_hz, window_s, declination_deg=declination_deg, calibration=calibration)

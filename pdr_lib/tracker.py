@@ -115,7 +115,8 @@ class Tracker:
             return []
         raw = np.column_stack((chunk["az"], chunk["ax"], chunk["ay"])).astype(float)
         if self.heading_source is None:
-            self.heading_source = source_for(chunk.keys(), self.params.rate_hz)
+            self.heading_source = source_for(chunk.keys(), self.params.rate_hz,
+                                             prefer="compass" if "heading" in chunk else "auto")
         heading = np.asarray(self.heading_source.update(chunk), dtype=float) + self.params.heading_offset_deg
         total, count = self._smooth.update(raw[:, 0])
         smooth = total[:, 0] / count
@@ -239,23 +240,28 @@ def columns_of(recording: Recording) -> dict[str, np.ndarray]:
 
 def make_tracker(recording: Recording, params: TrackerParams | None = None,
                  heading_source: HeadingSource | None = None, declination_deg: float | None = None,
-                 heading: str = "compass") -> Tracker:
-    """A tracker set up for a recording's rate, with the default heading source for its columns."""
+                 heading: str = "compass", **heading_options) -> Tracker:
+    """A tracker set up for a recording's rate, with the heading source ``heading`` for its columns
+    (``compass`` falls back to the magnetometer when there is no compass column; ``auto`` and the
+    other names: :func:`pdr_lib.heading.source_for`, which takes ``heading_options``)."""
     params = (params or TrackerParams()).with_rate(recording.rate_hz)
     if declination_deg is None:
         declination_deg = float(recording.meta.get("declination_deg", 0.0))
     if heading_source is None:
-        heading_source = source_for(recording.samples.columns, params.rate_hz, declination_deg,
-                                    prefer=heading)
+        columns = recording.samples.columns
+        if heading == "compass" and "heading" not in columns:
+            heading = "magnetometer"
+        heading_source = source_for(columns, params.rate_hz, declination_deg, prefer=heading,
+                                    **heading_options)
     return Tracker(params, heading_source)
 
 
 def track(recording: Recording, params: TrackerParams | None = None,
           heading_source: HeadingSource | None = None, declination_deg: float | None = None,
-          heading: str = "compass") -> TrackResult:
+          heading: str = "compass", **heading_options) -> TrackResult:
     """Batch tracking of a whole recording (made uniform first if its sampling is irregular)."""
     recording = ensure_uniform(recording)
-    tracker = make_tracker(recording, params, heading_source, declination_deg, heading)
+    tracker = make_tracker(recording, params, heading_source, declination_deg, heading, **heading_options)
     events = tracker.update(columns_of(recording)) + tracker.flush()
     start = (tracker.params.start_x, tracker.params.start_y)
     return TrackResult(events_frame(events), float(recording.t[0]), start)

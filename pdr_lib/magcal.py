@@ -1,0 +1,277 @@
+"""Hard- and soft-iron calibration of a magnetometer (thesis ch. 4.3): from a turn or from the walk.
+
+Conventions: field components in µT (or raw counts: every method is unit-free); 2-D points are the
+horizontal components ``(h_fwd, h_left)`` — for a level sensor ``(mx, my)`` of the body frame (x
+forward, y left, z up) — so that the heading is ``atan2(h_left, h_fwd)`` degrees clockwise from
+magnetic north (:func:`heading_of`). 3-D points are ``(mx, my, mz)`` in the body frame.
+
+A turn in place traces a circle centred on (0, 0); the carrier's own magnetised iron shifts it
+(hard iron, an offset) and field-dependent iron stretches it into an ellipse (soft iron). Every
+method here returns a :class:`Calibration` ``corrected = W (m − b)``, the same form for all:
+
+* :class:`PrintedPercentile` — 4.3 exactly as printed: scale ``Xsf = max(1, ΔHy/ΔHx)``, offset
+  ``Xoff = 0.8·[ΔHx/2 − Hx05]·Xsf`` with Δ the 95th − 5th percentile, ``H̄x = Xsf·Hx + Xoff``;
+* :class:`CorrectedPercentile` — the same with the offset that centres the circle,
+  ``[ΔHx/2 − Hx95]·Xsf`` (Honeywell/Caruso's ``(max − min)/2 − max``), and no 0.8;
+* :class:`CircleFit` / :class:`EllipseFit` — least-squares circle (hard iron) and ellipse (hard and
+  soft iron) in 2-D; :class:`SphereFit` / :class:`EllipsoidFit` the same in 3-D.
+
+The fitted shape is mapped to a circle (sphere) of the same mean radius by the symmetric square root
+of its matrix, so a calibration never rotates the headings on its own.
+
+References: M. J. Caruso, "Applications of magnetic sensors for low cost compass systems", IEEE
+PLANS 2000; Fitzgibbon, Pilu & Fisher, "Direct least square fitting of ellipses", IEEE PAMI 21
+(1999) (algebraic conic fit, here in its plain normalised-constant form); Vasconcelos et al.,
+"Geometric approach to strapdown magnetometer calibration in sensor frame", IEEE TAES 47 (2011).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .conventions import wrap_degrees
+
+
+class CalibrationError(ValueError):
+    """Points that cannot determine the requested calibration (too few, too little of a turn)."""
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """``corrected = matrix @ (m − offset)`` for each row m; ``method`` says which fit made it."""
+
+    offset: np.ndarray
+    matrix: np.ndarray
+    method: str = "none"
+
+    @classmethod
+    def identity(cls, dims: int = 3) -> Calibration:
+        return cls(np.zeros(dims), np.eye(dims), "none")
+
+    @property
+    def dims(self) -> int:
+        return len(self.offset)
+
+    def apply(self, points) -> np.ndarray:
+        points = np.atleast_2d(np.asarray(points, dtype=float))
+        return (points - self.offset) @ self.matrix.T
+
+    def to_dict(self) -> dict:
+        return {"method": self.method, "offset_uT": [float(v) for v in self.offset],
+                "soft_iron": [[float(v) for v in row] for row in self.matrix]}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> Calibration:
+        offset = np.asarray(data["offset_uT"], dtype=float)
+        matrix = np.asarray(data["soft_iron"], dtype=float)
+        if offset.ndim != 1 or matrix.shape != (len(offset), len(offset)) or len(offset) not in (2, 3):
+            raise ValueError("compass calibration: 'offset_uT' must have 2 or 3 numbers and 'soft_iron' "
+                             "the matching square matrix")
+        if not (np.all(np.isfinite(offset)) and np.all(np.isfinite(matrix))):
+            raise ValueError("compass calibration: values must be finite")
+        return cls(offset, matrix, str(data.get("method", "profile")))
+
+
+def heading_of(points_2d) -> np.ndarray:
+    """Magnetic heading [deg, cw from north] of 2-D horizontal components ``(h_fwd, h_left)``."""
+    p = np.atleast_2d(np.asarray(points_2d, dtype=float))
+    return wrap_degrees(np.rad2deg(np.arctan2(p[:, 1], p[:, 0])))
+
+
+def _check(points, dims, minimum):
+    p = np.atleast_2d(np.asarray(points, dtype=float))
+    if p.shape[1] != dims:
+        raise CalibrationError(f"expected points with {dims} components, got {p.shape[1]}")
+    p = p[np.all(np.isfinite(p), axis=1)]
+    if len(p) < minimum:
+        raise CalibrationError(f"need at least {minimum} finite points, got {len(p)}")
+    return p
+
+
+def _percentiles(points):
+    p = _check(points, 2, 10)
+    low, high = np.percentile(p, 5, axis=0), np.percentile(p, 95, axis=0)
+    span = high - low
+    if np.any(span <= 0):
+        raise CalibrationError("the points do not vary on both axes: not a turn")
+    scale = np.maximum(1.0, span[::-1] / span)  # Xsf = max(1, ΔHy/ΔHx), Ysf = max(1, ΔHx/ΔHy)
+    return low, high, span, scale
+
+
+class PrintedPercentile:
+    """Ch. 4.3 as printed: ``H̄ = sf·H + off``, ``off = 0.8·[(H95 − H05)/2 − H05]·sf`` (2-D)."""
+
+    name = "printed"
+
+    def fit(self, points) -> Calibration:
+        low, _, span, scale = _percentiles(points)
+        off = 0.8 * (span / 2.0 - low) * scale
+        return Calibration(-off / scale, np.diag(scale), self.name)  # sf·H + off = sf·(H − (−off/sf))
+
+
+class CorrectedPercentile:
+    """Ch. 4.3 corrected: ``off = [(H95 − H05)/2 − H95]·sf`` centres the circle; no 0.8 (2-D)."""
+
+    name = "percentile"
+
+    def fit(self, points) -> Calibration:
+        _, high, span, scale = _percentiles(points)
+        off = (span / 2.0 - high) * scale
+        return Calibration(-off / scale, np.diag(scale), self.name)
+
+
+def _spd_sqrt(matrix):
+    values, vectors = np.linalg.eigh(matrix)
+    if np.any(values <= 0):
+        raise CalibrationError("the fitted conic is not an ellipse: the points do not go round")
+    return (vectors * np.sqrt(values)) @ vectors.T, values
+
+
+def _quadric(points, full: bool) -> Calibration:
+    """Least-squares ellipse/ellipsoid (``full``) or circle/sphere through the points."""
+    d = points.shape[1]
+    mean = points.mean(axis=0)
+    p = points - mean  # centred: the fitted conic then never passes through the origin
+    scale = np.sqrt(np.mean(np.sum(p ** 2, axis=1)))
+    if not scale > 0:
+        raise CalibrationError("all points are the same: not a turn")
+    p = p / scale
+    if not full:  # |p|² = 2 c·p + k
+        design = np.column_stack((2 * p, np.ones(len(p))))
+        solution, *_ = np.linalg.lstsq(design, np.sum(p ** 2, axis=1), rcond=None)
+        centre = solution[:d]
+        radius2 = solution[d] + centre @ centre
+        if radius2 <= 0:
+            raise CalibrationError("circle fit failed")
+        return Calibration(mean + centre * scale, np.eye(d), "circle" if d == 2 else "sphere")
+    if d == 2:
+        x, y = p.T
+        design = np.column_stack((x * x, x * y, y * y, x, y))
+        coef, *_ = np.linalg.lstsq(design, np.ones(len(p)), rcond=None)
+        M = np.array([[coef[0], coef[1] / 2], [coef[1] / 2, coef[2]]])
+        linear = coef[3:5]
+    else:
+        x, y, z = p.T
+        design = np.column_stack((x * x, y * y, z * z, 2 * x * y, 2 * x * z, 2 * y * z, 2 * x, 2 * y, 2 * z))
+        coef, *_ = np.linalg.lstsq(design, np.ones(len(p)), rcond=None)
+        M = np.array([[coef[0], coef[3], coef[4]], [coef[3], coef[1], coef[5]], [coef[4], coef[5], coef[2]]])
+        linear = 2 * coef[6:9]
+    try:
+        centre = -0.5 * np.linalg.solve(M, linear)
+    except np.linalg.LinAlgError:
+        raise CalibrationError("the fitted conic is degenerate: the points do not go round") from None
+    k = 1.0 + centre @ M @ centre  # (p − c)ᵀ M (p − c) = k
+    shape = M / k
+    root, values = _spd_sqrt(shape)
+    # Scale to the mean radius (geometric mean of the semi-axes), so |corrected| stays in µT.
+    matrix = root * np.prod(values) ** (-1.0 / (2 * d))
+    return Calibration(mean + centre * scale, matrix, "ellipse" if d == 2 else "ellipsoid")
+
+
+class CircleFit:
+    """Least-squares circle (hard iron only) through 2-D points."""
+
+    name = "circle"
+
+    def fit(self, points) -> Calibration:
+        return _quadric(_check(points, 2, 3), full=False)
+
+
+class EllipseFit:
+    """Least-squares ellipse (hard and soft iron) through 2-D points."""
+
+    name = "ellipse"
+
+    def fit(self, points) -> Calibration:
+        return _quadric(_check(points, 2, 5), full=True)
+
+
+class SphereFit:
+    """Least-squares sphere (hard iron only) through 3-D points."""
+
+    name = "sphere"
+
+    def fit(self, points) -> Calibration:
+        return _quadric(_check(points, 3, 4), full=False)
+
+
+class EllipsoidFit:
+    """Least-squares ellipsoid (hard and soft iron) through 3-D points."""
+
+    name = "ellipsoid"
+
+    def fit(self, points) -> Calibration:
+        return _quadric(_check(points, 3, 9), full=True)
+
+
+METHODS = {cls.name: cls for cls in (PrintedPercentile, CorrectedPercentile, CircleFit, EllipseFit,
+                                     SphereFit, EllipsoidFit)}
+
+
+def coverage_deg(points_2d, centre=None) -> float:
+    """How much of a full turn [deg] the 2-D points go round ``centre`` (default: their mean):
+    360 minus the largest empty gap between their angles."""
+    p = np.atleast_2d(np.asarray(points_2d, dtype=float))
+    c = p.mean(axis=0) if centre is None else np.asarray(centre)
+    angles = np.sort(np.rad2deg(np.arctan2(p[:, 1] - c[1], p[:, 0] - c[0])))
+    if len(angles) < 2:
+        return 0.0
+    gaps = np.diff(np.concatenate((angles, [angles[0] + 360.0])))
+    return float(360.0 - gaps.max())
+
+
+def fit_robust(points, method: str = "auto", rounds: int = 3, cut: float = 3.0) -> Calibration:
+    """Fit ``method`` and refit without the points whose corrected radius is off by more than
+    ``cut`` robust standard deviations (local magnetic disturbances); ``auto`` picks the ellipse
+    when the points go most of the way round (≥ 300° of a 2-D turn) and the circle otherwise."""
+    p = _check(points, np.atleast_2d(np.asarray(points)).shape[1], 10)
+    if method == "auto":
+        if p.shape[1] == 3:
+            method = "ellipsoid"
+        else:
+            first = CircleFit().fit(p)
+            around = coverage_deg(p, first.offset)
+            if around < 150.0:
+                raise CalibrationError(f"the points go only {around:.0f}° round: need at least 150°")
+            method = "ellipse" if around >= 300.0 else "circle"
+    fitter = METHODS[method]()
+    keep = np.ones(len(p), dtype=bool)
+    calibration = fitter.fit(p)
+    for _ in range(rounds):
+        radius = np.linalg.norm(calibration.apply(p), axis=1)
+        median = np.median(radius[keep])
+        spread = 1.4826 * np.median(np.abs(radius[keep] - median))
+        new_keep = np.abs(radius - median) <= cut * max(spread, 1e-9 * median)
+        if new_keep.sum() < max(10, len(p) // 2) or np.array_equal(new_keep, keep):
+            break
+        keep = new_keep
+        calibration = fitter.fit(p[keep])
+    return calibration
+
+
+def distort(points, offset, matrix) -> np.ndarray:
+    """The inverse of a calibration: what a sensor with iron ``(offset, matrix)`` reads for ``points``
+    (``m_read = matrix @ m + offset``) — for synthetic tests of the fits."""
+    return np.atleast_2d(np.asarray(points, dtype=float)) @ np.asarray(matrix).T + np.asarray(offset)
+
+
+def walk_points(recording, gravity_window_s: float = 1.0) -> np.ndarray:
+    """The horizontal field ``(h_fwd, h_left)`` (N, 2) of each sample of a recording with
+    ``ax..az, mx..mz``, levelled with gravity averaged over ``gravity_window_s`` (the magnetometer
+    sources' own tilt compensation), for fitting a 2-D calibration."""
+    from .heading import horizontal_components  # heading imports this module
+    from .streaming import MovingSum, samples_for
+
+    acc = recording.samples[["ax", "ay", "az"]].to_numpy(float)
+    mag = recording.samples[["mx", "my", "mz"]].to_numpy(float)
+    gravity, _ = MovingSum(samples_for(gravity_window_s, recording.rate_hz), width=3).update(acc)
+    return horizontal_components(mag, gravity)
+
+
+def self_calibration(recording, method: str = "auto") -> Calibration:
+    """Hard/soft iron from the walk itself: a robust 2-D fit (:func:`fit_robust`) of its levelled
+    field. A walk must go at least 150° round (a corridor there and back does, a straight line
+    does not); otherwise :class:`CalibrationError`."""
+    return fit_robust(walk_points(recording), method)
