@@ -6,7 +6,7 @@ positive** (``true heading = magnetic heading + declination``); inclination (dip
 positive when the field points down (northern hemisphere).
 
 The model is IGRF-14 via ``ppigrf`` (pure Python, coefficients 1900–2030). Ch. 4.4 cites NOAA for
-New York in October 2008: 13°7′ W; IGRF gives 13.16° W (13°10′) on 2008-10-15 (``tests/test_geomag.py``).
+New York in October 2008: 13°7′ W; IGRF gives 13.15° W (13°09′) on 2008-10-15 (``tests/test_geomag.py``).
 
 References: Alken et al., "International Geomagnetic Reference Field: the thirteenth generation",
 Earth Planets Space 73, 49 (2021) and the IGRF-14 release (IAGA 2024); ppigrf by K. Laundal.

@@ -196,41 +196,68 @@ class MagnetometerHeading:
 
     Gravity is the accelerometer averaged over ``gravity_window_s`` (walking accelerations average
     out over a second or so); a ``calibration`` (:mod:`pdr_lib.magcal`) removes hard/soft iron; the
-    heading is then circular-averaged over ``window_s``.
+    heading is then circular-averaged over ``window_s``. With a ``field`` model
+    (:class:`pdr_lib.geomag.Field`), samples whose levelled field strays from the model's horizontal
+    intensity by more than ``intensity_tolerance`` (a fraction) or whose dip strays by more than
+    ``dip_tolerance_deg`` are left out of the average; while a whole window is disturbed the last
+    undisturbed heading is held (with no gyroscope, walking on is the best guess).
     """
 
     name = "magnetometer"
 
     def __init__(self, rate_hz: float, window_s: float = THESIS_WINDOW_S, gravity_window_s: float = 1.0,
                  declination_deg: float = 0.0, calibration: Calibration | None = None, field=None,
-                 sigma_intensity_uT: float = 4.0, sigma_dip_deg: float = 4.0):
+                 intensity_tolerance: float = 0.15, dip_tolerance_deg: float = 6.0):
         self.declination_deg = float(declination_deg)
         self.calibration = calibration
         self.field = field
-        self.sigma_F, self.sigma_I = float(sigma_intensity_uT), float(sigma_dip_deg)
+        self.intensity_tolerance, self.dip_tolerance = float(intensity_tolerance), float(dip_tolerance_deg)
         self._gravity = MovingSum(samples_for(gravity_window_s, rate_hz), width=3)
-        self._mean = MovingSum(samples_for(window_s, rate_hz), width=2)
+        self._mean = MovingSum(samples_for(window_s, rate_hz), width=3)
         self.reset()
 
     def reset(self) -> None:
         self._gravity.reset()
         self._mean.reset()
-        self._last = None
+        self._held = np.nan
+        self.samples_disturbed = 0
+
+    def _disturbed(self, mag, gravity) -> np.ndarray:
+        if self.field is None:
+            return np.zeros(len(mag), dtype=bool)
+        if self.calibration is not None and self.calibration.dims == 3:
+            mag = self.calibration.apply(mag)
+        horizontal = horizontal_components(mag, gravity)
+        if self.calibration is not None and self.calibration.dims == 2:
+            horizontal = self.calibration.apply(horizontal)
+        expected = self.field.intensity_uT * np.cos(np.deg2rad(self.field.inclination_deg))
+        off_intensity = np.abs(np.linalg.norm(horizontal, axis=1) / expected - 1.0) > self.intensity_tolerance
+        off_dip = np.abs(dip_deg(mag, gravity) - self.field.inclination_deg) > self.dip_tolerance
+        return off_intensity | off_dip
 
     def update(self, chunk: Mapping[str, np.ndarray]) -> np.ndarray:
         acc = _columns(chunk, ("ax", "ay", "az"))
         mag = _columns(chunk, ("mx", "my", "mz"))
         gravity, _ = self._gravity.update(acc)  # a sum points the same way as the mean
         magnetic = np.deg2rad(_calibrated_heading(mag, gravity, self.calibration))
-        weight = np.ones(len(mag))
-        if self.field is not None:  # samples whose field strays from the local model count less
-            if self.calibration is not None and self.calibration.dims == 3:
-                mag = self.calibration.apply(mag)
-            dF = (np.linalg.norm(mag, axis=1) - self.field.intensity_uT) / self.sigma_F
-            dI = (dip_deg(mag, gravity) - self.field.inclination_deg) / self.sigma_I
-            weight = 1.0 / (1.0 + dF * dF + dI * dI)
-        total, _ = self._mean.update(np.column_stack((weight * np.sin(magnetic), weight * np.cos(magnetic))))
-        return apply_declination(np.rad2deg(np.arctan2(total[:, 0], total[:, 1])), self.declination_deg)
+        weight = (~self._disturbed(mag, gravity)).astype(float)
+        self.samples_disturbed += int(len(weight) - weight.sum())
+        total, _ = self._mean.update(np.column_stack((weight * np.sin(magnetic), weight * np.cos(magnetic),
+                                                      weight)))
+        heading = np.rad2deg(np.arctan2(total[:, 0], total[:, 1]))
+        heading[total[:, 2] < 0.5] = np.nan  # the whole window disturbed: hold the last good heading
+        if self._held != self._held and np.isnan(heading[0]):
+            heading[0] = np.rad2deg(magnetic[0])  # nothing to hold yet: take the sample as it is
+        heading = pd_ffill(np.concatenate(([self._held], heading)))[1:]
+        self._held = heading[-1]
+        return apply_declination(heading, self.declination_deg)
+
+
+def pd_ffill(values: np.ndarray) -> np.ndarray:
+    """Forward-fill NaNs with the last finite value (the first value must be finite or NaN-led)."""
+    index = np.where(np.isnan(values), 0, np.arange(len(values)))
+    np.maximum.accumulate(index, out=index)
+    return values[index]
 
 
 class FusedHeading:
@@ -247,14 +274,16 @@ class FusedHeading:
     ``resync_s`` has passed without a magnetometer update, when the next block is taken anyway.
 
     Blocks are counted from the first sample, so any chunking gives the same headings as the batch.
+    Defaults (σ_mag 24°, gyro 0.3°/s, σ_F 8 µT, σ_I 8°) were chosen on ``data/ms-indoor``, the only
+    shipped recordings with a gyroscope (DEVIATIONS.md D-4.5 gives the grid and its spread).
     """
 
     name = "fused"
 
     def __init__(self, rate_hz: float, declination_deg: float = 0.0, calibration: Calibration | None = None,
                  field=None, update_s: float = 0.2, gravity_window_s: float = 1.0,
-                 sigma_mag_deg: float = 6.0, gyro_noise_deg_s: float = 1.0, bias_walk_deg_s2: float = 0.01,
-                 sigma_intensity_uT: float = 4.0, sigma_dip_deg: float = 4.0, gate: float = 3.0,
+                 sigma_mag_deg: float = 24.0, gyro_noise_deg_s: float = 0.3, bias_walk_deg_s2: float = 0.01,
+                 sigma_intensity_uT: float = 8.0, sigma_dip_deg: float = 8.0, gate: float = 3.0,
                  resync_s: float = 10.0):
         self.rate_hz = float(rate_hz)
         self.dt = 1.0 / self.rate_hz

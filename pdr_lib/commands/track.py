@@ -5,14 +5,25 @@ of the thesis's appendix program (:mod:`pdr_lib.thesis`, the intended reading of
 lines). Positions in m, x east, y north; headings in degrees. The start point and the declination
 default to the sidecar's ``start`` and ``declination_deg`` when present, so a simulated walk is
 tracked in its own map frame with no options.
+
+Heading (ch. 4, :mod:`pdr_lib.heading_setup`): ``--heading auto`` (default) takes the best source
+the recording allows — gyro + magnetometer, else the calibrated magnetometer, else the compass
+column — and says on stderr (and under ``heading`` in ``--json``) which source, calibration and
+declination it used. ``--profile me.json`` applies the profile's ``compass`` section (and the
+``step_length`` section's K when it has one and ``--K`` is not given); either may be missing.
 """
 
 from __future__ import annotations
 
 import math
+import sys
 
 from ..cli import InputError, print_json, report_repairs
-from ..recording import read_recording
+from ..geomag import GeomagError, check_place, parse_date
+from ..heading import SOURCES
+from ..heading_setup import setup_heading
+from ..profile import load_profile
+from ..recording import ensure_uniform, read_recording
 from ..step_length import UNITS
 from ..thesis import ThesisOptions, run_port
 from ..tracker import TrackerParams, track
@@ -31,10 +42,18 @@ def add_arguments(parser):
                         help="degrees added to every heading (e.g. a known mounting offset)")
     parser.add_argument("--declination", type=float, metavar="DEG",
                         help="magnetic declination, east positive (default: sidecar declination_deg, else 0)")
-    parser.add_argument("--K", type=float, default=0.95, help="Weinberg constant (default 0.95)")
+    parser.add_argument("--K", type=float, default=None,
+                        help="Weinberg constant (default: the profile's, else 0.95)")
     parser.add_argument("--K-units", choices=UNITS, default="g", help="unit of ΔA that K belongs to")
-    parser.add_argument("--heading", choices=("compass", "magnetometer"), default="compass",
-                        help="heading source of the corrected tracker (default: the compass column)")
+    parser.add_argument("--heading", choices=("auto", *SOURCES), default="auto",
+                        help="heading source of the corrected tracker (default auto: the best the "
+                             "recording allows)")
+    parser.add_argument("--calibration", choices=("auto", "self", "profile", "none"), default="auto",
+                        help="hard/soft iron: auto = profile, else self-calibration from the walk")
+    parser.add_argument("--profile", help="profile JSON (pdr calibrate): compass and step_length sections")
+    parser.add_argument("--lat", type=float, help="latitude [deg] for the IGRF declination and field")
+    parser.add_argument("--lon", type=float, help="longitude [deg] for the IGRF declination and field")
+    parser.add_argument("--date", help="date YYYY-MM-DD of the walk, for IGRF")
     parser.add_argument("--repair", action="store_true",
                         help="drop rows with missing values or repeated times")
 
@@ -52,32 +71,70 @@ def parse_start(text, meta) -> tuple[float, float]:
     return x, y
 
 
+def _place(args):
+    given = [v is not None for v in (args.lat, args.lon, args.date)]
+    if not any(given):
+        return None
+    if not all(given):
+        raise InputError("--lat, --lon and --date go together (the place and date for IGRF)")
+    try:
+        lat, lon = check_place(args.lat, args.lon)
+        return lat, lon, parse_date(args.date).isoformat()
+    except GeomagError as error:
+        raise InputError(str(error)) from None
+
+
+def _profile_K(profile, args):
+    if args.K is not None:
+        return args.K, args.K_units
+    params = (profile.get("step_length") or {}).get("params") or {}
+    if "K" in params:
+        return float(params["K"]), str(params.get("K_units", args.K_units))
+    return 0.95, args.K_units
+
+
 def run(args) -> int:
     recording = read_recording(args.recording, repair=args.repair)
     report_repairs(recording)
     if len(recording.samples) < 2:
         raise InputError(f"{recording.path}: too few samples to track ({len(recording.samples)})")
-    if not (math.isfinite(args.K) and args.K > 0):
-        raise InputError(f"--K must be a positive number, got {args.K}")
+    profile = load_profile(args.profile) if args.profile else {}
+    K, K_units = _profile_K(profile, args)
+    if not (math.isfinite(K) and K > 0):
+        raise InputError(f"--K must be a positive number, got {K}")
+    if K_units not in UNITS:
+        raise InputError(f"{args.profile}: field 'step_length.params.K_units': expected one of {UNITS}")
     x0, y0 = parse_start(args.start, recording.meta)
-    declination = args.declination if args.declination is not None else float(
-        recording.meta.get("declination_deg", 0.0))
+    place = _place(args)
+    if args.calibration == "profile" and "compass" not in profile:
+        raise InputError("--calibration profile needs --profile with a 'compass' section "
+                         "(pdr calibrate compass)")
+    setup = None
     if args.faithful:
+        declination = args.declination if args.declination is not None else float(
+            recording.meta.get("declination_deg", 0.0))
         if not recording.has("heading"):
             raise InputError(f"{recording.path}: --faithful needs the compass column 'heading'")
-        acc_units = "g" if args.K_units == "g" else "m/s2"
-        options = ThesisOptions(K=args.K, acc_units=acc_units, start_x=x0, start_y=y0,
+        acc_units = "g" if K_units == "g" else "m/s2"
+        options = ThesisOptions(K=K, acc_units=acc_units, start_x=x0, start_y=y0,
                                 heading_offset_deg=args.heading_offset + declination)
         result = run_port(recording, options)
     else:
-        params = TrackerParams(K=args.K, K_units=args.K_units, start_x=x0, start_y=y0,
+        recording = ensure_uniform(recording)
+        params = TrackerParams(K=K, K_units=K_units, start_x=x0, start_y=y0,
                                heading_offset_deg=args.heading_offset)
         try:
-            result = track(recording, params, declination_deg=declination, heading=args.heading)
-        except ValueError as error:
+            setup = setup_heading(recording, args.heading, args.calibration, profile, place, args.declination)
+            result = track(recording, params, heading_source=setup.source(recording))
+        except (ValueError, GeomagError) as error:
             raise InputError(f"{recording.path}: {error}") from None
+        h = setup.summary()
+        print(f"pdr: heading {h['source']}; calibration {h['calibration']}; declination "
+              f"{h['declination_deg']:+.2f}° ({h['declination_from']})", file=sys.stderr)
     rows = [[round(float(t), 4), round(float(x), 4), round(float(y), 4)] for t, x, y in result.track]
     summary = {"n_steps": len(result.steps), "distance_m": round(result.distance_m, 4), "track": rows}
+    if setup is not None:
+        summary["heading"] = setup.summary()
     if args.json:
         print_json(summary)
         return 0
