@@ -254,7 +254,8 @@ def test_pdr_track_json_uses_the_sidecar_start_and_declination(tmp_path, capsys)
     path, truth = _write_walk(tmp_path, heading_deg=0.0, noise=0.0)
     assert main(["track", str(path), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert set(out) == {"n_steps", "distance_m", "track"}
+    assert set(out) == {"n_steps", "distance_m", "track", "heading"}
+    assert out["heading"]["source"] == "compass" and out["heading"]["declination_from"] == "sidecar"
     assert out["n_steps"] == len(out["track"]) - 1 >= len(truth) - 1
     assert out["track"][0][1:] == [10.0, 20.0]
     end = out["track"][-1]
@@ -304,7 +305,14 @@ def test_pdr_track_on_a_written_simulated_walk_needs_no_options(tmp_path, capsys
     from pdr_lib.evaluate_track import IMPLEMENTATIONS, route_run
 
     expected = route_run(walk=walk)["results"][IMPLEMENTATIONS[1]].track[-1]
+    # The default heading is the self-calibrated magnetometer (ch. 4); the library's is the compass.
+    assert out["heading"]["source"] == "magnetometer" and out["heading"]["calibration"].startswith("self")
+    end = walk.recording.truth["checkpoints"][-1]
+    auto_error = np.hypot(out["track"][-1][1] - end["x"], out["track"][-1][2] - end["y"])
+    assert main(["track", str(path), "--json", "--heading", "compass"]) == 0
+    out = json.loads(capsys.readouterr().out)
     assert out["track"][-1] == pytest.approx(expected.tolist(), abs=0.05)
-    assert main(["track", str(path), "--json", "--declination", "0"]) == 0
+    assert auto_error < 0.5 * np.hypot(expected[1] - end["x"], expected[2] - end["y"])
+    assert main(["track", str(path), "--json", "--declination", "0", "--heading", "compass"]) == 0
     undeclined = json.loads(capsys.readouterr().out)["track"][-1]
     assert np.hypot(undeclined[1] - expected[1], undeclined[2] - expected[2]) > 0.5  # 3.61° turned

@@ -1,0 +1,93 @@
+"""Command line of chapter 4: pdr track --heading/--profile/--lat --lon --date, pdr calibrate compass."""
+
+import json
+
+import numpy as np
+import pytest
+
+from pdr_lib.cli import main
+from pdr_lib.conventions import STANDARD_GRAVITY, rotation_body_to_map
+from pdr_lib.magcal import distort
+from pdr_lib.recording import from_arrays, write_recording
+
+FIELD_MAP = np.array([0.0, 26.5, -37.2])
+OFFSET = np.array([6.0, -5.0, 3.0])
+
+
+def _turn(path, seconds=40.0, rate=50.0, with_gyro=False, offset=OFFSET):
+    """A slow turn in place (one full circle every 20 s), sensor level, with hard iron."""
+    t = np.arange(int(seconds * rate)) / rate
+    heading = (18.0 * t) % 360.0
+    R = np.array([rotation_body_to_map(h, 2.0, -1.0) for h in heading])
+    mag = distort(np.einsum("nji,j->ni", R, FIELD_MAP), offset, np.eye(3))
+    acc = np.einsum("nji,j->ni", R, [0, 0, STANDARD_GRAVITY])
+    columns = {"mx": mag[:, 0], "my": mag[:, 1], "mz": mag[:, 2]}
+    if with_gyro:
+        gyr = np.einsum("nji,j->ni", R, [0, 0, -np.deg2rad(18.0)])
+        columns.update(gx=gyr[:, 0], gy=gyr[:, 1], gz=gyr[:, 2])
+    write_recording(from_arrays(t, acc, {"name": "turn"}, **columns), path)
+    return path
+
+
+def test_calibrate_compass_writes_the_profile_section(tmp_path, capsys):
+    turn = _turn(tmp_path / "turn.csv")
+    profile = tmp_path / "me.json"
+    assert main(["calibrate", "compass", str(turn), "--profile", str(profile), "--json"]) == 0
+    section = json.loads(capsys.readouterr().out)
+    saved = json.loads(profile.read_text())["compass"]
+    assert saved["method"] == "ellipse" and saved == section
+    # Level turn: the levelled field's forward/left offset is the body x/y hard iron (to ~0.1 µT at 2° tilt).
+    assert np.allclose(saved["offset_uT"], OFFSET[:2], atol=0.3)
+    assert saved["radius_spread_pct"] < 0.5
+    assert main(["calibrate", "compass", str(turn), "--profile", str(profile), "--method", "printed"]) == 0
+    assert json.loads(profile.read_text())["compass"]["method"] == "printed"
+
+
+def test_calibrate_compass_bad_input_is_one_line(tmp_path, capsys):
+    no_mag = tmp_path / "no_mag.csv"
+    no_mag.write_text("t,ax,ay,az\n0,0,0,9.8\n0.02,0,0,9.8\n")
+    assert main(["calibrate", "compass", str(no_mag), "--profile", str(tmp_path / "p.json")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "mx" in err[0]
+    short = _turn(tmp_path / "short.csv", seconds=2.0)  # 36° of a turn
+    assert main(["calibrate", "compass", str(short), "--profile", str(tmp_path / "p.json")]) == 2
+    assert "round" in capsys.readouterr().err
+
+
+def test_track_heading_choice_is_reported_and_missing_columns_are_errors(tmp_path, capsys):
+    turn = _turn(tmp_path / "turn.csv", with_gyro=True)
+    assert main(["track", str(turn), "--json"]) == 0
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["heading"]["source"] == "fused"
+    assert "pdr: heading fused" in captured.err
+    plain = tmp_path / "plain.csv"
+    plain.write_text("t,ax,ay,az,heading\n0,0,0,9.8,10\n0.05,0,0,9.8,10\n0.1,0,0,9.8,10\n")
+    assert main(["track", str(plain), "--heading", "magnetometer"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--heading magnetometer needs the column(s) mx, my, mz" in err[0]
+    assert main(["track", str(plain), "--heading", "fused"]) == 2
+    assert "gx" in capsys.readouterr().err
+
+
+def test_track_profile_and_place(tmp_path, capsys):
+    turn = _turn(tmp_path / "turn.csv")
+    profile = tmp_path / "me.json"
+    assert main(["calibrate", "compass", str(turn), "--profile", str(profile)]) == 0
+    capsys.readouterr()
+    assert main(["track", str(turn), "--json", "--profile", str(profile), "--lat", "40.71", "--lon", "-74.01",
+                 "--date", "2008-10-15"]) == 0
+    heading = json.loads(capsys.readouterr().out)["heading"]
+    assert heading["calibration"] == "profile" and heading["source"] == "magnetometer"
+    assert heading["declination_deg"] == pytest.approx(-13.15, abs=0.01)
+    assert "IGRF" in heading["declination_from"]
+    assert main(["track", str(turn), "--lat", "40.71", "--lon", "-74.01"]) == 2
+    assert "go together" in capsys.readouterr().err
+    assert main(["track", str(turn), "--lat", "40.71", "--lon", "-74.01", "--date", "1800"]) == 2
+    assert "date" in capsys.readouterr().err
+    assert main(["track", str(turn), "--calibration", "profile"]) == 2
+    assert "compass" in capsys.readouterr().err
+    # A step_length section's K is used when --K is not given; a profile with only it is fine.
+    only_steps = tmp_path / "steps.json"
+    only_steps.write_text(json.dumps({"version": 1, "step_length": {"params": {"K": 0.5, "K_units": "g"}}}))
+    assert main(["track", str(turn), "--profile", str(only_steps), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["heading"]["calibration"].startswith("self")
