@@ -37,13 +37,13 @@ IEEE PLANS 2000 (tilt compensation); NOAA NCEI / IAGA IGRF for declination.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Protocol
 
 import numpy as np
 
 from .conventions import wrap_degrees
-from .kalman import KalmanFilter, wrap_angle_residual
 from .magcal import Calibration
 from .streaming import MovingSum, samples_for
 
@@ -260,6 +260,40 @@ def pd_ffill(values: np.ndarray) -> np.ndarray:
     return values[index]
 
 
+class HeadingKalman:
+    """The two-state filter of :class:`FusedHeading` (heading, gyro bias [rad, rad/s]) written out
+    for scalars: the equations of :class:`pdr_lib.kalman.KalmanFilter` with ``F = [[1, −T], [0, 1]]``,
+    ``H = [1, 0]``, the angle residual wrapped and the Joseph-form covariance update — the same
+    numbers (``tests/test_heading_ch4.py``), without numpy's per-call cost on 2 × 2 matrices."""
+
+    def __init__(self, heading_rad: float, var_heading: float, var_bias: float):
+        self.h, self.b = float(heading_rad), 0.0
+        self.p00, self.p01, self.p11 = float(var_heading), 0.0, float(var_bias)
+
+    def predict(self, turned_rad: float, T: float, q_heading: float, q_bias: float) -> None:
+        """Heading += gyro turn − bias·T; P ← F P Fᵀ + Q."""
+        self.h += turned_rad - self.b * T
+        p00, p01, p11 = self.p00, self.p01, self.p11
+        self.p00 = p00 - 2.0 * T * p01 + T * T * p11 + q_heading
+        self.p01 = p01 - T * p11
+        self.p11 = p11 + q_bias
+
+    def innovation(self, z: float) -> float:
+        return (z - self.h + math.pi) % (2.0 * math.pi) - math.pi
+
+    def update(self, z: float, variance: float) -> None:
+        y = self.innovation(z)
+        p00, p01, p11 = self.p00, self.p01, self.p11
+        S = p00 + variance
+        k0, k1 = p00 / S, p01 / S
+        self.h += k0 * y
+        self.b += k1 * y
+        a = 1.0 - k0
+        self.p00 = a * a * p00 + variance * k0 * k0
+        self.p01 = a * (p01 - k1 * p00) + variance * k0 * k1
+        self.p11 = k1 * k1 * p00 - 2.0 * k1 * p01 + p11 + variance * k1 * k1
+
+
 class FusedHeading:
     """Gyroscope + magnetometer heading: a two-state Kalman filter (heading, gyro bias about the
     vertical) predicted by the gyro and corrected by the magnetometer every ``update_s``.
@@ -297,8 +331,6 @@ class FusedHeading:
                           np.deg2rad(bias_walk_deg_s2) ** 2 * self.block_s])
         self.sigma_F, self.sigma_I = float(sigma_intensity_uT), float(sigma_dip_deg)
         self.gate2 = float(gate) ** 2
-        self._F = np.array([[1.0, -self.block_s], [0.0, 1.0]])
-        self._H = np.array([[1.0, 0.0]])
         self.resync_blocks = max(1, int(round(resync_s / self.block_s)))
         self._gravity = MovingSum(samples_for(gravity_window_s, rate_hz), width=3)
         self.reset()
@@ -332,7 +364,7 @@ class FusedHeading:
 
     def _measurement(self, sin_sum, cos_sum, intensity, dip):
         """(heading rad, variance) of one block, or None when the block is disturbed."""
-        z = float(np.arctan2(sin_sum, cos_sum))
+        z = math.atan2(sin_sum, cos_sum)
         if self._reference is None:
             self._reference = (intensity, dip)
         dF = (intensity - self._reference[0]) / self.sigma_F
@@ -349,20 +381,18 @@ class FusedHeading:
 
     def _close_block(self, turned, sin_sum, cos_sum, intensity, dip):
         kf = self._kf
-        T = self.block_s
-        kf.predict(F=self._F, Q=self.q, x_pred=[kf.x[0] + turned * self.dt - kf.x[1] * T, kf.x[1]])
+        kf.predict(turned * self.dt, self.block_s, self.q[0, 0], self.q[1, 1])
         self.blocks += 1
         measured = self._measurement(sin_sum, cos_sum, intensity, dip)
         if measured is None:
             self._skipped += 1
             return
         z, variance = measured
-        innovation = float(wrap_angle_residual(z, kf.x[0]))
-        if innovation ** 2 / (kf.P[0, 0] + variance) > self.gate2 and self._skipped < self.resync_blocks:
-            self.blocks_gated += 1  # χ² gate, the scalar case of KalmanFilter.mahalanobis2
+        if kf.innovation(z) ** 2 / (kf.p00 + variance) > self.gate2 and self._skipped < self.resync_blocks:
+            self.blocks_gated += 1  # χ² gate: KalmanFilter.mahalanobis2 for one angle
             self._skipped += 1
             return
-        kf.update(z, self._H, np.array([[variance]]), wrap_angle_residual)
+        kf.update(z, variance)
         self._skipped = 0
 
     def update(self, chunk: Mapping[str, np.ndarray]) -> np.ndarray:
@@ -371,7 +401,7 @@ class FusedHeading:
             return np.empty(0)
         if self._kf is None:
             h0 = float(np.arctan2(rows[0, 1], rows[0, 2]))
-            self._kf = KalmanFilter([h0, 0.0], np.diag([self.sigma_mag ** 2, np.deg2rad(0.5) ** 2]))
+            self._kf = HeadingKalman(h0, self.sigma_mag ** 2, np.deg2rad(0.5) ** 2)
         already = len(self._pending)  # samples of the open block already output
         rows = np.concatenate((self._pending, rows))
         B = self.block
@@ -380,11 +410,13 @@ class FusedHeading:
         blocks = rows[:n_full * B].reshape(n_full, B, 5)
         running = np.cumsum(blocks, axis=1)
         totals = running[:, -1, :].tolist()
-        starts = np.empty((n_full + 1, 2))
-        for j, (turned, sin_sum, cos_sum, intensity, dip) in enumerate(totals):
-            starts[j] = self._kf.x
+        kf = self._kf
+        states = []
+        for turned, sin_sum, cos_sum, intensity, dip in totals:
+            states.append((kf.h, kf.b))
             self._close_block(turned, sin_sum, cos_sum, intensity / B, dip / B)
-        starts[n_full] = self._kf.x
+        states.append((kf.h, kf.b))
+        starts = np.array(states)
         self._pending = rows[n_full * B:]
         count = np.arange(1, B + 1)
         out = (starts[:n_full, :1] + (running[:, :, 0] - starts[:n_full, 1:] * count) * self.dt).ravel()

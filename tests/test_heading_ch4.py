@@ -142,3 +142,23 @@ def test_source_names_and_missing_columns_are_errors():
         source_for(["t", "ax", "ay", "az", "mx", "my", "mz"], 20.0, prefer="fused")
     with pytest.raises(ValueError, match="no heading"):
         source_for(["t", "ax", "ay", "az"], 20.0, prefer="magnetometer")
+
+
+def test_scalar_heading_filter_is_the_chapter_3_kalman_filter():
+    from pdr_lib.heading import HeadingKalman
+    from pdr_lib.kalman import KalmanFilter, wrap_angle_residual
+
+    rng = np.random.default_rng(9)
+    T, q = 0.2, (1e-5, 1e-8)
+    scalar = HeadingKalman(3.0, 0.1, 1e-4)
+    general = KalmanFilter([3.0, 0.0], np.diag([0.1, 1e-4]))
+    for _ in range(200):
+        turned, z, variance = rng.normal(0, 0.05), rng.uniform(-np.pi, np.pi), rng.uniform(0.01, 0.2)
+        scalar.predict(turned, T, *q)
+        x = general.x
+        general.predict(F=[[1, -T], [0, 1]], Q=np.diag(q), x_pred=[x[0] + turned - x[1] * T, x[1]])
+        scalar.update(z, variance)
+        general.update(z, [[1.0, 0.0]], [[variance]], wrap_angle_residual)
+        assert np.allclose([scalar.h, scalar.b], general.x, rtol=0, atol=1e-12)
+        P = [[scalar.p00, scalar.p01], [scalar.p01, scalar.p11]]
+        assert np.allclose(P, general.P, rtol=0, atol=1e-12)
