@@ -15,8 +15,8 @@ def plot_turn_calibrations(points, calibrations: dict, units: str = "counts"):
     fig, axes = figure(1, 2, figsize=(8.6, 4.0))
     raw, corrected = axes
     raw.plot(points[:, 0], points[:, 1], ".", ms=2, color="0.3", label="raw turn")
-    raw.plot([0], [0], "+", color="C3", ms=10, label="(0, 0)")
-    raw.set_title("raw: an off-centre ellipse", loc="left")
+    raw.plot([0], [0], "+", color="C3", ms=10)  # the origin, where a calibrated turn is centred
+    raw.set_title("raw: an off-centre ellipse (+ is (0, 0))", loc="left")
     for i, (name, calibration) in enumerate(calibrations.items()):
         c = calibration.apply(points)
         corrected.plot(c[:, 0], c[:, 1], ".", ms=2, color=f"C{i}", label=name)
@@ -27,6 +27,7 @@ def plot_turn_calibrations(points, calibrations: dict, units: str = "counts"):
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_xlabel(f"forward [{units}]")
         ax.legend(loc="upper right", markerscale=4)
+    raw.legend(loc="upper right", markerscale=4)
     raw.set_ylabel(f"left [{units}]")
     fig.tight_layout()
     return fig
