@@ -433,8 +433,9 @@ SOURCES = {"compass": ("heading",), "fused": ("gx", "gy", "gz", "mx", "my", "mz"
 
 
 def best_source_name(columns) -> str:
-    """The default for a recording's columns: the compass column, else gyro + magnetometer, else
-    the magnetometer (the order of DEVIATIONS.md D-4.6)."""
+    """The source for a recording's columns alone (no calibration known): the compass column, else
+    gyro + magnetometer, else the magnetometer. ``pdr track`` refines this with what calibration is
+    available (:func:`pdr_lib.heading_setup.setup_heading`, DEVIATIONS.md D-4.6)."""
     columns = set(columns)
     for name in ("compass", "fused", "magnetometer"):
         if set(SOURCES[name]) <= columns:
