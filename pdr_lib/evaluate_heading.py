@@ -81,3 +81,15 @@ def sample_errors(t, heading_deg, truth_t, truth_heading_deg, between=None) -> n
     if between is not None:
         error = error[(t >= between[0]) & (t <= between[1])]
     return error
+
+
+def within_walk_errors(segments: pd.DataFrame) -> np.ndarray:
+    """|error| [deg] of each segment after removing its *own* walk's circular-median error — an
+    oracle that knows every walk's constant offset; what is left varies from segment to segment.
+    Walks with a single segment are left out (their oracle error is 0 by construction)."""
+    out = []
+    for _, walk in segments.groupby("recording"):
+        if len(walk) > 1:
+            offset = circular_median_deg(walk["error_deg"])
+            out.append(np.abs(wrap_degrees_signed(walk["error_deg"].to_numpy() - offset)))
+    return np.concatenate(out) if out else np.empty(0)
