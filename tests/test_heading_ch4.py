@@ -162,3 +162,17 @@ def test_scalar_heading_filter_is_the_chapter_3_kalman_filter():
         assert np.allclose([scalar.h, scalar.b], general.x, rtol=0, atol=1e-12)
         P = [[scalar.p00, scalar.p01], [scalar.p01, scalar.p11]]
         assert np.allclose(P, general.P, rtol=0, atol=1e-12)
+
+
+def test_magnetometer_source_with_a_field_model_holds_through_a_disturbance():
+    # Walking straight (no turn during the steel): holding the last undisturbed heading beats averaging.
+    cols, heading = _walk(disturbance=(40.0, 55.0, np.array([15.0, -15.0, 18.0])))
+    during = slice(int(41 * 50), int(55 * 50))
+    held = MagnetometerHeading(50.0, field=FIELD)
+    err_held = np.abs(wrap_degrees_signed(held.update(cols) - heading))[during]
+    err_plain = np.abs(wrap_degrees_signed(MagnetometerHeading(50.0).update(cols) - heading))[during]
+    assert held.samples_disturbed >= 0.9 * 15 * 50
+    assert np.median(err_held) < 5.0 < 30.0 < np.median(err_plain)
+    source = MagnetometerHeading(50.0, field=FIELD)
+    parts = [source.update({k: v[i:i + 64] for k, v in cols.items()}) for i in range(0, len(cols["t"]), 64)]
+    assert np.array_equal(np.concatenate(parts), MagnetometerHeading(50.0, field=FIELD).update(cols))
