@@ -91,3 +91,24 @@ def test_track_profile_and_place(tmp_path, capsys):
     only_steps.write_text(json.dumps({"version": 1, "step_length": {"params": {"K": 0.5, "K_units": "g"}}}))
     assert main(["track", str(turn), "--profile", str(only_steps), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["heading"]["calibration"].startswith("self")
+
+
+def test_calibrate_compass_3d_needs_tilted_turns(tmp_path, capsys):
+    level = _turn(tmp_path / "level.csv")
+    profile = str(tmp_path / "p.json")
+    assert main(["calibrate", "compass", str(level), "--profile", profile, "--method", "sphere"]) == 2
+    assert "tilts" in capsys.readouterr().err
+    # Turned through every attitude: the 3-D fit finds the 3-D hard iron.
+    rng = np.random.default_rng(8)
+    n = 600
+    R = np.array([rotation_body_to_map(h, p, r) for h, p, r in
+                  zip(rng.uniform(0, 360, n), rng.uniform(-70, 70, n), rng.uniform(-70, 70, n), strict=True)])
+    mag = np.einsum("nji,j->ni", R, FIELD_MAP) + OFFSET
+    acc = np.einsum("nji,j->ni", R, [0, 0, STANDARD_GRAVITY])
+    tumble = tmp_path / "tumble.csv"
+    write_recording(from_arrays(np.arange(n) / 50.0, acc, {"name": "tumble"}, mx=mag[:, 0], my=mag[:, 1],
+                                mz=mag[:, 2]), tumble)
+    assert main(["calibrate", "compass", str(tumble), "--profile", str(tmp_path / "p.json"), "--method",
+                 "ellipsoid", "--json"]) == 0
+    section = json.loads(capsys.readouterr().out)
+    assert section["frame"] == "3-D body field" and np.allclose(section["offset_uT"], OFFSET, atol=1e-3)

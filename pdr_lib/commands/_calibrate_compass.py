@@ -18,6 +18,8 @@ from ..profile import update_profile
 from ..recording import ensure_uniform, read_recording
 
 HELP = "Fit hard/soft-iron correction from a turn in place (ch. 4.3)."
+#: A 3-D fit needs the field's smallest spread to be at least this share of its largest.
+THREE_D_FLATNESS = 0.3
 
 
 def add_arguments(parser):
@@ -42,6 +44,13 @@ def run(args) -> int:
         three_d.append(recording.samples[["mx", "my", "mz"]].to_numpy(float))
         names.append(str(recording.path))
     points = np.concatenate(three_d if args.method in ("ellipsoid", "sphere") else two_d)
+    if points.shape[1] == 3:
+        # A turn kept level spans a circle, not a sphere: the vertical offset is then unobservable.
+        spread = np.linalg.svd(points - points.mean(axis=0), compute_uv=False)
+        if spread[-1] < THREE_D_FLATNESS * spread[0]:
+            raise InputError(f"{', '.join(names)}: a 3-D fit needs the device turned through tilts too "
+                             f"(the field spans {100 * spread[-1] / spread[0]:.0f} % as much vertically as "
+                             "horizontally); use the 2-D default")
     try:
         calibration = fit_robust(points, args.method)
     except CalibrationError as error:
