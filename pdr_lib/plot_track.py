@@ -29,16 +29,16 @@ PIPELINE_ARROWS = [("device", "reader"), ("reader", "queue"), ("file", "queue"),
 
 def draw_pipeline():
     """Fig 6.1.3 for the new design: one pipeline fed by a queue instead of three locked threads."""
-    fig, ax = figure(figsize=(9.0, 3.8))
+    fig, ax = figure(figsize=(9.0, 3.6))
     ax.set_axis_off()
     ax.set_xlim(-0.04, 1.0)
     ax.set_ylim(0.0, 0.95)
-    width, height = 0.15, 0.17
+    width, height = 0.17, 0.19
     for name, (x, y, label) in PIPELINE_BOXES.items():
         inside = name not in ("device", "reader", "file")
         ax.add_patch(FancyBboxPatch((x - width / 2, y - height / 2), width, height, boxstyle="round,pad=0.01",
                                     fc="#e8f0fa" if inside else "#f4f4f4", ec="0.3", lw=0.8))
-        ax.text(x, y, label, ha="center", va="center", fontsize=7.5)
+        ax.text(x, y, label, ha="center", va="center", fontsize=8.5)
     for a, b in PIPELINE_ARROWS:
         (xa, ya, _), (xb, yb, _) = PIPELINE_BOXES[a], PIPELINE_BOXES[b]
         begin = _box_edge(xa, ya, xb - xa, yb - ya, width, height)
@@ -47,7 +47,7 @@ def draw_pipeline():
     ax.add_patch(FancyBboxPatch((0.385, 0.04), 0.585, 0.86, boxstyle="round,pad=0.005", fc="none",
                                 ec="C0", lw=0.8, ls="--"))
     ax.text(0.39, 0.915, "pdr_lib.tracker.Tracker.update(chunk): numpy on the chunk, a small state carried",
-            fontsize=7.5, color="C0", va="bottom")
+            fontsize=8.5, color="C0", va="bottom")
     ax.set_title("Fig 6.1.3 redrawn: the system as one streaming pipeline (the thesis had three "
                  "busy-waiting threads)", fontsize=9)
     return fig
@@ -100,4 +100,37 @@ def plot_error_distributions(errors, thesis_errors: dict, implementations):
     fig.suptitle("Checkpoint errors over simulated walks of the thesis's route (users A/B/C, 3 paces)",
                  fontsize=9)
     fig.tight_layout(rect=(0, 0.03, 1, 1))
+    return fig
+
+
+def plot_step_by_step(path, start, checkpoints, first_steps=6):
+    """Dead reckoning drawn step by step: the whole track against surveyed points, and the first
+    steps as arrows labelled with their length and heading (``path`` from
+    :func:`pdr_lib.dead_reckoning.step_by_step`)."""
+    fig, (whole, zoom) = figure(1, 2, figsize=(9.0, 4.4), gridspec_kw={"width_ratios": [1.2, 1]})
+    xs = np.concatenate(([start[0]], path["x"].to_numpy()))
+    ys = np.concatenate(([start[1]], path["y"].to_numpy()))
+    cx, cy = np.array([[c["x"], c["y"]] for c in checkpoints]).T
+    whole.plot(cx, cy, "s-", color="0.25", mfc="none", ms=6, lw=0.8, label="surveyed points (truth)")
+    whole.plot(xs, ys, ".-", color="C0", ms=3, lw=1.0, label=f"dead reckoning ({len(path)} steps)")
+    whole.plot(xs[:first_steps + 1], ys[:first_steps + 1], "-", color="C1", lw=2.5, alpha=0.6,
+               label=f"the first {first_steps} steps (right)")
+    whole.set_aspect("equal", adjustable="datalim")
+    whole.set(xlabel="map x [m]", ylabel="map y [m]")
+    whole.legend(loc="upper left", bbox_to_anchor=(0.0, -0.14), ncol=2)
+    for i in range(min(first_steps, len(path))):
+        zoom.add_patch(FancyArrowPatch((xs[i], ys[i]), (xs[i + 1], ys[i + 1]), arrowstyle="-|>",
+                                       mutation_scale=12, color="C1", lw=1.4))
+        row = path.iloc[i]
+        zoom.annotate(f"{i + 1}: L {row.length_m:.2f} m, h {row.heading_deg:.0f}°",
+                      ((xs[i] + xs[i + 1]) / 2, (ys[i] + ys[i + 1]) / 2), textcoords="offset points",
+                      xytext=(8, -4), fontsize=8)
+    zoom.plot(xs[0], ys[0], "o", color="C2", ms=7)
+    zoom.annotate("start", (xs[0], ys[0]), textcoords="offset points", xytext=(-30, -12), fontsize=8)
+    n = min(first_steps, len(path)) + 1
+    pad = 0.6
+    zoom.set(xlim=(xs[:n].min() - pad, xs[:n].max() + 3.5), ylim=(ys[:n].min() - pad, ys[:n].max() + pad))
+    zoom.set_aspect("equal", adjustable="datalim")
+    zoom.set(xlabel="map x [m]", title="x += L·sin h,  y += L·cos h")
+    fig.tight_layout()
     return fig

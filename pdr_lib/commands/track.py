@@ -6,6 +6,11 @@ lines). Positions in m, x east, y north; headings in degrees. The start point an
 default to the sidecar's ``start`` and ``declination_deg`` when present, so a simulated walk is
 tracked in its own map frame with no options.
 
+When the sidecar carries truth the command says how good the track is (:mod:`pdr_lib.accuracy`):
+the true distance and its error (inside the reference walking bouts for mobgap), and the error at
+each checkpoint (thesis Table 6.3.3 for the simulated route). ``--csv OUT.csv`` writes one row per
+step (``t, length_m, heading_deg, x, y``), ``--plot OUT.png`` draws the track beside the truth.
+
 Heading (ch. 4, :mod:`pdr_lib.heading_setup`): ``--heading auto`` (default) takes the best source
 the recording allows — gyro + magnetometer, else the calibrated magnetometer, else the compass
 column — and says on stderr (and under ``heading`` in ``--json``) which source, calibration and
@@ -18,7 +23,8 @@ from __future__ import annotations
 import math
 import sys
 
-from ..cli import InputError, print_json, report_repairs
+from ..accuracy import track_accuracy, track_lines, track_placement_warning
+from ..cli import InputError, check_output_path, print_json, report_repairs
 from ..geomag import GeomagError, check_place, parse_date
 from ..heading import SOURCES
 from ..heading_setup import setup_heading
@@ -34,7 +40,10 @@ HELP = "Dead-reckon a recording: steps, Weinberg lengths, compass heading; print
 
 def add_arguments(parser):
     parser.add_argument("recording", help="a recording CSV (with its optional .json sidecar)")
-    parser.add_argument("--json", action="store_true", help="print {n_steps, distance_m, track} as JSON")
+    parser.add_argument("--json", action="store_true",
+                        help="print {n_steps, distance_m, track[, accuracy], heading} as JSON")
+    parser.add_argument("--csv", metavar="OUT.csv", help="write the steps (t, length_m, heading_deg, x, y)")
+    parser.add_argument("--plot", metavar="OUT.png", help="draw the track (and the truth, if known)")
     parser.add_argument("--faithful", action="store_true", help="run the port of the thesis's program")
     parser.add_argument("--start", metavar="X,Y",
                         help="start position [m] (default: sidecar start, else 0,0)")
@@ -43,11 +52,13 @@ def add_arguments(parser):
     parser.add_argument("--declination", type=float, metavar="DEG",
                         help="magnetic declination, east positive (default: sidecar declination_deg, else 0)")
     parser.add_argument("--K", type=float, default=None,
-                        help="Weinberg constant (default: the profile's, else 0.95)")
-    parser.add_argument("--K-units", choices=UNITS, default="g", help="unit of ΔA that K belongs to")
+                        help="Weinberg constant: L = K·ΔA^¼ [m] (default: the profile's, else 0.95)")
+    parser.add_argument("--K-units", choices=UNITS, default="g",
+                        help="unit of ΔA that K belongs to (the thesis's 0.95 is for ΔA in g; in m/s² "
+                             "the same constant is 0.537)")
     parser.add_argument("--heading", choices=("auto", *SOURCES), default="auto",
                         help="heading source of the corrected tracker (default auto: the best the "
-                             "recording allows)")
+                             "recording allows; compass column, fused gyro + magnetometer, magnetometer)")
     parser.add_argument("--calibration", choices=("auto", "self", "profile", "none"), default="auto",
                         help="hard/soft iron: auto = profile, else self-calibration from the walk")
     parser.add_argument("--profile", help="profile JSON (pdr calibrate): compass and step_length sections")
@@ -104,6 +115,11 @@ def run(args) -> int:
         raise InputError(f"--K must be a positive number, got {K}")
     if K_units not in UNITS:
         raise InputError(f"{args.profile}: field 'step_length.params.K_units': expected one of {UNITS}")
+    warning = track_placement_warning(recording.meta)
+    if warning:
+        print(f"pdr: warning: {recording.path}: {warning}", file=sys.stderr)
+    check_output_path(args.csv, "--csv")
+    check_output_path(args.plot, "--plot")
     x0, y0 = parse_start(args.start, recording.meta)
     place = _place(args)
     if args.calibration == "profile" and "compass" not in profile:
@@ -120,12 +136,12 @@ def run(args) -> int:
                                 heading_offset_deg=args.heading_offset + declination)
         result = run_port(recording, options)
     else:
-        recording = ensure_uniform(recording)
         params = TrackerParams(K=K, K_units=K_units, start_x=x0, start_y=y0,
                                heading_offset_deg=args.heading_offset)
+        uniform = ensure_uniform(recording)
         try:
-            setup = setup_heading(recording, args.heading, args.calibration, profile, place, args.declination)
-            result = track(recording, params, heading_source=setup.source(recording))
+            setup = setup_heading(uniform, args.heading, args.calibration, profile, place, args.declination)
+            result = track(uniform, params, heading_source=setup.source(uniform))
         except (ValueError, GeomagError) as error:
             raise InputError(f"{recording.path}: {error}") from None
         h = setup.summary()
@@ -135,6 +151,13 @@ def run(args) -> int:
     summary = {"n_steps": len(result.steps), "distance_m": round(result.distance_m, 4), "track": rows}
     if setup is not None:
         summary["heading"] = setup.summary()
+    accuracy = track_accuracy(result, recording)
+    if accuracy is not None:
+        summary["accuracy"] = accuracy
+    if args.csv:
+        write_steps_csv(result.steps, args.csv)
+    if args.plot:
+        plot_track_file(result, recording, args)
     if args.json:
         print_json(summary)
         return 0
@@ -142,4 +165,32 @@ def run(args) -> int:
           f" ({'faithful port' if args.faithful else 'corrected tracker'})")
     t, x, y = rows[-1]
     print(f"  start ({x0:.2f}, {y0:.2f}) m, end ({x:.2f}, {y:.2f}) m at t = {t:.2f} s")
+    for line in track_lines(accuracy) if accuracy is not None else []:
+        print(line)
+    for option, path in (("csv", args.csv), ("plot", args.plot)):
+        if path:
+            print(f"  {option}: {path}")
     return 0
+
+
+def write_steps_csv(steps, path) -> None:
+    """One row per step, 6 decimals, byte-stable; atomic (no half-written file)."""
+    from ..files import atomic_write
+
+    columns = ["t", "length_m", "heading_deg", "x", "y"]
+    with atomic_write(path, newline="") as stream:
+        steps[columns].to_csv(stream, index=False, float_format="%.6f", lineterminator="\n")
+
+
+def plot_track_file(result, recording, args) -> None:
+    import pandas as pd
+
+    from ..plot_cli import track_figure, write_plot
+
+    truth_file = recording.path.with_name(recording.path.stem + ".truth.csv")  # written by pdr simulate
+    truth_path = pd.read_csv(truth_file, usecols=["x", "y"]) if truth_file.exists() else None
+    method = "faithful port" if args.faithful else "corrected tracker"
+    title = f"{recording.path.name}: {len(result.steps)} steps, {result.distance_m:.1f} m ({method})"
+    fig = track_figure(result.track, title, truth_path, recording.truth.get("checkpoints"))
+    command = "pdr track --faithful" if args.faithful else "pdr track"
+    write_plot(fig, args.plot, source=f"{command} {recording.path.name}")

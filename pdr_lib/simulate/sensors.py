@@ -6,10 +6,10 @@ y left, z up); map frame ENU. Randomness only from the caller's ``numpy.random.G
 
 Sources of the numbers (the notebook ``07_simulator`` shows each effect alone):
 
-* H48C (Parallax #28026 module, DEVICES.md): ±3 g range, 12-bit MCP3204, 0.0022 g per count;
+* H48C (Parallax #28026 module, docs/devices.md): ±3 g range, 12-bit MCP3204, 0.0022 g per count;
 * geomagnetic field at Athens (37.98° N, 23.73° E), mid-2009, IGRF-14 (computed with ``ppigrf``
   2.1.0): F = 45.71 µT, inclination +54.50° (down), declination +3.61° (east);
-* HMR3300 (Honeywell datasheet, DEVICES.md): 8 Hz heading output, 0.1° resolution, 1° RMS level
+* HMR3300 (Honeywell datasheet, docs/devices.md): 8 Hz heading output, 0.1° resolution, 1° RMS level
   and 3° RMS within ±30° tilt; tilt from its own accelerometer (ADXL213);
 * wearer distortion and local disturbances: sizes measured on real data in the notebook (the
   body-worn ellipse of ch. 4.3, an indoor phone magnetometer along a surveyed path).
@@ -22,7 +22,7 @@ from scipy import signal
 
 from ..conventions import STANDARD_GRAVITY
 
-#: H48C: counts per g and full scale (DEVICES.md; Parallax's (axis − vRef)/4095 · 3.3/0.3663).
+#: H48C: counts per g and full scale (docs/devices.md; Parallax's (axis − vRef)/4095 · 3.3/0.3663).
 H48C_G_PER_COUNT = 0.0022
 H48C_RANGE_G = 3.0
 #: Athens, 2009-06-01, IGRF-14 (ppigrf 2.1.0): total intensity µT, inclination and declination deg.
@@ -174,12 +174,35 @@ def place_disturbances(route_points: np.ndarray, length_m: float, rng, on: bool)
     return found
 
 
+#: Beyond this many σ an anomaly's weight exp(−d²/2σ²) is exactly 0.0 in float64 (exp(−800)).
+_CUTOFF_SIGMAS = 40.0
+#: Cell keys ix·stride + iy: floor positions stay far below ±stride/2 cells.
+_CELL_STRIDE = 1 << 32
+
+
 def disturbance_field(disturbances: list[dict], x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Sum of the anomalies' fields (N, 3) µT (east, north, up) at floor positions (x, y)."""
     total = np.zeros((len(x), 3))
+    if not disturbances or len(x) == 0:
+        return total
+    # Linear in the walk: each anomaly is evaluated only on the floor cells around it. Farther than
+    # _CUTOFF_SIGMAS·σ its Gaussian weight underflows to exactly 0.0, so the sum is bit-identical to
+    # evaluating every anomaly everywhere.
+    reach = _CUTOFF_SIGMAS * max(d["sigma_m"] for d in disturbances)
+    cells = np.floor(np.column_stack([x, y]) / reach).astype(np.int64)
+    keys = cells[:, 0] * _CELL_STRIDE + cells[:, 1]
+    order = np.argsort(keys, kind="stable")
+    sorted_keys = keys[order]
     for d in disturbances:
-        weight = np.exp(-((x - d["x"]) ** 2 + (y - d["y"]) ** 2) / (2 * d["sigma_m"] ** 2))
-        total += weight[:, None] * np.asarray(d["field_uT"])[None, :]
+        cx, cy = int(np.floor(d["x"] / reach)), int(np.floor(d["y"] / reach))
+        near = []
+        for ix in (cx - 1, cx, cx + 1):  # the 3 × 3 cells around the anomaly, one column at a time
+            lo = np.searchsorted(sorted_keys, ix * _CELL_STRIDE + cy - 1, side="left")
+            hi = np.searchsorted(sorted_keys, ix * _CELL_STRIDE + cy + 1, side="right")
+            near.append(order[lo:hi])
+        rows = np.sort(np.concatenate(near))
+        weight = np.exp(-((x[rows] - d["x"]) ** 2 + (y[rows] - d["y"]) ** 2) / (2 * d["sigma_m"] ** 2))
+        total[rows] += weight[:, None] * np.asarray(d["field_uT"])[None, :]
     return total
 
 
