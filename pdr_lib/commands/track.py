@@ -52,7 +52,8 @@ def add_arguments(parser):
     parser.add_argument("--declination", type=float, metavar="DEG",
                         help="magnetic declination, east positive (default: sidecar declination_deg, else 0)")
     parser.add_argument("--K", type=float, default=None,
-                        help="Weinberg constant: L = K·ΔA^¼ [m] (default: the profile's, else 0.95)")
+                        help="Weinberg constant: L = K·ΔA^¼ [m]; a --profile's step_length K when it has "
+                             "one, else (default: 0.95)")
     parser.add_argument("--K-units", choices=UNITS, default="g",
                         help="unit of ΔA that K belongs to (the thesis's 0.95 is for ΔA in g; in m/s² "
                              "the same constant is 0.537)")
