@@ -112,3 +112,16 @@ def test_calibrate_compass_3d_needs_tilted_turns(tmp_path, capsys):
                  "ellipsoid", "--json"]) == 0
     section = json.loads(capsys.readouterr().out)
     assert section["frame"] == "3-D body field" and np.allclose(section["offset_uT"], OFFSET, atol=1e-3)
+
+
+def test_track_takes_place_and_date_from_the_sidecar(tmp_path, capsys):
+    turn = _turn(tmp_path / "turn.csv")
+    sidecar = tmp_path / "turn.json"
+    meta = json.loads(sidecar.read_text()) if sidecar.exists() else {}
+    meta["place"] = {"lat": 37.98, "lon": 23.73, "date": "2009-05-15"}  # Athens, the thesis's month
+    sidecar.write_text(json.dumps(meta))
+    assert main(["track", str(turn), "--json"]) == 0
+    heading = json.loads(capsys.readouterr().out)["heading"]
+    assert heading["declination_deg"] == pytest.approx(3.61, abs=0.01) and heading["field"] == "IGRF"
+    assert main(["track", str(turn), "--json", "--declination", "1.5"]) == 0  # an explicit value wins
+    assert json.loads(capsys.readouterr().out)["heading"]["declination_from"] == "option"
