@@ -347,20 +347,27 @@ class FusedHeading:
         self.blocks_gated = 0
 
     def _per_sample(self, chunk):
+        """Per sample: yaw rate [rad/s], sin and cos of the magnetometer heading, intensity, dip.
+
+        The same arithmetic as :func:`horizontal_components` and :func:`dip_deg`, written out once
+        for speed (one normalisation of gravity, no repeated norms)."""
         acc = _columns(chunk, ("ax", "ay", "az"))
         gyr = _columns(chunk, ("gx", "gy", "gz"))
         mag = _columns(chunk, ("mx", "my", "mz"))
         gravity, _ = self._gravity.update(acc)
-        up = gravity / np.linalg.norm(gravity, axis=1, keepdims=True)
-        rate = -np.sum(gyr * up, axis=1)  # rad/s, clockwise seen from above
+        up = gravity / np.sqrt(np.einsum("ij,ij->i", gravity, gravity))[:, None]
+        rate = -np.einsum("ij,ij->i", gyr, up)  # rad/s, clockwise seen from above
         if self.calibration is not None and self.calibration.dims == 3:
             mag = self.calibration.apply(mag)
-            heading = _calibrated_heading(mag, up, None)
-        else:
-            heading = _calibrated_heading(mag, up, self.calibration)
-        heading = np.deg2rad(heading + self.declination_deg)
-        return np.column_stack((rate, np.sin(heading), np.cos(heading),
-                                np.linalg.norm(mag, axis=1), dip_deg(mag, up)))
+        vertical = np.einsum("ij,ij->i", mag, up)  # Hz of 4.2, up positive
+        forward = mag[:, 0] - up[:, 0] * vertical  # Hx
+        left = up[:, 2] * mag[:, 1] - up[:, 1] * mag[:, 2]  # −Hy
+        if self.calibration is not None and self.calibration.dims == 2:
+            forward, left = self.calibration.apply(np.column_stack((forward, left))).T
+        heading = np.arctan2(left, forward) + math.radians(self.declination_deg)
+        intensity = np.sqrt(np.einsum("ij,ij->i", mag, mag))
+        dip = np.degrees(np.arcsin(np.clip(-vertical / intensity, -1.0, 1.0)))
+        return np.column_stack((rate, np.sin(heading), np.cos(heading), intensity, dip))
 
     def _measurement(self, sin_sum, cos_sum, intensity, dip):
         """(heading rad, variance) of one block, or None when the block is disturbed."""
