@@ -109,4 +109,6 @@ def setup_heading(recording: Recording, heading: str = "auto", calibration: str 
         setup.name = "compass"
     else:
         raise ValueError("no heading: the recording has neither a 'heading' column nor 'mx, my, mz'")
+    if setup.name == "compass":  # the compass column is the device's own heading: nothing to calibrate
+        setup.calibration, setup.calibration_from = None, "none (compass column)"
     return setup
