@@ -31,6 +31,7 @@ steps (ch. 2: steps come at most ~3 Hz) instead of 4 samples between extrema, an
 
 from __future__ import annotations
 
+import itertools
 import queue as queue_module
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
@@ -42,6 +43,9 @@ from .heading import THESIS_WINDOW_S, HeadingSource, source_for
 from .recording import Recording, ensure_uniform
 from .step_length import weinberg
 from .streaming import MovingSum, samples_for
+
+#: Samples per update in the batch form :func:`track`.
+BATCH_CHUNK = 65_536
 
 
 @dataclass(frozen=True)
@@ -262,9 +266,16 @@ def track(recording: Recording, params: TrackerParams | None = None,
     """Batch tracking of a whole recording (made uniform first if its sampling is irregular)."""
     recording = ensure_uniform(recording)
     tracker = make_tracker(recording, params, heading_source, declination_deg, heading, **heading_options)
-    events = tracker.update(columns_of(recording)) + tracker.flush()
+    # Fed in chunks (bit-identical to one update, see the streaming tests), each chunk's events made
+    # a frame at once: temporaries and event objects stay the size of a chunk, not of a day.
+    chunks = iter_chunks(columns_of(recording), itertools.repeat(BATCH_CHUNK))
+    frames = [events_frame(events) for events in map(tracker.update, chunks) if events]
+    last = tracker.flush()
+    if last:
+        frames.append(events_frame(last))
+    steps = pd.concat(frames, ignore_index=True) if frames else events_frame([])
     start = (tracker.params.start_x, tracker.params.start_y)
-    return TrackResult(events_frame(events), float(recording.t[0]), start)
+    return TrackResult(steps, float(recording.t[0]), start)
 
 
 def iter_chunks(columns: Mapping[str, np.ndarray], sizes) -> Iterator[dict[str, np.ndarray]]:

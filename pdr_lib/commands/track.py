@@ -24,15 +24,16 @@ import math
 import sys
 
 from ..accuracy import track_accuracy, track_lines, track_placement_warning
-from ..cli import InputError, check_output_path, print_json, report_repairs
+from ..cli import InputError, check_output_path, print_json, report_repairs, rounded_rows
 from ..geomag import GeomagError, check_place, parse_date
 from ..heading import SOURCES
 from ..heading_setup import setup_heading
 from ..profile import load_profile
-from ..recording import ensure_uniform, read_recording
+from ..recording import ensure_uniform, read_recording, resample_uniform
 from ..step_length import UNITS
 from ..thesis import ThesisOptions, run_port
 from ..tracker import TrackerParams, track
+from ..validate import finite_float, float_in, rates_match
 
 NAME = "track"
 HELP = "Dead-reckon a recording: steps, Weinberg lengths, compass heading; print the track."
@@ -47,13 +48,13 @@ def add_arguments(parser):
     parser.add_argument("--faithful", action="store_true", help="run the port of the thesis's program")
     parser.add_argument("--start", metavar="X,Y",
                         help="start position [m] (default: sidecar start, else 0,0)")
-    parser.add_argument("--heading-offset", type=float, default=0.0, metavar="DEG",
+    parser.add_argument("--heading-offset", type=finite_float, default=0.0, metavar="DEG",
                         help="degrees added to every heading (e.g. a known mounting offset)")
-    parser.add_argument("--declination", type=float, metavar="DEG",
+    parser.add_argument("--declination", type=float_in(-180.0, 180.0), metavar="DEG",
                         help="magnetic declination, east positive (default: sidecar declination_deg, else 0)")
-    parser.add_argument("--K", type=float, default=None,
-                        help="Weinberg constant: L = K·ΔA^¼ [m]; a --profile's step_length K when it has "
-                             "one, else (default: 0.95)")
+    parser.add_argument("--K", type=float_in(0.0, 10.0, low_open=True), default=None,
+                        help="Weinberg constant: L = K·ΔA^¼ [m], in (0, 10]; a --profile's step_length K "
+                             "when it has one, else (default: 0.95)")
     parser.add_argument("--K-units", choices=UNITS, default="g",
                         help="unit of ΔA that K belongs to (the thesis's 0.95 is for ΔA in g; in m/s² "
                              "the same constant is 0.537)")
@@ -107,6 +108,11 @@ def _profile_K(profile, args):
 
 def run(args) -> int:
     recording = read_recording(args.recording, repair=args.repair)
+    regular = recording.timing()["regular"]
+    if args.faithful and not (rates_match(recording.rate_hz, 20.0, 1e-9) and regular):
+        recording = resample_uniform(recording, 20.0)  # the port runs at the thesis's 20 Hz
+    elif not args.faithful:
+        recording = ensure_uniform(recording)  # what track() would do; done here so it is reported
     report_repairs(recording)
     if len(recording.samples) < 2:
         raise InputError(f"{recording.path}: too few samples to track ({len(recording.samples)})")
@@ -139,16 +145,15 @@ def run(args) -> int:
     else:
         params = TrackerParams(K=K, K_units=K_units, start_x=x0, start_y=y0,
                                heading_offset_deg=args.heading_offset)
-        uniform = ensure_uniform(recording)
         try:
-            setup = setup_heading(uniform, args.heading, args.calibration, profile, place, args.declination)
-            result = track(uniform, params, heading_source=setup.source(uniform))
+            setup = setup_heading(recording, args.heading, args.calibration, profile, place, args.declination)
+            result = track(recording, params, heading_source=setup.source(recording))
         except (ValueError, GeomagError) as error:
             raise InputError(f"{recording.path}: {error}") from None
         h = setup.summary()
         print(f"pdr: heading {h['source']}; calibration {h['calibration']}; declination "
               f"{h['declination_deg']:+.2f}° ({h['declination_from']})", file=sys.stderr)
-    rows = [[round(float(t), 4), round(float(x), 4), round(float(y), 4)] for t, x, y in result.track]
+    rows = rounded_rows(result.track, 4)
     summary = {"n_steps": len(result.steps), "distance_m": round(result.distance_m, 4), "track": rows}
     if setup is not None:
         summary["heading"] = setup.summary()
