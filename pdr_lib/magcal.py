@@ -64,8 +64,10 @@ class Calibration:
 
     @classmethod
     def from_dict(cls, data: dict) -> Calibration:
+        if "offset_uT" not in data:
+            raise ValueError("compass calibration: no 'offset_uT' (run pdr calibrate compass)")
         offset = np.asarray(data["offset_uT"], dtype=float)
-        matrix = np.asarray(data["soft_iron"], dtype=float)
+        matrix = np.asarray(data.get("soft_iron", np.eye(len(offset))), dtype=float)  # hard iron only
         if offset.ndim != 1 or matrix.shape != (len(offset), len(offset)) or len(offset) not in (2, 3):
             raise ValueError("compass calibration: 'offset_uT' must have 2 or 3 numbers and 'soft_iron' "
                              "the matching square matrix")
@@ -225,17 +227,20 @@ def coverage_deg(points_2d, centre=None) -> float:
 def fit_robust(points, method: str = "auto", rounds: int = 3, cut: float = 3.0) -> Calibration:
     """Fit ``method`` and refit without the points whose corrected radius is off by more than
     ``cut`` robust standard deviations (local magnetic disturbances); ``auto`` picks the ellipse
-    when the points go most of the way round (≥ 300° of a 2-D turn) and the circle otherwise."""
+    when the points go most of the way round (≥ 300° of a 2-D turn) and the circle otherwise; a 2-D
+    turn of less than 150° round (0, 0) is refused (the fit would be a guess)."""
     p = _check(points, np.atleast_2d(np.asarray(points)).shape[1], 10)
     if method == "auto":
         if p.shape[1] == 3:
             method = "ellipsoid"
         else:
+            # How far the sensor turned, judged round (0, 0) — a circle fitted to a short arc can put
+            # its centre anywhere, and round that centre even a straight walk would seem to go round.
+            turned = coverage_deg(p, (0.0, 0.0))
+            if turned < 150.0:
+                raise CalibrationError(f"the points go only {turned:.0f}° round: need at least 150°")
             first = CircleFit().fit(p)
-            around = coverage_deg(p, first.offset)
-            if around < 150.0:
-                raise CalibrationError(f"the points go only {around:.0f}° round: need at least 150°")
-            method = "ellipse" if around >= 300.0 else "circle"
+            method = "ellipse" if coverage_deg(p, first.offset) >= 300.0 and turned >= 300.0 else "circle"
     fitter = METHODS[method]()
     keep = np.ones(len(p), dtype=bool)
     calibration = fitter.fit(p)

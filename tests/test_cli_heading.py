@@ -86,11 +86,22 @@ def test_track_profile_and_place(tmp_path, capsys):
     assert "date" in capsys.readouterr().err
     assert main(["track", str(turn), "--calibration", "profile"]) == 2
     assert "compass" in capsys.readouterr().err
-    # A step_length section's K is used when --K is not given; a profile with only it is fine.
-    only_steps = tmp_path / "steps.json"
-    only_steps.write_text(json.dumps({"version": 1, "step_length": {"params": {"K": 0.5, "K_units": "g"}}}))
-    assert main(["track", str(turn), "--profile", str(only_steps), "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["heading"]["calibration"].startswith("self")
+    # A profile with only a compass section sizes steps as without a profile.
+    assert main(["track", str(turn), "--profile", str(profile), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["heading"]["calibration"] == "profile"
+
+
+def test_a_straight_walk_is_not_self_calibrated(tmp_path, capsys):
+    from pdr_lib.simulate import simulate_walk, write_walk
+
+    walk = simulate_walk(route="straight", user="A", pace="normal", rate_hz=20, seed=21, length_m=30.0)
+    path = write_walk(walk, tmp_path / "straight.csv")
+    assert main(["track", str(path), "--json"]) == 0
+    heading = json.loads(capsys.readouterr().out)["heading"]
+    # 30 m straight does not go round: no calibration, so the compass column is the best source.
+    assert heading["source"] == "compass"
+    assert main(["track", str(path), "--json", "--heading", "magnetometer"]) == 0
+    assert "round: need at least 150°" in json.loads(capsys.readouterr().out)["heading"]["calibration"]
 
 
 def test_calibrate_compass_3d_needs_tilted_turns(tmp_path, capsys):

@@ -11,11 +11,17 @@ the true distance and its error (inside the reference walking bouts for mobgap),
 each checkpoint (thesis Table 6.3.3 for the simulated route). ``--csv OUT.csv`` writes one row per
 step (``t, length_m, heading_deg, x, y``), ``--plot OUT.png`` draws the track beside the truth.
 
+Step length: ``--profile me.json`` uses the person's calibrated model (``pdr calibrate``); else
+``--model`` (default: the uncalibrated Zijlstra & Hof model, sized by ``--height``); ``--K`` means
+Weinberg with that constant. Steps are shortened by their heading change unless
+``--no-turn-shortening``. A recording without a heading source is tracked along one direction (the
+distance and step count hold; stderr says so).
+
 Heading (ch. 4, :mod:`pdr_lib.heading_setup`): ``--heading auto`` (default) takes the best source
 the recording allows — gyro + magnetometer, else the calibrated magnetometer, else the compass
 column — and says on stderr (and under ``heading`` in ``--json``) which source, calibration and
-declination it used. ``--profile me.json`` applies the profile's ``compass`` section (and the
-``step_length`` section's K when it has one and ``--K`` is not given); either may be missing.
+declination it used. The profile's ``compass`` section (``pdr calibrate compass``) is applied when
+present; a profile may hold either section or both.
 """
 
 from __future__ import annotations
@@ -23,6 +29,7 @@ from __future__ import annotations
 import math
 import sys
 
+from .. import step_length as sl
 from ..accuracy import track_accuracy, track_lines, track_placement_warning
 from ..cli import InputError, check_output_path, print_json, report_repairs, rounded_rows
 from ..geomag import GeomagError, check_place, parse_date
@@ -31,12 +38,13 @@ from ..heading_setup import setup_heading
 from ..profile import load_profile
 from ..recording import ensure_uniform, read_recording, resample_uniform
 from ..step_length import UNITS
+from ..step_profile import DETECTOR_NAMES, StepConfig, from_section
 from ..thesis import ThesisOptions, run_port
-from ..tracker import TrackerParams, track
+from ..tracker import TrackerParams, has_heading
 from ..validate import finite_float, float_in, rates_match
 
 NAME = "track"
-HELP = "Dead-reckon a recording: steps, Weinberg lengths, compass heading; print the track."
+HELP = "Dead-reckon a recording: steps, step lengths (a model or your profile), heading; print the track."
 
 
 def add_arguments(parser):
@@ -52,9 +60,18 @@ def add_arguments(parser):
                         help="degrees added to every heading (e.g. a known mounting offset)")
     parser.add_argument("--declination", type=float_in(-180.0, 180.0), metavar="DEG",
                         help="magnetic declination, east positive (default: sidecar declination_deg, else 0)")
-    parser.add_argument("--K", type=float_in(0.0, 10.0, low_open=True), default=None,
-                        help="Weinberg constant: L = K·ΔA^¼ [m], in (0, 10]; a --profile's step_length K "
-                             "when it has one, else (default: 0.95)")
+    parser.add_argument("--profile", help="a person's profile (pdr calibrate): their step-length model "
+                                          "and compass calibration")
+    parser.add_argument("--model", choices=sl.MODELS,
+                        help=f"step-length model, uncalibrated (default: {sl.DEFAULT_MODEL}; --K: weinberg)")
+    parser.add_argument("--height", type=float_in(0.5, 2.6), metavar="M",
+                        help="the walker's height [m], sizing the uncalibrated model (default 1.70)")
+    parser.add_argument("--detector", choices=DETECTOR_NAMES,
+                        help="step detector (default chapter6, the tracker's own rules; or the profile's)")
+    parser.add_argument("--no-turn-shortening", action="store_true",
+                        help="do not shorten steps by their heading change")
+    parser.add_argument("--K", type=float_in(0.0, 10.0, low_open=True),
+                        help="Weinberg constant: L = K·ΔA^¼ [m], in (0, 10] (the thesis's: 0.95 for g)")
     parser.add_argument("--K-units", choices=UNITS, default="g",
                         help="unit of ΔA that K belongs to (the thesis's 0.95 is for ΔA in g; in m/s² "
                              "the same constant is 0.537)")
@@ -62,8 +79,8 @@ def add_arguments(parser):
                         help="heading source of the corrected tracker (default auto: the best the "
                              "recording allows; compass column, fused gyro + magnetometer, magnetometer)")
     parser.add_argument("--calibration", choices=("auto", "self", "profile", "none"), default="auto",
-                        help="hard/soft iron: auto = profile, else self-calibration from the walk")
-    parser.add_argument("--profile", help="profile JSON (pdr calibrate): compass and step_length sections")
+                        help="hard/soft iron: auto = the profile's compass section, else self-calibration "
+                             "from the walk")
     parser.add_argument("--lat", type=float, help="latitude [deg] for the IGRF declination and field")
     parser.add_argument("--lon", type=float, help="longitude [deg] for the IGRF declination and field")
     parser.add_argument("--date", help="date YYYY-MM-DD of the walk, for IGRF")
@@ -97,13 +114,29 @@ def _place(args):
         raise InputError(str(error)) from None
 
 
-def _profile_K(profile, args):
-    if args.K is not None:
-        return args.K, args.K_units
-    params = (profile.get("step_length") or {}).get("params") or {}
-    if "K" in params:
-        return float(params["K"]), str(params.get("K_units", args.K_units))
-    return 0.95, args.K_units
+def step_config(args, profile=None) -> StepConfig:
+    """Model, detector and turn shortening from ``--profile``, ``--K``, ``--model`` and ``--height``.
+
+    A profile with only a ``compass`` section sizes steps as if there were no profile."""
+    profile = profile if profile is not None else (load_profile(args.profile) if args.profile else {})
+    section = profile.get("step_length")
+    if args.profile and not section and not profile.get("compass"):
+        raise InputError(f"{args.profile}: no 'step_length' section and no 'compass' section "
+                         "(run pdr calibrate first)")
+    if section:
+        config = from_section(section, args.profile)
+    else:
+        try:
+            if args.K is not None:
+                model = sl.Weinberg(args.K, args.K_units)
+            else:
+                model = sl.default_model(args.model or sl.DEFAULT_MODEL, args.height)
+        except ValueError as error:
+            raise InputError(f"--height: {error}") from None
+        config = StepConfig(model)
+    detector = args.detector or config.detector_name
+    turn = None if args.no_turn_shortening else config.turn_half_deg
+    return StepConfig(config.model, detector, turn)
 
 
 def run(args) -> int:
@@ -116,43 +149,47 @@ def run(args) -> int:
     report_repairs(recording)
     if len(recording.samples) < 2:
         raise InputError(f"{recording.path}: too few samples to track ({len(recording.samples)})")
-    profile = load_profile(args.profile) if args.profile else {}
-    K, K_units = _profile_K(profile, args)
-    if not (math.isfinite(K) and K > 0):
-        raise InputError(f"--K must be a positive number, got {K}")
-    if K_units not in UNITS:
-        raise InputError(f"{args.profile}: field 'step_length.params.K_units': expected one of {UNITS}")
+    if args.K is not None and not (math.isfinite(args.K) and args.K > 0):
+        raise InputError(f"--K must be a positive number, got {args.K}")
     warning = track_placement_warning(recording.meta)
     if warning:
         print(f"pdr: warning: {recording.path}: {warning}", file=sys.stderr)
     check_output_path(args.csv, "--csv")
     check_output_path(args.plot, "--plot")
     x0, y0 = parse_start(args.start, recording.meta)
+    declination = args.declination if args.declination is not None else float(
+        recording.meta.get("declination_deg", 0.0))
+    profile = load_profile(args.profile) if args.profile else {}
     place = _place(args)
     if args.calibration == "profile" and "compass" not in profile:
         raise InputError("--calibration profile needs --profile with a 'compass' section "
                          "(pdr calibrate compass)")
     setup = None
     if args.faithful:
-        declination = args.declination if args.declination is not None else float(
-            recording.meta.get("declination_deg", 0.0))
         if not recording.has("heading"):
             raise InputError(f"{recording.path}: --faithful needs the compass column 'heading'")
-        acc_units = "g" if K_units == "g" else "m/s2"
+        acc_units = "g" if args.K_units == "g" else "m/s2"
+        K = sl.K_CODE if args.K is None else args.K
         options = ThesisOptions(K=K, acc_units=acc_units, start_x=x0, start_y=y0,
                                 heading_offset_deg=args.heading_offset + declination)
         result = run_port(recording, options)
     else:
-        params = TrackerParams(K=K, K_units=K_units, start_x=x0, start_y=y0,
-                               heading_offset_deg=args.heading_offset)
+        config = step_config(args, profile)
+        params = TrackerParams(start_x=x0, start_y=y0, heading_offset_deg=args.heading_offset)
         try:
-            setup = setup_heading(recording, args.heading, args.calibration, profile, place, args.declination)
-            result = track(recording, params, heading_source=setup.source(recording))
+            if has_heading(recording) or args.heading != "auto":
+                setup = setup_heading(recording, args.heading, args.calibration, profile, place,
+                                      args.declination)
+                h = setup.summary()
+                print(f"pdr: heading {h['source']}; calibration {h['calibration']}; declination "
+                      f"{h['declination_deg']:+.2f}° ({h['declination_from']})", file=sys.stderr)
+                result = config.track(recording, params, heading_source=setup.source(recording))
+            else:
+                print(f"pdr: {recording.path}: no heading source (no 'heading' column, no mx, my, mz):"
+                      f" distance and steps only, the track runs along one direction", file=sys.stderr)
+                result = config.track(recording, params, declination_deg=declination)
         except (ValueError, GeomagError) as error:
             raise InputError(f"{recording.path}: {error}") from None
-        h = setup.summary()
-        print(f"pdr: heading {h['source']}; calibration {h['calibration']}; declination "
-              f"{h['declination_deg']:+.2f}° ({h['declination_from']})", file=sys.stderr)
     rows = rounded_rows(result.track, 4)
     summary = {"n_steps": len(result.steps), "distance_m": round(result.distance_m, 4), "track": rows}
     if setup is not None:
