@@ -44,8 +44,8 @@ from typing import Protocol
 import numpy as np
 
 from .conventions import wrap_degrees
+from .filters import MovingSum, samples_for
 from .magcal import Calibration
-from .streaming import MovingSum, samples_for
 
 #: The thesis's smoothing window: 8 samples at 20 Hz (appendix P2), as a duration.
 THESIS_WINDOW_S = 0.40

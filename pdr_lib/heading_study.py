@@ -21,12 +21,12 @@ import pandas as pd
 
 from .conventions import wrap_degrees
 from .evaluate_heading import bearing_errors, sample_errors, segment_bearings
+from .filters import MovingSum, samples_for
 from .heading import circular_moving_average, horizontal_components
 from .heading_setup import setup_heading
 from .magcal import METHODS, Calibration, CalibrationError, fit_robust, heading_of
 from .paths import DATA
 from .recording import ensure_uniform, read_recording
-from .streaming import MovingSum, samples_for
 from .tracker import TrackerParams, columns_of, track
 
 #: Variants of the correction table: which of 4.1–4.4 each applies.

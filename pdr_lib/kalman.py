@@ -14,6 +14,18 @@ between measurements. Chapter 4 (heading fusion) and the landmark fixes of chapt
 non-linear motion model is passed to :meth:`KalmanFilter.predict` as the predicted state and its
 Jacobian (the extended filter), and an angle measurement as its own residual function.
 
+For smoothing one signal, :class:`LocalLevelFilter` is the filter with a one-number state that
+wanders as a random walk (variance ``q`` per sample) seen through noise of variance ``r``; it is
+streaming (``update(chunk)``, the same bits for any chunking), starts like 3.2 (x̂ = z1, σ² = r) and
+its gain settles at :func:`steady_state_gain` — an exponential average whose white-noise variance
+and low-frequency delay match a moving average of n = 2/K − 1 samples. :func:`rts_smooth` is the
+batch (two-pass) smoother, the Kalman counterpart of the centred moving average: no delay.
+:func:`fuse_many` is the closed form for any number of measurements of one constant.
+
+Why our own code and not *filterpy* (the well-known teaching library): it is not in the locked
+environment, and ``predict`` and ``update`` (28 lines with their docstrings) are not worth a
+dependency; the course should read them — the textbook's equations, one per line.
+
 References: Maybeck, *Stochastic Models, Estimation and Control* vol. 1 (1979), ch. 1 — the
 two-measurement derivation the thesis follows; Welch & Bishop, *An Introduction to the Kalman
 Filter*, TR 95-041 (2006) — the predict/update equations used here.
@@ -22,6 +34,7 @@ Filter*, TR 95-041 (2006) — the predict/update equations used here.
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import lru_cache
 
 import numpy as np
 
@@ -39,6 +52,13 @@ def fuse_recursive(estimate: float, var: float, z: float, var_z: float) -> tuple
     """Recursive form of 3.2: x̂ ← x̂ + K (z − x̂), σ² ← (1 − K) σ²; returns (x̂, σ², K)."""
     gain = var / (var + var_z)
     return estimate + gain * (z - estimate), (1.0 - gain) * var, gain
+
+
+def fuse_many(zs, variances) -> tuple[float, float]:
+    """Closed form for n measurements of one constant: the inverse-variance weighted mean, 1/σ² = Σ 1/σi²."""
+    zs = np.asarray(zs, dtype=float)
+    weights = 1.0 / np.asarray(variances, dtype=float)
+    return float(np.sum(weights * zs) / np.sum(weights)), float(1.0 / np.sum(weights))
 
 
 class KalmanFilter:
@@ -126,3 +146,234 @@ class KalmanFilter:
 def wrap_angle_residual(z, predicted):
     """Residual of angles in radians, wrapped to (−π, π]: 359° measured vs 1° predicted is −2°."""
     return np.angle(np.exp(1j * (np.asarray(z) - np.asarray(predicted))))
+
+
+def rts_smooth(states, covariances, F, Q) -> tuple[np.ndarray, np.ndarray]:
+    """Rauch–Tung–Striebel smoother over a filtered run (``KalmanFilter.filter`` output, fixed F, Q).
+
+    Backwards: C = P_k Fᵀ (F P_k Fᵀ + Q)⁻¹, x̂ˢ_k = x̂_k + C (x̂ˢ_{k+1} − F x̂_k),
+    Pˢ_k = P_k + C (Pˢ_{k+1} − F P_k Fᵀ − Q) Cᵀ. Uses every measurement, so it has no delay.
+    """
+    states = np.asarray(states, dtype=float)
+    covariances = np.asarray(covariances, dtype=float)
+    F, Q = np.atleast_2d(np.asarray(F, dtype=float)), np.atleast_2d(np.asarray(Q, dtype=float))
+    smoothed, smoothed_cov = states.copy(), covariances.copy()
+    for k in range(len(states) - 2, -1, -1):
+        predicted_cov = F @ covariances[k] @ F.T + Q
+        gain = np.linalg.solve(predicted_cov.T, (covariances[k] @ F.T).T).T
+        smoothed[k] = states[k] + gain @ (smoothed[k + 1] - F @ states[k])
+        smoothed_cov[k] = covariances[k] + gain @ (smoothed_cov[k + 1] - predicted_cov) @ gain.T
+    return smoothed, smoothed_cov
+
+
+def steady_state_covariance(F, Q, H, R) -> np.ndarray:
+    """The covariance P a time-invariant filter settles at after its update (discrete Riccati equation).
+
+    Started there, the filter is a fixed linear filter from its first sample (no start-up transient).
+    """
+    from scipy.linalg import solve_discrete_are
+
+    F, Q = np.atleast_2d(np.asarray(F, dtype=float)), np.atleast_2d(np.asarray(Q, dtype=float))
+    H, R = np.atleast_2d(np.asarray(H, dtype=float)), np.atleast_2d(np.asarray(R, dtype=float))
+    predicted = solve_discrete_are(F.T, H.T, Q, R)
+    gain = predicted @ H.T @ np.linalg.inv(H @ predicted @ H.T + R)
+    return (np.eye(len(F)) - gain @ H) @ predicted
+
+
+def steady_state_gain(q: float, r: float) -> float:
+    """The local-level filter's limit gain K = M/(M + r), M = (q + √(q² + 4qr))/2 the predicted variance."""
+    predicted = (q + np.sqrt(q * q + 4.0 * q * r)) / 2.0
+    return float(predicted / (predicted + r))
+
+
+def equivalent_window(gain: float) -> float:
+    """The moving-average length n with the same white-noise variance as gain K: K/(2 − K) = 1/n."""
+    return 2.0 / gain - 1.0
+
+
+class LocalLevelFilter:
+    """Streaming 1-D Kalman filter: x_k = x_{k−1} + w (var ``q``), z_k = x_k + v (var ``r``).
+
+    Per sample: predict P⁻ = P + q; K = P⁻/(P⁻ + r); x̂ ← x̂ + K (z − x̂); P = (1 − K) P⁻ — the
+    recursive form of 3.2 with the state allowed to move. The first sample starts it as 3.2 does
+    (x̂ = z1, P = r), or with ``steady_start`` at the variance it settles at (P = K r), so that it is
+    the same fixed exponential average from the first sample. Works on 1-D chunks; any chunking
+    gives the same bits (plain float recursion).
+    """
+
+    def __init__(self, q: float, r: float, steady_start: bool = False):
+        if q < 0 or r <= 0:
+            raise ValueError(f"need q >= 0 and r > 0, got q={q!r}, r={r!r}")
+        self.q, self.r, self.steady_start = float(q), float(r), bool(steady_start)
+        self.reset()
+
+    def reset(self) -> None:
+        self.x = None
+        self.P = None
+
+    def update(self, chunk) -> np.ndarray:
+        z = np.asarray(chunk, dtype=float).reshape(-1)
+        out = np.empty(len(z))
+        x, P, q, r = self.x, self.P, self.q, self.r
+        for k, value in enumerate(z.tolist()):
+            if x is None:
+                x, P = value, (steady_state_gain(q, r) * r if self.steady_start else r)
+            else:
+                predicted = P + q
+                gain = predicted / (predicted + r)
+                x = x + gain * (value - x)
+                P = (1.0 - gain) * predicted
+            out[k] = x
+        self.x, self.P = x, P
+        return out
+
+
+class ConstantVelocityFilter:
+    """Streaming 2-state Kalman filter of one signal and its rate: the general filter, written out.
+
+    State (s, ṡ); F = [[1, dt], [0, 1]]; white-noise acceleration of the state, spectral density
+    ``q``: Q = q [[dt³/3, dt²/2], [dt²/2, dt]]; measurement z = s + v, var ``r``. Unlike the local
+    level it expects the signal to keep moving the way it moves, so it follows an oscillation
+    with less loss. Scalar arithmetic (the 2×2 matrices of :class:`KalmanFilter`, expanded): the
+    same output to 1e-13 (``tests/test_kalman.py``) and some 60 times faster (20 000 samples:
+    7 ms against 0.46 s). The first sample starts it at (z1, 0) with P = diag(r, ``rate_var``), or
+    with ``steady_start`` at the covariance it settles at (:func:`steady_state_covariance`).
+    Returns the filtered signal s; any chunking gives the same bits.
+    """
+
+    def __init__(self, q: float, r: float, dt: float, rate_var: float = 1e6, steady_start: bool = False):
+        if q <= 0 or r <= 0 or dt <= 0:
+            raise ValueError(f"need q > 0, r > 0 and dt > 0, got q={q!r}, r={r!r}, dt={dt!r}")
+        self.q, self.r, self.dt, self.rate_var = float(q), float(r), float(dt), float(rate_var)
+        self.steady_start = bool(steady_start)
+        self.reset()
+
+    def reset(self) -> None:
+        self.state = None  # (s, ṡ, P00, P01, P11)
+
+    def model(self) -> dict:
+        """F, Q, H, R as matrices, for :class:`KalmanFilter` (the same filter, general form)."""
+        dt, q = self.dt, self.q
+        return {"F": [[1.0, dt], [0.0, 1.0]], "Q": q * np.array([[dt**3 / 3, dt**2 / 2], [dt**2 / 2, dt]]),
+                "H": [[1.0, 0.0]], "R": [[self.r]]}
+
+    def update(self, chunk) -> np.ndarray:
+        z = np.asarray(chunk, dtype=float).reshape(-1)
+        out = np.empty(len(z))
+        dt, r = self.dt, self.r
+        q00, q01, q11 = self.q * dt**3 / 3, self.q * dt**2 / 2, self.q * dt
+        state = self.state
+        for k, value in enumerate(z.tolist()):
+            if state is None:
+                if self.steady_start:
+                    state = (value, 0.0, *_constant_velocity_steady(self.q, self.r, self.dt))
+                else:
+                    state = (value, 0.0, r, 0.0, self.rate_var)
+                out[k] = value
+                continue
+            s, rate, p00, p01, p11 = state
+            # Predict: x ← F x, P ← F P Fᵀ + Q.
+            s = s + dt * rate
+            p00 = p00 + dt * (2.0 * p01 + dt * p11) + q00
+            p01 = p01 + dt * p11 + q01
+            p11 = p11 + q11
+            # Update with z = s + v: K = P Hᵀ / (H P Hᵀ + r), x ← x + K (z − s), P ← (I − K H) P.
+            innovation_var = p00 + r
+            k0, k1 = p00 / innovation_var, p01 / innovation_var
+            residual = value - s
+            s, rate = s + k0 * residual, rate + k1 * residual
+            p00, p01, p11 = (1.0 - k0) * p00, (1.0 - k0) * p01, p11 - k1 * p01
+            state = (s, rate, p00, p01, p11)
+            out[k] = s
+        self.state = state
+        return out
+
+
+@lru_cache(maxsize=256)
+def _constant_velocity_steady(q: float, r: float, dt: float) -> tuple[float, float, float]:
+    """(P00, P01, P11) the constant-velocity filter settles at; cached (a Riccati solve is ~30 ms)."""
+    P = steady_state_covariance(**{k: v for k, v in ConstantVelocityFilter(q, r, dt).model().items()})
+    return float(P[0, 0]), float(P[0, 1]), float(P[1, 1])
+
+
+def steady_filter(family: str, q: float, r: float, dt: float, z) -> np.ndarray:
+    """The steady-start local-level or constant-velocity filter as one fixed linear filter (fast batch form).
+
+    Started at its steady-state covariance a Kalman filter has a constant gain K, so it *is* a
+    linear time-invariant filter: s_k = A s_{k−1} + K z_k with A = (I − K H) F, output H s_k. That is
+    run here by ``scipy.signal.lfilter`` (the zero-state part) plus the decay of the first state
+    (z1, 0) (the zero-input part) — the same output as :class:`LocalLevelFilter` /
+    :class:`ConstantVelocityFilter` with ``steady_start=True`` to rounding (tests), 30–100 times faster
+    (200 000 samples: 3–11 ms against 0.09–0.33 s).
+    ``family`` is ``"local level"`` or ``"constant velocity"``.
+    """
+    from scipy.signal import lfilter, ss2tf
+
+    z = np.asarray(z, dtype=float).reshape(-1)
+    if len(z) == 0:
+        return z.copy()
+    if family == "local level":
+        F, H, P = np.eye(1), np.ones((1, 1)), np.array([[steady_state_gain(q, r) * r]])
+        Q = np.array([[q]])
+    elif family == "constant velocity":
+        model = ConstantVelocityFilter(q, r, dt).model()
+        F, Q, H = np.asarray(model["F"]), np.asarray(model["Q"]), np.asarray(model["H"])
+        p00, p01, p11 = _constant_velocity_steady(q, r, dt)
+        P = np.array([[p00, p01], [p01, p11]])
+    else:
+        raise ValueError(f"family must be 'local level' or 'constant velocity', got {family!r}")
+    predicted = F @ P @ F.T + Q
+    gain = predicted @ H.T / (float((H @ predicted @ H.T)[0, 0]) + r)
+    A = (np.eye(len(F)) - gain @ H) @ F
+    # With w_k = s_{k−1}: w_{k+1} = A w_k + K z_k, y_k = H A w_k + H K z_k.
+    b, a = ss2tf(A, gain, H @ A, H @ gain)
+    out = np.empty(len(z))
+    out[0] = z[0]
+    forced = lfilter(b[0], a, z[1:])
+    first = np.zeros(len(F))
+    first[0] = z[0]
+    values, vectors = np.linalg.eig(A)
+    weights = np.linalg.solve(vectors, first)  # the first state in A's eigenvectors
+    # The decay H A^k s_0 is computed until it is below 1e-18 of s_0 (A is stable), zero after.
+    slowest = float(np.max(np.abs(values)))
+    length = len(z) - 1 if slowest <= 0 else min(len(z) - 1, int(np.ceil(np.log(1e-18) / np.log(slowest))))
+    powers = values[None, :] ** np.arange(1, length + 1)[:, None]  # A^k for k = 1 … length
+    out[1:] = forced
+    out[1:length + 1] += np.real((powers * weights[None, :]) @ vectors.T) @ H[0]
+    return out
+
+
+def grid_posterior(zs, q: float, r: float, grid, prior_mean: float, prior_var: float) -> np.ndarray:
+    """Bayes' rule on a grid for the local-level model: f(x(i) | z(1) … z(i)), one row per i.
+
+    Each step spreads the density by the random walk (a convolution with N(0, q)) and multiplies it
+    by the likelihood N(z_i; x, r), then normalises — no Gaussian assumption on the result, so it
+    checks the Kalman filter's mean and variance (which it must reproduce for this linear-Gaussian
+    model) and shows the density itself (Fig 3.1).
+    """
+    grid = np.asarray(grid, dtype=float)
+    dx = grid[1] - grid[0]
+    density = np.exp(-0.5 * (grid - prior_mean) ** 2 / prior_var)
+    density /= density.sum() * dx
+    half = min((len(grid) - 1) // 2, int(np.ceil(8.0 * np.sqrt(q) / dx)))  # beyond 8σ the kernel is < 1e-14
+    offsets = np.arange(-half, half + 1) * dx
+    kernel = np.exp(-0.5 * offsets**2 / q) if q > 0 else (offsets == 0).astype(float)
+    kernel /= kernel.sum()
+    out = np.empty((len(zs), len(grid)))
+    for i, z in enumerate(np.asarray(zs, dtype=float)):
+        if i > 0 and q > 0:
+            density = np.convolve(density, kernel, mode="same")
+        density = density * np.exp(-0.5 * (z - grid) ** 2 / r)
+        density /= density.sum() * dx
+        out[i] = density
+    return out
+
+
+def density_summary(grid, density) -> dict:
+    """Mean, mode, median and variance of a density on a grid (3.2: they coincide when Gaussian)."""
+    grid, density = np.asarray(grid, dtype=float), np.asarray(density, dtype=float)
+    weights = density / density.sum()
+    mean = float(weights @ grid)
+    cumulative = np.cumsum(weights) - weights / 2  # the mass below each grid point (midpoint rule)
+    return {"mean": mean, "mode": float(grid[np.argmax(density)]),
+            "median": float(np.interp(0.5, cumulative, grid)), "var": float(weights @ (grid - mean) ** 2)}

@@ -266,8 +266,8 @@ def walk_points(recording, gravity_window_s: float = 1.0) -> np.ndarray:
     """The horizontal field ``(h_fwd, h_left)`` (N, 2) of each sample of a recording with
     ``ax..az, mx..mz``, levelled with gravity averaged over ``gravity_window_s`` (the magnetometer
     sources' own tilt compensation), for fitting a 2-D calibration."""
+    from .filters import MovingSum, samples_for
     from .heading import horizontal_components  # heading imports this module
-    from .streaming import MovingSum, samples_for
 
     acc = recording.samples[["ax", "ay", "az"]].to_numpy(float)
     mag = recording.samples[["mx", "my", "mz"]].to_numpy(float)
