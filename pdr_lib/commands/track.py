@@ -180,9 +180,6 @@ def run(args) -> int:
             if has_heading(recording) or args.heading != "auto":
                 setup = setup_heading(recording, args.heading, args.calibration, profile, place,
                                       args.declination)
-                h = setup.summary()
-                print(f"pdr: heading {h['source']}; calibration {h['calibration']}; declination "
-                      f"{h['declination_deg']:+.2f}° ({h['declination_from']})", file=sys.stderr)
                 result = config.track(recording, params, heading_source=setup.source(recording))
             else:
                 print(f"pdr: {recording.path}: no heading source (no 'heading' column, no mx, my, mz):"
@@ -201,6 +198,10 @@ def run(args) -> int:
         write_steps_csv(result.steps, args.csv)
     if args.plot:
         plot_track_file(result, recording, args)
+    if setup is not None:  # after the files: an error writing them stays the only line on stderr
+        h = setup.summary()
+        print(f"pdr: heading {h['source']}; calibration {h['calibration']}; declination "
+              f"{h['declination_deg']:+.2f}° ({h['declination_from']})", file=sys.stderr)
     if args.json:
         print_json(summary)
         return 0
