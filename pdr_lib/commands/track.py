@@ -16,6 +16,12 @@ Step length: ``--profile me.json`` uses the person's calibrated model (``pdr cal
 Weinberg with that constant. Steps are shortened by their heading change unless
 ``--no-turn-shortening``. A recording without a heading source is tracked along one direction (the
 distance and step count hold; stderr says so).
+
+Heading (ch. 4, :mod:`pdr_lib.heading_setup`): ``--heading auto`` (default) takes the best source
+the recording allows — gyro + magnetometer, else the calibrated magnetometer, else the compass
+column — and says on stderr (and under ``heading`` in ``--json``) which source, calibration and
+declination it used. The profile's ``compass`` section (``pdr calibrate compass``) is applied when
+present; a profile may hold either section or both.
 """
 
 from __future__ import annotations
@@ -26,6 +32,9 @@ import sys
 from .. import step_length as sl
 from ..accuracy import track_accuracy, track_lines, track_placement_warning
 from ..cli import InputError, check_output_path, print_json, report_repairs, rounded_rows
+from ..geomag import GeomagError, check_place, parse_date
+from ..heading import SOURCES
+from ..heading_setup import setup_heading
 from ..profile import load_profile
 from ..recording import ensure_uniform, read_recording, resample_uniform
 from ..step_length import UNITS
@@ -41,7 +50,7 @@ HELP = "Dead-reckon a recording: steps, step lengths (a model or your profile), 
 def add_arguments(parser):
     parser.add_argument("recording", help="a recording CSV (with its optional .json sidecar)")
     parser.add_argument("--json", action="store_true",
-                        help="print {n_steps, distance_m, track[, accuracy]} as JSON")
+                        help="print {n_steps, distance_m, track[, accuracy], heading} as JSON")
     parser.add_argument("--csv", metavar="OUT.csv", help="write the steps (t, length_m, heading_deg, x, y)")
     parser.add_argument("--plot", metavar="OUT.png", help="draw the track (and the truth, if known)")
     parser.add_argument("--faithful", action="store_true", help="run the port of the thesis's program")
@@ -51,7 +60,8 @@ def add_arguments(parser):
                         help="degrees added to every heading (e.g. a known mounting offset)")
     parser.add_argument("--declination", type=float_in(-180.0, 180.0), metavar="DEG",
                         help="magnetic declination, east positive (default: sidecar declination_deg, else 0)")
-    parser.add_argument("--profile", help="a person's profile (pdr calibrate): their step-length model")
+    parser.add_argument("--profile", help="a person's profile (pdr calibrate): their step-length model "
+                                          "and compass calibration")
     parser.add_argument("--model", choices=sl.MODELS,
                         help=f"step-length model, uncalibrated (default: {sl.DEFAULT_MODEL}; --K: weinberg)")
     parser.add_argument("--height", type=float_in(0.5, 2.6), metavar="M",
@@ -65,9 +75,15 @@ def add_arguments(parser):
     parser.add_argument("--K-units", choices=UNITS, default="g",
                         help="unit of ΔA that K belongs to (the thesis's 0.95 is for ΔA in g; in m/s² "
                              "the same constant is 0.537)")
-    parser.add_argument("--heading", choices=("compass", "magnetometer"), default="compass",
-                        help="heading source of the corrected tracker: the compass column, or the "
-                             "tilt-compensated magnetometer")
+    parser.add_argument("--heading", choices=("auto", *SOURCES), default="auto",
+                        help="heading source of the corrected tracker (default auto: the best the "
+                             "recording allows; compass column, fused gyro + magnetometer, magnetometer)")
+    parser.add_argument("--calibration", choices=("auto", "self", "profile", "none"), default="auto",
+                        help="hard/soft iron: auto = the profile's compass section, else self-calibration "
+                             "from the walk")
+    parser.add_argument("--lat", type=float, help="latitude [deg] for the IGRF declination and field")
+    parser.add_argument("--lon", type=float, help="longitude [deg] for the IGRF declination and field")
+    parser.add_argument("--date", help="date YYYY-MM-DD of the walk, for IGRF")
     parser.add_argument("--repair", action="store_true",
                         help="drop rows with missing values or repeated times")
 
@@ -85,13 +101,29 @@ def parse_start(text, meta) -> tuple[float, float]:
     return x, y
 
 
-def step_config(args) -> StepConfig:
-    """Model, detector and turn shortening from ``--profile``, ``--K``, ``--model`` and ``--height``."""
-    if args.profile:
-        profile = load_profile(args.profile)
-        section = profile.get("step_length")
-        if not section:
-            raise InputError(f"{args.profile}: no 'step_length' section (run pdr calibrate steps first)")
+def _place(args):
+    given = [v is not None for v in (args.lat, args.lon, args.date)]
+    if not any(given):
+        return None
+    if not all(given):
+        raise InputError("--lat, --lon and --date go together (the place and date for IGRF)")
+    try:
+        lat, lon = check_place(args.lat, args.lon)
+        return lat, lon, parse_date(args.date).isoformat()
+    except GeomagError as error:
+        raise InputError(str(error)) from None
+
+
+def step_config(args, profile=None) -> StepConfig:
+    """Model, detector and turn shortening from ``--profile``, ``--K``, ``--model`` and ``--height``.
+
+    A profile with only a ``compass`` section sizes steps as if there were no profile."""
+    profile = profile if profile is not None else (load_profile(args.profile) if args.profile else {})
+    section = profile.get("step_length")
+    if args.profile and not section and not profile.get("compass"):
+        raise InputError(f"{args.profile}: no 'step_length' section and no 'compass' section "
+                         "(run pdr calibrate first)")
+    if section:
         config = from_section(section, args.profile)
     else:
         try:
@@ -115,8 +147,6 @@ def run(args) -> int:
     elif not args.faithful:
         recording = ensure_uniform(recording)  # what track() would do; done here so it is reported
     report_repairs(recording)
-    if args.heading == "magnetometer" and not args.faithful and not recording.has("mx", "my", "mz"):
-        raise InputError(f"{recording.path}: --heading magnetometer needs the columns mx, my, mz")
     if len(recording.samples) < 2:
         raise InputError(f"{recording.path}: too few samples to track ({len(recording.samples)})")
     if args.K is not None and not (math.isfinite(args.K) and args.K > 0):
@@ -129,6 +159,12 @@ def run(args) -> int:
     x0, y0 = parse_start(args.start, recording.meta)
     declination = args.declination if args.declination is not None else float(
         recording.meta.get("declination_deg", 0.0))
+    profile = load_profile(args.profile) if args.profile else {}
+    place = _place(args)
+    if args.calibration == "profile" and "compass" not in profile:
+        raise InputError("--calibration profile needs --profile with a 'compass' section "
+                         "(pdr calibrate compass)")
+    setup = None
     if args.faithful:
         if not recording.has("heading"):
             raise InputError(f"{recording.path}: --faithful needs the compass column 'heading'")
@@ -138,17 +174,23 @@ def run(args) -> int:
                                 heading_offset_deg=args.heading_offset + declination)
         result = run_port(recording, options)
     else:
-        config = step_config(args)
+        config = step_config(args, profile)
         params = TrackerParams(start_x=x0, start_y=y0, heading_offset_deg=args.heading_offset)
-        if not has_heading(recording):
-            print(f"pdr: {recording.path}: no heading source (no 'heading' column, no mx, my, mz):"
-                  f" distance and steps only, the track runs along one direction", file=sys.stderr)
         try:
-            result = config.track(recording, params, declination_deg=declination, heading=args.heading)
-        except ValueError as error:
+            if has_heading(recording) or args.heading != "auto":
+                setup = setup_heading(recording, args.heading, args.calibration, profile, place,
+                                      args.declination)
+                result = config.track(recording, params, heading_source=setup.source(recording))
+            else:
+                print(f"pdr: {recording.path}: no heading source (no 'heading' column, no mx, my, mz):"
+                      f" distance and steps only, the track runs along one direction", file=sys.stderr)
+                result = config.track(recording, params, declination_deg=declination)
+        except (ValueError, GeomagError) as error:
             raise InputError(f"{recording.path}: {error}") from None
     rows = rounded_rows(result.track, 4)
     summary = {"n_steps": len(result.steps), "distance_m": round(result.distance_m, 4), "track": rows}
+    if setup is not None:
+        summary["heading"] = setup.summary()
     accuracy = track_accuracy(result, recording)
     if accuracy is not None:
         summary["accuracy"] = accuracy
@@ -156,6 +198,10 @@ def run(args) -> int:
         write_steps_csv(result.steps, args.csv)
     if args.plot:
         plot_track_file(result, recording, args)
+    if setup is not None:  # after the files: an error writing them stays the only line on stderr
+        h = setup.summary()
+        print(f"pdr: heading {h['source']}; calibration {h['calibration']}; declination "
+              f"{h['declination_deg']:+.2f}° ({h['declination_from']})", file=sys.stderr)
     if args.json:
         print_json(summary)
         return 0
