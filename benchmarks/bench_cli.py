@@ -24,17 +24,19 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).parent))
-from bench_tracker import day_of_walking  # noqa: E402  (the same synthetic day)
-
-from pdr_lib.recording import from_arrays, write_recording  # noqa: E402
-
 RATE_HZ = 20.0
 TARGET_SAMPLES_PER_S = 1_000_000
 TARGET_PEAK_MB = 300.0
 
 
 def write_day(path: Path, hours: float) -> int:
+    # Imported here, in the child that writes: a parent holding the library would be counted in
+    # each measured child's peak (ru_maxrss includes the pages of the fork before exec).
+    sys.path.insert(0, str(Path(__file__).parent))
+    from bench_tracker import day_of_walking  # the same synthetic day
+
+    from pdr_lib.recording import from_arrays, write_recording
+
     chunks = list(day_of_walking(hours, 72_000))
     columns = {k: np.concatenate([c[k] for c in chunks]) for k in chunks[0]}
     n = len(columns["t"])
