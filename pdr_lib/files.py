@@ -58,12 +58,6 @@ def directory_lock(folder):
         os.close(descriptor)  # closing releases the lock
 
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
 def write_text_atomic(path, text: str) -> None:
     with atomic_write(path) as stream:
         stream.write(text)
