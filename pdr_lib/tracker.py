@@ -169,7 +169,8 @@ class Tracker:
             return []
         raw = np.column_stack((chunk["az"], chunk["ax"], chunk["ay"])).astype(float)
         if self.heading_source is None:
-            self.heading_source = source_for(chunk.keys(), self.params.rate_hz)
+            self.heading_source = source_for(chunk.keys(), self.params.rate_hz,
+                                             prefer="compass" if "heading" in chunk else "auto")
         heading = np.asarray(self.heading_source.update(chunk), dtype=float) + self.params.heading_offset_deg
         if self.detector is not None:
             return self._update_detector(raw, t, heading)
@@ -392,9 +393,11 @@ def has_heading(recording: Recording) -> bool:
 def make_tracker(recording: Recording, params: TrackerParams | None = None,
                  heading_source: HeadingSource | None = None, declination_deg: float | None = None,
                  heading: str = "compass", detector: StepDetector | None = None,
-                 model: StepLengthModel | None = None) -> Tracker:
-    """A tracker set up for a recording's rate, with the default heading source for its columns.
+                 model: StepLengthModel | None = None, **heading_options) -> Tracker:
+    """A tracker set up for a recording's rate, with the heading source ``heading`` for its columns.
 
+    ``compass`` falls back to the magnetometer when there is no compass column; ``auto`` and the
+    other names are :func:`pdr_lib.heading.source_for`'s (which takes ``heading_options``).
     ``heading="none"`` tracks without a heading (:class:`FixedHeading` along the sidecar's start
     heading, else north): the distance and step count hold, the direction does not.
     """
@@ -404,18 +407,22 @@ def make_tracker(recording: Recording, params: TrackerParams | None = None,
     if heading_source is None and heading == "none":
         heading_source = FixedHeading(float((recording.meta.get("start") or {}).get("heading_deg", 0.0)))
     if heading_source is None:
-        heading_source = source_for(recording.samples.columns, params.rate_hz, declination_deg,
-                                    prefer=heading)
+        columns = recording.samples.columns
+        if heading == "compass" and "heading" not in columns:
+            heading = "magnetometer"
+        heading_source = source_for(columns, params.rate_hz, declination_deg, prefer=heading,
+                                    **heading_options)
     return Tracker(params, heading_source, detector, model)
 
 
 def track(recording: Recording, params: TrackerParams | None = None,
           heading_source: HeadingSource | None = None, declination_deg: float | None = None,
           heading: str = "compass", detector: StepDetector | None = None,
-          model: StepLengthModel | None = None) -> TrackResult:
+          model: StepLengthModel | None = None, **heading_options) -> TrackResult:
     """Batch tracking of a whole recording (made uniform first if its sampling is irregular)."""
     recording = ensure_uniform(recording)
-    tracker = make_tracker(recording, params, heading_source, declination_deg, heading, detector, model)
+    tracker = make_tracker(recording, params, heading_source, declination_deg, heading, detector, model,
+                           **heading_options)
     # Fed in chunks (bit-identical to one update, see the streaming tests), each chunk's events made
     # a frame at once: temporaries and event objects stay the size of a chunk, not of a day.
     chunks = iter_chunks(columns_of(recording), itertools.repeat(BATCH_CHUNK))
