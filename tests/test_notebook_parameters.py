@@ -12,7 +12,8 @@ from pdr_lib.notebook_tools import set_parameters
 
 NOTEBOOKS = sorted((Path(__file__).parent.parent / "notebooks").glob("[0-9]*.ipynb"))
 #: Notebooks this template already applies to (others adopt it as they are written).
-FOLLOWING = {"01_overview", "02_step_detection", "03_filtering", "05_step_length", "06_system", "07_simulator"}
+FOLLOWING = {"01_overview", "02_step_detection", "03_filtering", "05_step_length", "06_system",
+             "07_simulator"}
 OUTSIDE = re.compile(r"THESIS\.md|DEVICES\.md|DESIGN\.md|\.\./shared|issue \d|closing note")
 
 
