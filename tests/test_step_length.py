@@ -157,7 +157,10 @@ def test_calibrate_then_track_with_the_profile(tmp_path, capsys):
     data["compass"] = {"offset_uT": [1.0, 2.0, 3.0]}
     profile.write_text(json.dumps(data))
     capsys.readouterr()
-    assert main(["track", str(paths["fast"]), "--profile", str(profile), "--json"]) == 0
+    # --heading compass: the heading the fit was made with (with a compass section the default would
+    # take the calibrated magnetometer, whose per-step heading changes shorten the steps differently).
+    argv = ["track", str(paths["fast"]), "--profile", str(profile), "--json", "--heading", "compass"]
+    assert main(argv) == 0
     assert json.loads(capsys.readouterr().out)["distance_m"] == pytest.approx(28.20, abs=0.01)  # as fitted
 
 
