@@ -4,7 +4,9 @@ The corrected streaming tracker (:mod:`pdr_lib.tracker`) by default; ``--faithfu
 of the thesis's appendix program (:mod:`pdr_lib.thesis`, the intended reading of its doubtful
 lines). Positions in m, x east, y north; headings in degrees. The start point and the declination
 default to the sidecar's ``start`` and ``declination_deg`` when present, so a simulated walk is
-tracked in its own map frame with no options.
+tracked in its own map frame with no options. ``--fixes FIXES.json`` (known positions
+``[{"t", "x", "y"}, …]``, map frame) fuses landmark fixes with the steps (:mod:`pdr_lib.fixes`, ch. 6.4):
+the track is then in the fixes' frame.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from ..recording import read_recording
 from ..step_length import UNITS
 from ..thesis import ThesisOptions, run_port
 from ..tracker import TrackerParams, track
+from ..walks import FIX_METHODS
 
 NAME = "track"
 HELP = "Dead-reckon a recording: steps, Weinberg lengths, compass heading; print the track."
@@ -37,6 +40,10 @@ def add_arguments(parser):
                         help="heading source of the corrected tracker (default: the compass column)")
     parser.add_argument("--repair", action="store_true",
                         help="drop rows with missing values or repeated times")
+    parser.add_argument("--fixes", metavar="FIXES.json",
+                        help='known positions, a JSON list of {"t": s, "x": m, "y": m} (map frame)')
+    parser.add_argument("--fix-method", choices=FIX_METHODS, default="filter",
+                        help="how fixes are used: Kalman filter (default), filter + smoothing, or snap")
 
 
 def parse_start(text, meta) -> tuple[float, float]:
@@ -76,7 +83,12 @@ def run(args) -> int:
             result = track(recording, params, declination_deg=declination, heading=args.heading)
         except ValueError as error:
             raise InputError(f"{recording.path}: {error}") from None
-    rows = [[round(float(t), 4), round(float(x), 4), round(float(y), 4)] for t, x, y in result.track]
+    positions = result.track
+    if args.fixes:
+        from ._fixes import track_with_fixes
+
+        positions = track_with_fixes(result, args.fixes, args.fix_method)
+    rows = [[round(float(t), 4), round(float(x), 4), round(float(y), 4)] for t, x, y in positions]
     summary = {"n_steps": len(result.steps), "distance_m": round(result.distance_m, 4), "track": rows}
     if args.json:
         print_json(summary)
@@ -84,5 +96,8 @@ def run(args) -> int:
     print(f"{recording.path}: {summary['n_steps']} steps, {summary['distance_m']:.2f} m"
           f" ({'faithful port' if args.faithful else 'corrected tracker'})")
     t, x, y = rows[-1]
+    if args.fixes:
+        x0, y0 = rows[0][1], rows[0][2]
+        print(f"  fused with the fixes of {args.fixes} ({args.fix_method}); track in their frame")
     print(f"  start ({x0:.2f}, {y0:.2f}) m, end ({x:.2f}, {y:.2f}) m at t = {t:.2f} s")
     return 0

@@ -1,0 +1,25 @@
+"""``pdr track --fixes``: the tracker's steps fused with landmark fixes (a helper of commands/track.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..cli import InputError
+from ..fixes import FixesError, apply_fixes, read_fixes
+from ..walks import steps_track
+
+
+def track_with_fixes(result, path, method: str = "filter") -> np.ndarray:
+    """Rows t, x, y of ``result`` (a TrackResult) corrected by the fixes in ``path``, in their frame."""
+    try:
+        fixes = read_fixes(path)
+    except FixesError as error:
+        raise InputError(str(error)) from None
+    if not fixes:
+        raise InputError(f"{path}: no fixes in the list")
+    if method == "snap":
+        from ..fixes import snap_to_fixes
+
+        return snap_to_fixes(steps_track(result.steps, result.start_t, result.start), fixes)
+    return apply_fixes(result.steps, fixes, start_t=result.start_t, start=result.start,
+                       smooth=method == "smooth").track

@@ -1,0 +1,65 @@
+"""Pictures of a whole walk: Fig 6.3.4 for any recording (checkpoints, tracks, fixes), and the spread of
+checkpoint errors over many walks. Map x east, y north, metres.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .plotting import PNG_METADATA, figure
+
+TRACK_COLORS = ["C1", "C0", "C2", "C4", "C5"]
+
+
+def plot_walk(checkpoints, tracks: dict, fixes=(),
+              title: str = "Fig 6.3.4: checkpoints and the dead-reckoned track"):
+    """The checkpoints joined in order (the route as straight legs), each track (name → rows t, x, y)
+    and the fixes used; checkpoints numbered as in the tables."""
+    fig, ax = figure(figsize=(6.4, 5.6))
+    cx = np.array([c["x"] for c in checkpoints])
+    cy = np.array([c["y"] for c in checkpoints])
+    ax.plot(cx, cy, color="0.2", lw=1.4, label="checkpoints, straight legs")
+    ax.plot(cx, cy, "ks", ms=5, mfc="none")
+    labels = {}  # a point passed twice gets one label "3,7"
+    for i, (x, y) in enumerate(zip(cx, cy, strict=True)):
+        labels.setdefault((round(x, 1), round(y, 1)), []).append(str(i + 1))
+    for (x, y), numbers in labels.items():
+        ax.annotate(",".join(numbers), (x, y), textcoords="offset points", xytext=(5, 5), fontsize=8)
+    for (name, track), color in zip(tracks.items(), TRACK_COLORS, strict=False):
+        track = np.asarray(track)
+        ax.plot(track[:, 1], track[:, 2], color=color, lw=1.0, marker=".", ms=2.0, label=name)
+    if len(fixes):
+        fx, fy = np.array([[f["x"], f["y"]] for f in fixes]).T
+        ax.plot(fx, fy, "o", color="C3", ms=9, mfc="none", mew=1.4, label="fixes")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.legend(loc="best", fontsize=7)
+    ax.set_title(title, fontsize=9)
+    return fig
+
+
+def plot_error_spread(errors, order=None, title="Checkpoint errors over every walk"):
+    """Empirical distribution of checkpoint errors per method (``errors``: a frame with ``method`` and
+    ``error_m``), the 75th percentile marked."""
+    fig, ax = figure(figsize=(7.0, 3.6))
+    order = order or list(dict.fromkeys(errors["method"]))
+    for name, color in zip(order, TRACK_COLORS, strict=False):
+        values = np.sort(errors.loc[errors["method"] == name, "error_m"].to_numpy(float))
+        if not len(values):
+            continue
+        ax.step(values, np.arange(1, len(values) + 1) / len(values), where="post", color=color,
+                label=f"{name} (75th pct {np.percentile(values, 75):.2f} m, n = {len(values)})")
+    ax.axhline(0.75, color="0.5", lw=0.8, ls=":")
+    ax.set_xlabel("checkpoint error [m]")
+    ax.set_ylabel("fraction of checkpoints")
+    ax.set_xscale("log")
+    ax.legend(fontsize=7, loc="lower right")
+    ax.set_title(title, fontsize=9)
+    return fig
+
+
+def save_plot(fig, path, source: str) -> None:
+    """Write a figure to a path of the user's choosing (``pdr evaluate --plot``), its source stamped."""
+    fig.text(0.99, -0.01, source, ha="right", va="top", fontsize=7, color="0.35")
+    fig.savefig(path, metadata=PNG_METADATA, bbox_inches="tight", pad_inches=0.1)

@@ -1,0 +1,163 @@
+"""Whole walks scored at checkpoints (thesis ch. 6.3 for any recording), with or without fixes (ch. 6.4).
+
+The pipeline: a recording → :func:`pdr_lib.tracker.track` (steps, lengths, headings from any
+:class:`~pdr_lib.heading.HeadingSource`) → a track in the checkpoints' map frame → the checkpoint
+tables. Without fixes the track starts at the first checkpoint (its position at its time), the
+thesis's set-up (D-6.9); the map frame's rotation from true north is the heading offset. With fixes
+(:mod:`pdr_lib.fixes`) the fixes place and turn the track; only the checkpoints that are not fixes
+are scored.
+
+Tables, as in ch. 6.3: 6.3.1 the true points (name, time, x, y), 6.3.2 the estimates, 6.3.3 the
+errors [m] and as % of the distance walked (straight legs between checkpoints). The estimate at a
+checkpoint is the position after the last step completed when it was passed (D-6.10).
+
+Units: s, m, degrees (headings cw from north, offsets east-positive); map x east, y north.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from .evaluate_track import checkpoint_errors, position_at
+from .fixes import FixFilterParams, apply_fixes, every_nth, snap_to_fixes
+
+#: How fixes are used: the causal filter, the filter plus backward smoothing, the naive snap.
+FIX_METHODS = ("filter", "smooth", "snap")
+
+
+def steps_track(steps: pd.DataFrame, start_t: float, start=(0.0, 0.0), heading_offset_deg: float = 0.0,
+                step_length_m: float | None = None) -> np.ndarray:
+    """Rows ``t, x, y``: the start, then the position after each step (``length_m``, ``heading_deg``).
+
+    ``heading_offset_deg`` turns every step (the map's rotation); ``step_length_m`` replaces every
+    length with a constant (ch. 5.1).
+    """
+    if step_length_m is None:
+        lengths = steps["length_m"].to_numpy(float)
+    else:
+        lengths = np.full(len(steps), float(step_length_m))
+    heading = np.deg2rad(steps["heading_deg"].to_numpy(float) + heading_offset_deg)
+    x = start[0] + np.cumsum(lengths * np.sin(heading))
+    y = start[1] + np.cumsum(lengths * np.cos(heading))
+    return np.vstack(([[start_t, start[0], start[1]]], np.column_stack((steps["t"].to_numpy(float), x, y))))
+
+
+def with_constant_length(steps: pd.DataFrame, step_length_m: float | None) -> pd.DataFrame:
+    """The same steps with every length set to ``step_length_m`` (None: unchanged)."""
+    if step_length_m is None:
+        return steps
+    out = steps.copy()
+    out["length_m"] = float(step_length_m)
+    return out
+
+
+def anchor(track: np.ndarray, point: dict) -> np.ndarray:
+    """The track moved so that its estimate at ``point['t']`` is ``(point['x'], point['y'])``."""
+    track = np.array(track, dtype=float)
+    track[:, 1:3] += np.array([point["x"], point["y"]]) - position_at(track, point["t"])[0]
+    return track
+
+
+def walk_table(track: np.ndarray, checkpoints: list[dict], fixes: list[dict] = ()) -> pd.DataFrame:
+    """Tables 6.3.1–6.3.3 in one frame: a row per checkpoint with its role (start, fix or scored)."""
+    table = checkpoint_errors(track, checkpoints)
+    table.insert(1, "name", [c.get("name", f"P{i + 1}") for i, c in enumerate(checkpoints)])
+    fix_keys = {(f["t"], f["x"], f["y"]) for f in fixes}
+    roles = []
+    for i, c in enumerate(checkpoints):
+        if (c["t"], c["x"], c["y"]) in fix_keys:
+            roles.append("fix")
+        else:
+            roles.append("start" if i == 0 and not fixes else "scored")
+    table["role"] = roles
+    return table
+
+
+def summary(table: pd.DataFrame) -> dict:
+    """Scored checkpoints: how many, median, 75th percentile and largest error [m], distance walked."""
+    errors = table.loc[table["role"] == "scored", "error_m"].to_numpy(float)
+    if not len(errors):
+        return {"n_scored": 0, "median_m": float("nan"), "p75_m": float("nan"), "max_m": float("nan"),
+                "walked_m": float(table["walked_m"].iloc[-1])}
+    return {"n_scored": int(len(errors)), "median_m": float(np.median(errors)),
+            "p75_m": float(np.percentile(errors, 75)), "max_m": float(errors.max()),
+            "walked_m": float(table["walked_m"].iloc[-1])}
+
+
+@dataclass
+class WalkEvaluation:
+    """One walk scored: the track in the map frame, the checkpoint table and its summary."""
+
+    method: str  # "dead reckoning", or one of FIX_METHODS
+    track: np.ndarray
+    table: pd.DataFrame
+    fixes: list
+
+    @property
+    def summary(self) -> dict:
+        return summary(self.table)
+
+
+def evaluate_walk(steps: pd.DataFrame, start_t: float, checkpoints: list[dict],
+                  fixes: list[dict] | None = None, method: str = "filter", heading_offset_deg: float = 0.0,
+                  params: FixFilterParams | None = None) -> WalkEvaluation:
+    """Score a walk's steps at its checkpoints.
+
+    No ``fixes``: dead reckoning from the first checkpoint, every later one scored. With ``fixes``
+    (a list of ``{t, x, y}``, e.g. some of the checkpoints): ``method`` says how they are used
+    (:data:`FIX_METHODS`) and the checkpoints that are not fixes are scored.
+    """
+    if not fixes:
+        track = anchor(steps_track(steps, start_t, heading_offset_deg=heading_offset_deg), checkpoints[0])
+        return WalkEvaluation("dead reckoning", track, walk_table(track, checkpoints), [])
+    if method not in FIX_METHODS:
+        raise ValueError(f"method must be one of {FIX_METHODS}, got {method!r}")
+    if method == "snap":
+        track = snap_to_fixes(steps_track(steps, start_t, heading_offset_deg=heading_offset_deg), fixes)
+    else:
+        params = params or FixFilterParams()
+        prior = FixFilterParams(**{**params.__dict__, "bias0_deg": params.bias0_deg + heading_offset_deg})
+        track = apply_fixes(steps, fixes, prior, start_t=start_t, smooth=method == "smooth").track
+    return WalkEvaluation(method, track, walk_table(track, checkpoints, fixes), list(fixes))
+
+
+def evaluate_every_nth(steps, start_t, checkpoints, n: int = 3, method: str = "filter",
+                       heading_offset_deg: float = 0.0, params: FixFilterParams | None = None):
+    """Fixes at the 1st, (n+1)th, … checkpoint, scored at the others."""
+    fixes, _ = every_nth(checkpoints, n)
+    return evaluate_walk(steps, start_t, checkpoints, fixes, method, heading_offset_deg, params)
+
+
+def leg_heading_offsets(steps: pd.DataFrame, checkpoints: list[dict]) -> pd.DataFrame:
+    """Per leg between checkpoints: its true direction, the steps' mean measured heading, their
+    difference (true − measured, deg, signed) and the leg's length — the map's rotation seen by one leg."""
+    t = steps["t"].to_numpy(float)
+    heading = np.deg2rad(steps["heading_deg"].to_numpy(float))
+    rows = []
+    for a, b in zip(checkpoints[:-1], checkpoints[1:], strict=True):
+        inside = (t > a["t"]) & (t <= b["t"])
+        dx, dy = b["x"] - a["x"], b["y"] - a["y"]
+        if not inside.any() or np.hypot(dx, dy) == 0:
+            continue
+        true_deg = np.rad2deg(np.arctan2(dx, dy))
+        measured = np.rad2deg(np.angle(np.mean(np.exp(1j * heading[inside]))))
+        rows.append({"true_deg": true_deg % 360, "measured_deg": measured % 360,
+                     "offset_deg": (true_deg - measured + 180) % 360 - 180,
+                     "length_m": float(np.hypot(dx, dy))})
+    return pd.DataFrame(rows, columns=["true_deg", "measured_deg", "offset_deg", "length_m"])
+
+
+def map_rotation(walks) -> float:
+    """The heading offset [deg] from measured headings to a floor map's frame, from walks on that floor.
+
+    ``walks``: pairs (steps, checkpoints). The length-weighted circular mean of every leg's offset —
+    what a student would measure once per building by walking a few known legs.
+    """
+    legs = pd.concat([leg_heading_offsets(s, c) for s, c in walks], ignore_index=True)
+    if legs.empty:
+        raise ValueError("no legs with steps: cannot estimate the map's rotation")
+    vector = np.sum(legs["length_m"] * np.exp(1j * np.deg2rad(legs["offset_deg"])))
+    return float(np.rad2deg(np.angle(vector)))
