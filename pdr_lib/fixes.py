@@ -107,13 +107,13 @@ class FixFilterParams:
 
     fix_sigma_m: float = 0.5  # a fix's position uncertainty (a tag's read range, a surveyed point)
     length_sigma: float = 0.10  # relative error of one step's length, independent step to step
-    heading_sigma_deg: float = 10.0  # error of one step's heading, independent step to step
-    bias_walk_deg: float = 2.0  # heading-bias random walk per step (disturbances drift slowly)
-    scale_walk: float = 0.005  # step-scale random walk per step
+    heading_sigma_deg: float = 30.0  # error of one step's heading (indoor compass), step to step
+    bias_walk_deg: float = 0.5  # heading-bias random walk per step (disturbances drift slowly)
+    scale_walk: float = 0.001  # step-scale random walk per step
     bias0_deg: float = 0.0  # prior heading bias, e.g. a known map rotation
     bias0_sigma_deg: float = 30.0  # how unsure the prior heading bias is
     scale0: float = 1.0  # prior step-length scale
-    scale0_sigma: float = 0.3  # how unsure the prior scale is
+    scale0_sigma: float = 0.2  # how unsure the prior scale is
     gate_chi2: float | None = None  # reject fixes beyond this squared Mahalanobis distance (None: keep all)
 
 

@@ -161,3 +161,94 @@ def map_rotation(walks) -> float:
         raise ValueError("no legs with steps: cannot estimate the map's rotation")
     vector = np.sum(legs["length_m"] * np.exp(1j * np.deg2rad(legs["offset_deg"])))
     return float(np.rad2deg(np.angle(vector)))
+
+
+# --- many walks: the real data/ms-indoor paths -----------------------------------------------------
+
+
+def load_walks(folder) -> list:
+    """Every recording in ``folder`` that has at least two checkpoints in its sidecar, by name."""
+    from pathlib import Path
+
+    from .checkpoints import from_sidecar
+    from .recording import read_recording
+
+    walks = []
+    for path in sorted(Path(folder).glob("*.csv")):
+        recording = read_recording(path)
+        if len(from_sidecar(recording.truth)) >= 2:
+            walks.append(recording)
+    return walks
+
+
+@dataclass
+class TrackedWalk:
+    """A recording's name, its checkpoints, and the tracker's steps for it."""
+
+    name: str
+    checkpoints: list
+    steps: pd.DataFrame
+    start_t: float
+
+    @property
+    def route_m(self) -> float:
+        """Length of the checkpoints joined by straight legs [m]."""
+        points = np.array([[c["x"], c["y"]] for c in self.checkpoints])
+        return float(np.hypot(*np.diff(points, axis=0).T).sum())
+
+
+def track_walks(recordings, params=None, heading_source_for=None,
+                heading: str = "compass") -> list[TrackedWalk]:
+    """Run the corrected tracker on each recording. ``heading_source_for(recording)`` may give a
+    :class:`~pdr_lib.heading.HeadingSource` per walk (default: the tracker's choice for its columns)."""
+    from .checkpoints import from_sidecar
+    from .tracker import track
+
+    walks = []
+    for recording in recordings:
+        source = heading_source_for(recording) if heading_source_for else None
+        result = track(recording, params, heading_source=source, heading=heading)
+        walks.append(TrackedWalk(recording.path.stem, from_sidecar(recording.truth), result.steps,
+                                 result.start_t))
+    return walks
+
+
+def score_walks(walks: list[TrackedWalk], fix_every: int | None = None, method: str = "filter",
+                step_length_m: float | None = None, heading_offsets=None,
+                params: FixFilterParams | None = None) -> pd.DataFrame:
+    """One row per scored checkpoint of every walk: walk, route length, point, error [m], method.
+
+    ``fix_every=None``: dead reckoning from the first checkpoint. ``heading_offsets``: walk name →
+    degrees (e.g. :func:`leave_one_out_rotation`), default 0.
+    """
+    rows = []
+    for walk in walks:
+        steps = with_constant_length(walk.steps, step_length_m)
+        offset = (heading_offsets or {}).get(walk.name, 0.0)
+        if fix_every:
+            evaluation = evaluate_every_nth(steps, walk.start_t, walk.checkpoints, fix_every, method,
+                                            offset, params)
+        else:
+            evaluation = evaluate_walk(steps, walk.start_t, walk.checkpoints, heading_offset_deg=offset)
+        scored = evaluation.table[evaluation.table["role"] == "scored"]
+        for row in scored.itertuples():
+            rows.append({"walk": walk.name, "route_m": walk.route_m, "point": row.point,
+                         "error_m": row.error_m, "method": evaluation.method})
+    return pd.DataFrame(rows, columns=["walk", "route_m", "point", "error_m", "method"])
+
+
+def leave_one_out_rotation(walks: list[TrackedWalk]) -> dict:
+    """Each walk's map rotation estimated from the *other* walks on the floor (:func:`map_rotation`)."""
+    return {w.name: map_rotation([(o.steps, o.checkpoints) for o in walks if o.name != w.name])
+            for w in walks}
+
+
+def spread(errors: pd.DataFrame, min_route_m: float = 0.0) -> dict:
+    """75th percentile over all checkpoints (pooled) and over each walk (min, median, max) [m]."""
+    errors = errors[errors["route_m"] >= min_route_m]
+    per_walk = errors.groupby("walk")["error_m"].quantile(0.75)
+    return {"walks": int(per_walk.size), "checkpoints": int(len(errors)),
+            "p75_m": float(errors["error_m"].quantile(0.75)) if len(errors) else float("nan"),
+            "median_m": float(errors["error_m"].median()) if len(errors) else float("nan"),
+            "walk_p75_min_m": float(per_walk.min()), "walk_p75_median_m": float(per_walk.median()),
+            "walk_p75_max_m": float(per_walk.max())}

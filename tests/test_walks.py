@@ -1,0 +1,142 @@
+"""Whole walks scored at checkpoints (pdr_lib.walks) and the `pdr evaluate` / `pdr track --fixes` commands."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from pdr_lib.checkpoints import from_sidecar
+from pdr_lib.cli import main
+from pdr_lib.paths import DATA
+from pdr_lib.recording import read_recording
+from pdr_lib.tracker import track
+from pdr_lib.walks import (
+    anchor,
+    evaluate_walk,
+    leave_one_out_rotation,
+    map_rotation,
+    score_walks,
+    spread,
+    steps_track,
+    track_walks,
+)
+
+WALK = DATA / "ms-indoor" / "5dd3ac0427889b0006b76db6.csv"
+
+
+def run_pdr(*args):
+    return subprocess.run([sys.executable, "-m", "pdr_lib", *args], capture_output=True, text=True)
+
+
+def straight_steps(heading_deg, n=10, length=1.0):
+    return pd.DataFrame({"t": np.arange(1.0, n + 1), "length_m": length, "heading_deg": heading_deg})
+
+
+def test_anchor_moves_the_track_onto_the_first_checkpoint():
+    track_ = steps_track(straight_steps(90.0), 0.0)  # due east: x grows
+    assert track_[-1, 1] == pytest.approx(10.0) and track_[-1, 2] == pytest.approx(0.0, abs=1e-12)
+    moved = anchor(track_, {"t": 0.5, "x": 5.0, "y": 7.0})
+    np.testing.assert_allclose(moved[-1, 1:], [15.0, 7.0])
+
+
+def test_heading_offset_turns_the_track_clockwise():
+    track_ = steps_track(straight_steps(0.0), 0.0, heading_offset_deg=90.0)
+    np.testing.assert_allclose(track_[-1, 1:], [10.0, 0.0], atol=1e-9)
+
+
+def test_map_rotation_recovers_a_known_turn():
+    checkpoints = [{"t": 0.0, "x": 0.0, "y": 0.0}, {"t": 10.0, "x": 10.0, "y": 0.0}]  # walked east
+    steps = straight_steps(70.0)  # the compass says 70°: the map is turned 20° from it
+    assert map_rotation([(steps, checkpoints)]) == pytest.approx(20.0)
+
+
+def test_dead_reckoning_table_roles_and_errors():
+    checkpoints = [{"name": "a", "t": 0.0, "x": 0.0, "y": 0.0}, {"name": "b", "t": 10.0, "x": 10.0, "y": 0.0},
+                   {"name": "c", "t": 10.5, "x": 10.0, "y": 3.0}]
+    evaluation = evaluate_walk(straight_steps(90.0), 0.0, checkpoints)
+    assert list(evaluation.table["role"]) == ["start", "scored", "scored"]
+    np.testing.assert_allclose(evaluation.table["error_m"], [0.0, 0.0, 3.0], atol=1e-9)
+    assert evaluation.summary["n_scored"] == 2 and evaluation.summary["max_m"] == pytest.approx(3.0)
+
+
+def test_fixes_are_not_scored():
+    checkpoints = [{"t": float(t), "x": float(t), "y": 0.0} for t in range(0, 11, 2)]
+    evaluation = evaluate_walk(straight_steps(90.0), 0.0, checkpoints, fixes=checkpoints[::3], method="snap")
+    assert list(evaluation.table["role"]) == ["fix", "scored", "scored", "fix", "scored", "scored"]
+
+
+def test_real_walks_fixes_beat_dead_reckoning():
+    other = DATA / "ms-indoor" / "5dd3bbd344333f00067aa804.csv"
+    walks = track_walks([read_recording(WALK), read_recording(other)])
+    dead = spread(score_walks(walks))
+    smooth = spread(score_walks(walks, fix_every=3, method="smooth"))
+    assert smooth["p75_m"] < 0.5 * dead["p75_m"]
+    rotation = leave_one_out_rotation(walks)
+    assert set(rotation) == {w.name for w in walks} and all(abs(v) < 45 for v in rotation.values())
+
+
+def test_pdr_evaluate_prints_the_tables_and_draws_the_figure(tmp_path, capsys):
+    out = tmp_path / "walk.png"
+    assert main(["evaluate", str(WALK), "--plot", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "Table 6.3.1" in text and "75th pct" in text and out.stat().st_size > 10_000
+    assert text.count("scored") == 14 + 1  # 14 scored rows and the summary line
+
+
+def test_pdr_evaluate_json_matches_the_library(capsys):
+    assert main(["evaluate", str(WALK), "--fix-every", "3", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    recording = read_recording(WALK)
+    result = track(recording)
+    checkpoints = from_sidecar(recording.truth)
+    expected = evaluate_walk(result.steps, result.start_t, checkpoints, checkpoints[::3], "filter").summary
+    assert report["summary"]["p75_m"] == pytest.approx(expected["p75_m"], abs=1e-3)
+    assert set(report["compare"]) == {"dead reckoning", "smooth", "snap"}
+    assert report["checkpoints"][1]["role"] == "scored" and report["checkpoints"][0]["error_pct"] is None
+
+
+def test_pdr_evaluate_with_a_students_checkpoint_file(tmp_path, capsys):
+    cps = from_sidecar(read_recording(WALK).truth)[:4]
+    path = tmp_path / "cp.csv"
+    path.write_text("name,x,y,t\n" + "".join(f"p{i},{c['x']},{c['y']},{c['t']}\n" for i, c in enumerate(cps)))
+    assert main(["evaluate", str(WALK), "--checkpoints", str(path), "--step-length", "0.7", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert [row["name"] for row in report["checkpoints"]] == ["p0", "p1", "p2", "p3"]
+
+
+@pytest.mark.parametrize("content, extra, message", [
+    ("name,x,y,t\na,0,0,0\nb,zero,0,1\n", [], "line 3: field 'x'"),
+    ("name,x,y,t\na,0,0,0\nb,1,0,999\n", [], "checkpoint 2 (b): field 't' = 999.0 s is outside"),
+    ("name,x,y,t\na,0,0,0\nb,1,0,5\n", ["--fix-every", "1"], "--fix-every must be 2 or more"),
+    ("name,x,y,t\na,0,0,0\nb,1,0,5\n", ["--step-length", "-1"], "--step-length must be a positive number"),
+])
+def test_pdr_evaluate_bad_input_is_one_line(tmp_path, content, extra, message):
+    path = tmp_path / "cp.csv"
+    path.write_text(content)
+    result = run_pdr("evaluate", str(WALK), "--checkpoints", str(path), *extra)
+    assert result.returncode == 2 and result.stdout == ""
+    assert len(result.stderr.strip().splitlines()) == 1 and message in result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_pdr_evaluate_without_checkpoints_says_so():
+    result = run_pdr("evaluate", str(DATA / "oxford" / "user2_bag.csv"))
+    assert result.returncode == 2 and "no checkpoints: give --checkpoints FILE" in result.stderr
+
+
+def test_pdr_track_with_fixes_is_in_the_fixes_frame(tmp_path, capsys):
+    cps = from_sidecar(read_recording(WALK).truth)
+    fixes = [{"t": c["t"], "x": c["x"], "y": c["y"]} for c in cps[::3]]
+    path = tmp_path / "fixes.json"
+    path.write_text(json.dumps(fixes))
+    assert main(["track", str(WALK), "--fixes", str(path), "--json"]) == 0
+    rows = np.array(json.loads(capsys.readouterr().out)["track"])
+    at_first = rows[rows[:, 0] <= fixes[0]["t"]][-1]
+    assert np.hypot(at_first[1] - fixes[0]["x"], at_first[2] - fixes[0]["y"]) < 0.5
+    bad = tmp_path / "bad.json"
+    bad.write_text('[{"t": 0, "x": 1}]')
+    result = run_pdr("track", str(WALK), "--fixes", str(bad))
+    assert result.returncode == 2 and "fix 1: field 'y' must be a finite number" in result.stderr
