@@ -63,3 +63,15 @@ def save_plot(fig, path, source: str) -> None:
     """Write a figure to a path of the user's choosing (``pdr evaluate --plot``), its source stamped."""
     fig.text(0.99, -0.01, source, ha="right", va="top", fontsize=7, color="0.35")
     fig.savefig(path, metadata=PNG_METADATA, bbox_inches="tight", pad_inches=0.1)
+
+
+def plot_leg_offsets(legs, title="How far the compass is off on each leg between checkpoints"):
+    """Histogram of each leg's heading offset (true direction − mean measured heading, deg), weighted by
+    its length; ``legs`` from :func:`pdr_lib.walks.leg_heading_offsets`."""
+    fig, ax = figure(figsize=(6.4, 3.2))
+    ax.hist(legs["offset_deg"], bins=np.arange(-90, 91, 7.5), weights=legs["length_m"], color="C0",
+            edgecolor="white")
+    ax.set_xlabel("true leg direction − measured heading [deg]")
+    ax.set_ylabel("metres of legs")
+    ax.set_title(title, fontsize=9)
+    return fig
