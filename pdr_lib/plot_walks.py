@@ -54,7 +54,7 @@ def plot_error_spread(errors, order=None, title="Checkpoint errors over every wa
     ax.set_xlabel("checkpoint error [m]")
     ax.set_ylabel("fraction of checkpoints")
     ax.set_xscale("log")
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=7, loc="upper left")
     ax.set_title(title, fontsize=9)
     return fig
 
@@ -73,5 +73,21 @@ def plot_leg_offsets(legs, title="How far the compass is off on each leg between
             edgecolor="white")
     ax.set_xlabel("true leg direction − measured heading [deg]")
     ax.set_ylabel("metres of legs")
+    ax.set_title(title, fontsize=9)
+    return fig
+
+
+def plot_leg_agreement(deviations, title="Compass and gyroscope on the same legs"):
+    """Each leg's deviation from its walk's mean offset, compass against gyroscope (deg); marker area ∝
+    leg length. ``deviations`` from :func:`pdr_lib.walks.leg_deviations`."""
+    fig, ax = figure(figsize=(4.8, 4.4))
+    ax.scatter(deviations["gyro_deg"], deviations["compass_deg"], s=4 * deviations["length_m"], alpha=0.6,
+               color="C0", edgecolor="none")
+    ax.plot([-90, 90], [-90, 90], color="0.5", lw=0.8, ls=":")
+    ax.set_xlim(-90, 90)
+    ax.set_ylim(-90, 90)
+    ax.set_aspect("equal")
+    ax.set_xlabel("gyroscope: leg deviation [deg]")
+    ax.set_ylabel("magnetometer: leg deviation [deg]")
     ax.set_title(title, fontsize=9)
     return fig

@@ -208,7 +208,7 @@ def track_walks(recordings, params=None, heading_source_for=None,
     for recording in recordings:
         source = heading_source_for(recording) if heading_source_for else None
         result = track(recording, params, heading_source=source, heading=heading)
-        walks.append(TrackedWalk(recording.path.stem, from_sidecar(recording.truth), result.steps,
+        walks.append(TrackedWalk(recording.name, from_sidecar(recording.truth), result.steps,
                                  result.start_t))
     return walks
 
@@ -252,3 +252,48 @@ def spread(errors: pd.DataFrame, min_route_m: float = 0.0) -> dict:
             "median_m": float(errors["error_m"].median()) if len(errors) else float("nan"),
             "walk_p75_min_m": float(per_walk.min()), "walk_p75_median_m": float(per_walk.median()),
             "walk_p75_max_m": float(per_walk.max())}
+
+
+def relative_yaw_deg(recording, at_t, gravity_window_s: float = 1.0) -> np.ndarray:
+    """The device's turn since the start [deg, clockwise] at times ``at_t``: the angular rate about
+    gravity (accelerometer averaged over ``gravity_window_s``) integrated — a heading up to a constant.
+
+    A cross-check of the compass, independent of the magnetic field; not a heading source (chapter 4's
+    fusion belongs in :mod:`pdr_lib.heading`). Clockwise seen from above is a negative rate about up.
+    """
+    from .recording import ensure_uniform
+
+    recording = ensure_uniform(recording)
+    samples = recording.samples
+    t = samples["t"].to_numpy(float)
+    acc = samples[["ax", "ay", "az"]].to_numpy(float)
+    n = max(1, int(round(gravity_window_s * recording.rate_hz)))
+    kernel = np.ones(n) / n
+    up = np.column_stack([np.convolve(acc[:, i], kernel, mode="same") for i in range(3)])
+    up /= np.linalg.norm(up, axis=1, keepdims=True)
+    rate_up = np.sum(samples[["gx", "gy", "gz"]].to_numpy(float) * up, axis=1)
+    yaw = -np.rad2deg(np.concatenate(([0.0], np.cumsum(0.5 * (rate_up[1:] + rate_up[:-1]) * np.diff(t)))))
+    return np.interp(np.asarray(at_t, dtype=float), t, yaw)
+
+
+def leg_deviations(walks: list[TrackedWalk], recordings) -> pd.DataFrame:
+    """Per leg of every walk: the compass's and the gyroscope's deviation from the walk's mean offset
+    [deg] — if the two agree, the deviation is in how the device pointed (or in the truth), not in the
+    magnetic field."""
+    rows = []
+    for walk, recording in zip(walks, recordings, strict=True):
+        gyro_steps = walk.steps.assign(heading_deg=relative_yaw_deg(recording, walk.steps["t"]) % 360)
+        compass = leg_heading_offsets(walk.steps, walk.checkpoints)
+        gyro = leg_heading_offsets(gyro_steps, walk.checkpoints)
+        if len(compass) < 2:
+            continue  # one leg: nothing to deviate from
+        weights = compass["length_m"].to_numpy()
+        for legs in (compass, gyro):
+            offset = np.deg2rad(legs["offset_deg"].to_numpy())
+            mean = np.angle(np.sum(weights * np.exp(1j * offset)))
+            legs["deviation_deg"] = np.rad2deg(np.angle(np.exp(1j * (offset - mean))))
+        for i in range(len(compass)):
+            rows.append({"walk": walk.name, "leg": i + 1, "length_m": weights[i],
+                         "compass_deg": compass["deviation_deg"].iloc[i],
+                         "gyro_deg": gyro["deviation_deg"].iloc[i]})
+    return pd.DataFrame(rows, columns=["walk", "leg", "length_m", "compass_deg", "gyro_deg"])

@@ -140,3 +140,25 @@ def test_pdr_track_with_fixes_is_in_the_fixes_frame(tmp_path, capsys):
     bad.write_text('[{"t": 0, "x": 1}]')
     result = run_pdr("track", str(WALK), "--fixes", str(bad))
     assert result.returncode == 2 and "fix 1: field 'y' must be a finite number" in result.stderr
+
+
+@pytest.mark.parametrize("up_axis", [2, 1])  # upright, and rolled onto its side (gravity along y)
+def test_relative_yaw_turns_clockwise_for_a_negative_rate_about_up(up_axis):
+    from pdr_lib.recording import Recording
+    from pdr_lib.walks import relative_yaw_deg
+
+    t = np.arange(0, 10.0001, 0.02)
+    columns = {"t": t, **{k: np.zeros_like(t) for k in ("ax", "ay", "az", "gx", "gy", "gz")}}
+    columns["a" + "xyz"[up_axis]] = np.full_like(t, 9.81)
+    columns["g" + "xyz"[up_axis]] = np.full_like(t, 0.1)  # counter-clockwise seen from above
+    yaw = relative_yaw_deg(Recording(pd.DataFrame(columns)), [0.0, 5.0, 10.0])
+    np.testing.assert_allclose(yaw, [0.0, -np.rad2deg(0.5), -np.rad2deg(1.0)], atol=1e-6)
+
+
+def test_compass_and_gyro_agree_on_the_legs_of_real_walks():
+    from pdr_lib.walks import leg_deviations
+
+    recordings = [read_recording(WALK), read_recording(DATA / "ms-indoor" / "5dd3a32544333f00067aa5ab.csv")]
+    legs = leg_deviations(track_walks(recordings), recordings)
+    assert len(legs) == 27
+    assert np.corrcoef(legs["compass_deg"], legs["gyro_deg"])[0, 1] > 0.7
