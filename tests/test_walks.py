@@ -162,3 +162,9 @@ def test_compass_and_gyro_agree_on_the_legs_of_real_walks():
     legs = leg_deviations(track_walks(recordings), recordings)
     assert len(legs) == 27
     assert np.corrcoef(legs["compass_deg"], legs["gyro_deg"])[0, 1] > 0.7
+
+
+def test_evaluate_offers_the_heading_sources_of_track():
+    from pdr_lib.commands.evaluate import heading_choices
+
+    assert "magnetometer" in heading_choices() and "compass" in heading_choices()

@@ -38,8 +38,9 @@ def add_arguments(parser):
                         help="how fixes are used: Kalman filter (default), filter + smoothing, or snap")
     parser.add_argument("--plot", metavar="OUT.png", help="draw Fig 6.3.4 for this walk into OUT.png")
     parser.add_argument("--json", action="store_true", help="print the table and summary as JSON")
-    parser.add_argument("--heading", choices=("compass", "magnetometer"), default="compass",
-                        help="heading source (default: the compass column, else the magnetometer)")
+    parser.add_argument("--heading", choices=heading_choices(), default="compass",
+                        help="heading source, as for pdr track (default: the compass column, else the"
+                             " magnetometer)")
     parser.add_argument("--heading-offset", type=float, default=0.0, metavar="DEG",
                         help="degrees added to every heading (the map's rotation from north,"
                              " a mounting offset)")
@@ -51,6 +52,20 @@ def add_arguments(parser):
                         help="a constant step length [m] instead of Weinberg's (ch. 5.1)")
     parser.add_argument("--repair", action="store_true",
                         help="drop rows with missing values or repeated times")
+
+
+def heading_choices() -> tuple:
+    """The heading sources ``pdr track`` offers, so both commands stay in step as sources are added."""
+    import argparse
+
+    from . import track as track_command
+
+    parser = argparse.ArgumentParser(add_help=False)
+    track_command.add_arguments(parser)
+    for action in parser._actions:  # the parser's own list of options (no public accessor)
+        if "--heading" in action.option_strings:
+            return tuple(action.choices)
+    return ("compass", "magnetometer")
 
 
 def load_checkpoints(args, recording) -> list[dict]:
