@@ -168,3 +168,15 @@ def test_evaluate_offers_the_heading_sources_of_track():
     from pdr_lib.commands.evaluate import heading_choices
 
     assert "magnetometer" in heading_choices() and "compass" in heading_choices()
+
+
+def test_track_walks_takes_any_heading_source():
+    from pdr_lib.heading import MagnetometerHeading
+
+    recording = read_recording(WALK)
+    plain = track_walks([recording])[0]
+    turned = track_walks([recording], heading_source_for=lambda r: MagnetometerHeading(r.rate_hz,
+                                                                                       declination_deg=90.0))[0]
+    assert len(turned.steps) == len(plain.steps)
+    difference = (turned.steps["heading_deg"] - plain.steps["heading_deg"]) % 360
+    np.testing.assert_allclose(difference, 90.0, atol=1e-6)
