@@ -130,7 +130,8 @@ class FixedTrack:
 
 
 class FixKalmanFilter:
-    """Streaming EKF over ``[x, y, b, s]``: ``step(t, L, h)`` predicts, ``fix(t, x, y)`` updates."""
+    """Streaming EKF over ``[x, y, b, s]``: ``step(L, h)`` predicts one step, ``fix(x, y)`` fuses a fix
+    (call them in time order; :func:`apply_fixes` does that for a whole walk)."""
 
     def __init__(self, params: FixFilterParams = FixFilterParams(), start=(0.0, 0.0),
                  start_sigma_m: float = 1e3):
