@@ -88,6 +88,15 @@ def validate_fixes(data, where: str = "<fixes>") -> list[dict]:
     return fixes
 
 
+def check_fixes_within(fixes: list[dict], t_start: float, t_end: float, where: str,
+                       slack_s: float = 1.0) -> None:
+    """Every fix must fall within the recording (± ``slack_s``): one outside it cannot be placed."""
+    for i, fix in enumerate(fixes, start=1):
+        if not (t_start - slack_s <= fix["t"] <= t_end + slack_s):
+            raise FixesError(f"{where}: fix {i}: field 't' = {fix['t']} s is outside the recording"
+                             f" ({t_start:.2f}–{t_end:.2f} s)")
+
+
 def step_arrays(steps) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(t, length_m, heading_deg) of step events: a ``TrackResult.steps`` frame or StepEvent objects."""
     if isinstance(steps, pd.DataFrame):

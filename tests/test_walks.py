@@ -180,3 +180,21 @@ def test_track_walks_takes_any_heading_source():
     assert len(turned.steps) == len(plain.steps)
     difference = (turned.steps["heading_deg"] - plain.steps["heading_deg"]) % 360
     np.testing.assert_allclose(difference, 90.0, atol=1e-6)
+
+
+@pytest.mark.parametrize("command", ["track", "evaluate"])
+@pytest.mark.parametrize("fixes, message", [
+    ([{"t": 999.0, "x": 0.0, "y": 0.0}], "fix 1: field 't' = 999.0 s is outside the recording"),
+    ([], "no fixes in the list"),
+])
+def test_fixes_the_recording_cannot_use_are_one_line_errors(tmp_path, command, fixes, message):
+    path = tmp_path / "fixes.json"
+    path.write_text(json.dumps(fixes))
+    result = run_pdr(command, str(WALK), "--fixes", str(path))
+    assert result.returncode == 2 and message in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1 and "Traceback" not in result.stderr
+
+
+def test_plot_into_a_missing_folder_is_one_line(tmp_path):
+    result = run_pdr("evaluate", str(WALK), "--plot", str(tmp_path / "no" / "such" / "walk.png"))
+    assert result.returncode == 2 and "--plot" in result.stderr and "Traceback" not in result.stderr

@@ -5,14 +5,17 @@ from __future__ import annotations
 import numpy as np
 
 from ..cli import InputError
-from ..fixes import FixesError, apply_fixes, read_fixes
+from ..fixes import FixesError, apply_fixes, check_fixes_within, read_fixes
 from ..walks import steps_track
 
 
-def track_with_fixes(result, path, method: str = "filter") -> np.ndarray:
-    """Rows t, x, y of ``result`` (a TrackResult) corrected by the fixes in ``path``, in their frame."""
+def track_with_fixes(result, path, method: str = "filter", span=None) -> np.ndarray:
+    """Rows t, x, y of ``result`` (a TrackResult) corrected by the fixes in ``path``, in their frame;
+    ``span`` (start, end) [s] of the recording, which every fix must fall within."""
     try:
         fixes = read_fixes(path)
+        if span is not None:
+            check_fixes_within(fixes, span[0], span[1], str(path))
     except FixesError as error:
         raise InputError(str(error)) from None
     if not fixes:

@@ -14,7 +14,7 @@ import math
 
 from ..checkpoints import CheckpointError, check_within, from_sidecar, read_checkpoints
 from ..cli import InputError, print_json, report_repairs
-from ..fixes import FixesError, every_nth, read_fixes
+from ..fixes import FixesError, check_fixes_within, every_nth, read_fixes
 from ..recording import read_recording
 from ..step_length import UNITS
 from ..tracker import TrackerParams, track
@@ -87,7 +87,7 @@ def load_checkpoints(args, recording) -> list[dict]:
     return points
 
 
-def load_fixes(args, checkpoints) -> list[dict]:
+def load_fixes(args, checkpoints, recording) -> list[dict]:
     if args.fixes and args.fix_every:
         raise InputError("give --fixes FILE or --fix-every N, not both")
     if args.fix_every is not None:
@@ -97,9 +97,13 @@ def load_fixes(args, checkpoints) -> list[dict]:
         return every_nth(checkpoints, args.fix_every)[0]
     if args.fixes:
         try:
-            return read_fixes(args.fixes)
+            fixes = read_fixes(args.fixes)
+            check_fixes_within(fixes, float(recording.t[0]), float(recording.t[-1]), args.fixes)
         except FixesError as error:
             raise InputError(str(error)) from None
+        if not fixes:
+            raise InputError(f"{args.fixes}: no fixes in the list")
+        return fixes
     return []
 
 
@@ -119,7 +123,7 @@ def run(args) -> int:
     if len(recording.samples) < 2:
         raise InputError(f"{recording.path}: too few samples to track ({len(recording.samples)})")
     checkpoints = load_checkpoints(args, recording)
-    fixes = load_fixes(args, checkpoints)
+    fixes = load_fixes(args, checkpoints, recording)
     declination = args.declination if args.declination is not None else float(
         recording.meta.get("declination_deg", 0.0))
     params = TrackerParams(K=args.K, K_units=args.K_units, heading_offset_deg=args.heading_offset)

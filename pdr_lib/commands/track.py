@@ -87,7 +87,8 @@ def run(args) -> int:
     if args.fixes:
         from ._fixes import track_with_fixes
 
-        positions = track_with_fixes(result, args.fixes, args.fix_method)
+        positions = track_with_fixes(result, args.fixes, args.fix_method,
+                                     span=(float(recording.t[0]), float(recording.t[-1])))
     rows = [[round(float(t), 4), round(float(x), 4), round(float(y), 4)] for t, x, y in positions]
     summary = {"n_steps": len(result.steps), "distance_m": round(result.distance_m, 4), "track": rows}
     if args.json:
