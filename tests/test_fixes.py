@@ -135,3 +135,14 @@ def test_read_fixes_reports_bad_json_with_its_line(tmp_path):
         read_fixes(path)
     path.write_text(json.dumps([{"t": 0, "x": 1, "y": 2}]))
     assert read_fixes(path) == [{"t": 0.0, "x": 1.0, "y": 2.0}]
+
+
+def test_step_events_or_their_frame_give_the_same_track():
+    from pdr_lib.tracker import StepEvent
+
+    steps, truth = square_walk(bias_deg=8.0)
+    events = [StepEvent(t, i, length, heading, 0.0, 0.0, 1.0)
+              for i, (t, length, heading) in enumerate(steps[["t", "length_m", "heading_deg"]].to_numpy())]
+    fixes = fixes_at(truth, [0, 25, 50])
+    np.testing.assert_array_equal(apply_fixes(events, fixes, start_t=0.0).track,
+                                  apply_fixes(steps, fixes, start_t=0.0).track)
