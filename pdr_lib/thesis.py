@@ -25,7 +25,7 @@ of each:
 * ``else_binding`` — in the printed layout the "minimum" ``else`` belongs to the outer test
   (sign change and spacing), so it runs on every sample *without* a sign change; the comment says
   it belongs to the inner sign test.
-* ``acc_units`` — the comments give ``min_acc_diff`` in m/s², the H48C delivers g (DEVICES.md);
+* ``acc_units`` — the comments give ``min_acc_diff`` in m/s², the H48C delivers g (docs/devices.md);
   the constants (and K) are applied to the acceleration in the unit chosen here.
 
 Units: the port's input is a :class:`~pdr_lib.recording.Recording` (SI, body frame FLU, compass
@@ -286,8 +286,15 @@ def run_port(recording: Recording, options: ThesisOptions = ThesisOptions()) -> 
     degrees = wrap_degrees(recording.column("heading") + options.heading_offset_deg)
     port = ThesisPort(options)
     t = recording.t
-    for i in range(len(t)):
-        port.step_tick(float(t[i]), float(acc[i, 2]), float(acc[i, 0]), float(acc[i, 1]), float(degrees[i]))
+    from .progress import bar
+
+    block = 20_000  # ticks between progress updates (a 24 h recording has 1.7 M)
+    with bar(total=len(t), desc="faithful port", unit="tick") as progress:
+        for first in range(0, len(t), block):
+            for i in range(first, min(first + block, len(t))):
+                port.step_tick(float(t[i]), float(acc[i, 2]), float(acc[i, 0]), float(acc[i, 1]),
+                               float(degrees[i]))
+            progress.update(min(block, len(t) - first))
     columns = ["t", "length_m", "heading_deg", "x", "y", "vertical_range"]
     steps = pd.DataFrame(port.steps, columns=columns)
     return PortResult(steps, float(t[0]), (options.start_x, options.start_y), port.rejected)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..cli import InputError
+from ..evaluate_track import position_at
 from ..fixes import FixesError, apply_fixes, check_fixes_within, read_fixes
 from ..walks import steps_track
 
@@ -26,3 +27,9 @@ def track_with_fixes(result, path, method: str = "filter", span=None) -> np.ndar
         return snap_to_fixes(steps_track(result.steps, result.start_t, result.start), fixes)
     return apply_fixes(result.steps, fixes, start_t=result.start_t, start=result.start,
                        smooth=method == "smooth").track
+
+
+def steps_on_track(steps, positions):
+    """The steps with ``x, y`` taken from the fused track at each step's time (for ``--csv``)."""
+    at = position_at(positions, steps["t"].to_numpy(float))
+    return steps.assign(x=at[:, 0], y=at[:, 1])
