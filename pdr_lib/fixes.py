@@ -206,6 +206,8 @@ def apply_fixes(steps, fixes, params: FixFilterParams = FixFilterParams(), start
     fixes = validate_fixes(list(fixes))
     kf = FixKalmanFilter(params, start, start_sigma_m=1e3 if fixes else 0.0)
     t0 = (t_steps[0] if len(t_steps) else 0.0) if start_t is None else float(start_t)
+    if len(t_steps):
+        t0 = min(t0, float(t_steps[0]))  # a step can precede the first sample (its lag removed)
     times, F_rows, x_pred, P_pred, x_filt, P_filt = [], [], [], [], [], []
     used, rejected = [], []
     first_shift, n_before_first = None, None

@@ -40,6 +40,8 @@ def steps_track(steps: pd.DataFrame, start_t: float, start=(0.0, 0.0), heading_o
     else:
         lengths = np.full(len(steps), float(step_length_m))
     heading = np.deg2rad(steps["heading_deg"].to_numpy(float) + heading_offset_deg)
+    if len(steps):
+        start_t = min(float(start_t), float(steps["t"].iloc[0]))  # rows stay in time order (lag removed)
     x = start[0] + np.cumsum(lengths * np.sin(heading))
     y = start[1] + np.cumsum(lengths * np.cos(heading))
     return np.vstack(([[start_t, start[0], start[1]]], np.column_stack((steps["t"].to_numpy(float), x, y))))

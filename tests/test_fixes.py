@@ -146,3 +146,11 @@ def test_step_events_or_their_frame_give_the_same_track():
     fixes = fixes_at(truth, [0, 25, 50])
     np.testing.assert_array_equal(apply_fixes(events, fixes, start_t=0.0).track,
                                   apply_fixes(steps, fixes, start_t=0.0).track)
+
+
+def test_tracks_stay_in_time_order_when_a_step_precedes_the_start():
+    steps, truth = square_walk()
+    early = steps.assign(t=steps["t"] - 0.6)  # the first step at -0.1 s, before the start at 0
+    fixed = apply_fixes(early, fixes_at(truth, [0, 40]), start_t=0.0)
+    assert np.all(np.diff(fixed.track[:, 0]) >= 0)
+    assert np.all(np.diff(steps_track(early, 0.0)[:, 0]) >= 0)
