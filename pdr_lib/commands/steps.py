@@ -1,5 +1,8 @@
-"""``pdr steps REC.csv --method NAME [--json]``: detect the steps of a recording (thesis ch. 2).
+"""``pdr steps REC.csv [--method NAME] [--json]``: detect the steps of a recording (thesis ch. 2).
 
+The default ``--method auto`` is the detector measured best over all of ``data/`` for the
+placement the sidecar states (:mod:`pdr_lib.steps.selection`): band-peaks inside walking bouts for
+a phone (or an unknown placement), band-peaks at the waist, the thesis's 2-axis method on a foot.
 Prints ``{"method", "n_steps", "step_times"}`` with ``--json`` (times in s on the recording's own
 clock), plus ``accuracy`` when the recording carries reference steps (reference count, error, F1:
 :mod:`pdr_lib.accuracy`). Resampling of an irregular recording and any ``--repair`` are reported on
@@ -14,17 +17,20 @@ import sys
 from ..accuracy import placement_warning, steps_accuracy, steps_lines
 from ..cli import InputError, check_output_path, print_json, report_repairs
 from ..recording import ensure_uniform, read_recording
-from ..steps import DETECTORS, SECTIONS
+from ..steps import METHODS, ORIGINS
+from ..steps.selection import method_for
 from ..vertical import MODES, UPRIGHT_TOLERANCE_DEG, tilt_deg
 
 NAME = "steps"
-HELP = "Detect steps with one of the five methods of thesis ch. 2."
+HELP = "Detect steps: the five methods of thesis ch. 2 and two modern ones (default: measured best)."
 
 
 def add_arguments(parser):
     parser.add_argument("recording", help="a recording CSV (with its optional .json sidecar)")
-    parser.add_argument("--method", default="peak", choices=list(DETECTORS),
-                        help="detector: " + ", ".join(f"{n} ({SECTIONS[n]})" for n in DETECTORS))
+    parser.add_argument("--method", default="auto", choices=["auto", *METHODS],
+                        help="detector: auto (by the sidecar's placement: phones band-peaks-bouts, "
+                             "waist band-peaks, feet combined), "
+                             + ", ".join(f"{n} ({ORIGINS[n]})" for n in METHODS))
     parser.add_argument("--vertical", default="auto", choices=MODES,
                         help="auto: project on the estimated gravity (any orientation; default); "
                              "z: the sensor's z axis is vertical (the thesis's assumption)")
@@ -46,10 +52,11 @@ def run(args) -> int:
         print(f"pdr: warning: {recording.path}: the sensor is tilted {tilt:.0f}° from upright; "
               "--vertical auto projects on gravity", file=sys.stderr)
     check_output_path(args.plot, "--plot")
-    warning = placement_warning(args.method, recording.meta)
+    method = method_for(recording) if args.method == "auto" else args.method
+    warning = placement_warning(method, recording.meta)
     if warning:
         print(f"pdr: warning: {recording.path}: {warning}", file=sys.stderr)
-    detector = DETECTORS[args.method]()
+    detector = METHODS[method]()
     try:
         events = detector.detect(uniform, vertical=args.vertical)
     except ValueError as error:  # e.g. a rate too low for the method's filters
@@ -61,16 +68,16 @@ def run(args) -> int:
         from ..vertical import vertical_acceleration
 
         vertical = vertical_acceleration(uniform.acc, uniform.rate_hz, args.vertical)
-        title = f"{recording.path.name}: {len(times)} steps by {args.method} (thesis {SECTIONS[args.method]})"
+        title = f"{recording.path.name}: {len(times)} steps by {method} ({ORIGINS[method]})"
         fig = steps_figure(uniform.t, vertical, events.times, recording.truth.get("step_times", []), title)
-        write_plot(fig, args.plot, source=f"pdr steps --method {args.method} {recording.path.name}")
+        write_plot(fig, args.plot, source=f"pdr steps --method {method} {recording.path.name}")
     if args.json:
-        out = {"method": args.method, "n_steps": len(times), "step_times": times}
+        out = {"method": method, "n_steps": len(times), "step_times": times}
         if accuracy is not None:
             out["accuracy"] = accuracy
         print_json(out)
         return 0
-    print(f"{recording.path}: {len(times)} steps by {args.method} (thesis {SECTIONS[args.method]}), "
+    print(f"{recording.path}: {len(times)} steps by {method} ({ORIGINS[method]}), "
           f"{uniform.rate_hz:.3f} Hz, vertical {args.vertical} (tilt {tilt:.0f}°)")
     if times:
         print(f"  first {times[0]:.3f} s, last {times[-1]:.3f} s")
