@@ -199,17 +199,20 @@ class TrackedWalk:
         return float(np.hypot(*np.diff(points, axis=0).T).sum())
 
 
-def track_walks(recordings, params=None, heading_source_for=None,
-                heading: str = "compass") -> list[TrackedWalk]:
+def track_walks(recordings, params=None, heading_source_for=None, heading: str = "compass",
+                step_config=None) -> list[TrackedWalk]:
     """Run the corrected tracker on each recording. ``heading_source_for(recording)`` may give a
-    :class:`~pdr_lib.heading.HeadingSource` per walk (default: the tracker's choice for its columns)."""
+    :class:`~pdr_lib.heading.HeadingSource` per walk (default: the tracker's choice for its columns);
+    ``step_config`` (a :class:`pdr_lib.step_profile.StepConfig`) a step-length model and detector
+    (default: the tracker's own, Weinberg with ``params.K``)."""
     from .checkpoints import from_sidecar
     from .tracker import track
 
     walks = []
     for recording in recordings:
         source = heading_source_for(recording) if heading_source_for else None
-        result = track(recording, params, heading_source=source, heading=heading)
+        run = step_config.track if step_config is not None else track
+        result = run(recording, params, heading_source=source, heading=heading)
         walks.append(TrackedWalk(recording.name, from_sidecar(recording.truth), result.steps,
                                  result.start_t))
     return walks

@@ -87,7 +87,8 @@ def test_pdr_evaluate_prints_the_tables_and_draws_the_figure(tmp_path, capsys):
 
 
 def test_pdr_evaluate_json_matches_the_library(capsys):
-    assert main(["evaluate", str(WALK), "--fix-every", "3", "--json"]) == 0
+    argv = ["evaluate", str(WALK), "--fix-every", "3", "--K", "0.95", "--no-turn-shortening", "--json"]
+    assert main(argv) == 0
     report = json.loads(capsys.readouterr().out)
     recording = read_recording(WALK)
     result = track(recording)

@@ -12,12 +12,15 @@ from __future__ import annotations
 
 import math
 
+from .. import step_length as sl
 from ..checkpoints import CheckpointError, check_within, from_sidecar, read_checkpoints
 from ..cli import InputError, print_json, report_repairs
 from ..fixes import FixesError, check_fixes_within, every_nth, read_fixes
 from ..recording import read_recording
 from ..step_length import UNITS
-from ..tracker import TrackerParams, track
+from ..step_profile import DETECTOR_NAMES
+from ..tracker import TrackerParams
+from ..validate import float_in
 from ..walks import FIX_METHODS, evaluate_walk
 
 NAME = "evaluate"
@@ -46,7 +49,17 @@ def add_arguments(parser):
                              " a mounting offset)")
     parser.add_argument("--declination", type=float, metavar="DEG",
                         help="magnetic declination, east positive (default: sidecar declination_deg, else 0)")
-    parser.add_argument("--K", type=float, default=0.95, help="Weinberg constant (default 0.95)")
+    parser.add_argument("--profile", help="a person's profile (pdr calibrate): their step-length model")
+    parser.add_argument("--model", choices=sl.MODELS,
+                        help=f"step-length model, uncalibrated (default: {sl.DEFAULT_MODEL}; --K: weinberg)")
+    parser.add_argument("--height", type=float_in(0.5, 2.6), metavar="M",
+                        help="the walker's height [m], sizing the uncalibrated model (default 1.70)")
+    parser.add_argument("--detector", choices=DETECTOR_NAMES,
+                        help="step detector (default chapter6, the tracker's own rules; or the profile's)")
+    parser.add_argument("--no-turn-shortening", action="store_true",
+                        help="do not shorten steps by their heading change")
+    parser.add_argument("--K", type=float_in(0.0, 10.0, low_open=True),
+                        help="Weinberg constant: L = K·ΔA^¼ [m] (the thesis's: 0.95 for ΔA in g)")
     parser.add_argument("--K-units", choices=UNITS, default="g", help="unit of ΔA that K belongs to")
     parser.add_argument("--step-length", type=float, metavar="M",
                         help="a constant step length [m] instead of Weinberg's (ch. 5.1)")
@@ -108,7 +121,7 @@ def load_fixes(args, checkpoints, recording) -> list[dict]:
 
 
 def check_options(args) -> None:
-    for name in ("K", "step_length"):
+    for name in ("step_length",):
         value = getattr(args, name)
         if value is not None and not (math.isfinite(value) and value > 0):
             raise InputError(f"--{name.replace('_', '-')} must be a positive number, got {value}")
@@ -126,9 +139,12 @@ def run(args) -> int:
     fixes = load_fixes(args, checkpoints, recording)
     declination = args.declination if args.declination is not None else float(
         recording.meta.get("declination_deg", 0.0))
-    params = TrackerParams(K=args.K, K_units=args.K_units, heading_offset_deg=args.heading_offset)
+    from .track import step_config
+
+    # The same steps and lengths as `pdr track` with the same options.
+    params = TrackerParams(heading_offset_deg=args.heading_offset)
     try:
-        result = track(recording, params, declination_deg=declination, heading=args.heading)
+        result = step_config(args).track(recording, params, declination_deg=declination, heading=args.heading)
     except ValueError as error:
         raise InputError(f"{recording.path}: {error}") from None
     steps = result.steps
