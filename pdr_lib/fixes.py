@@ -111,7 +111,7 @@ def step_arrays(steps) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 class FixFilterParams:
     """Noise model of :class:`FixKalmanFilter` (SI; angles in degrees here, radians inside).
 
-    Defaults chosen by measurement on every ``data/ms-indoor`` walk (notebook 10, DEVIATIONS D-6.14).
+    Defaults chosen by measurement on every ``data/ms-indoor`` walk (notebook 10, DEVIATIONS D-6.18).
     """
 
     fix_sigma_m: float = 0.5  # a fix's position uncertainty (a tag's read range, a surveyed point)

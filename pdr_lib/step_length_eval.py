@@ -22,6 +22,7 @@ import pandas as pd
 from scipy import signal
 
 from . import step_length as sl
+from .filters import moving_average_causal
 from .recording import Recording
 from .tracker import TrackerParams
 from .vertical import vertical_acceleration
@@ -219,7 +220,7 @@ def delta_a_per_step(t, vertical, step_times, rate_hz: float | None, window) -> 
     fs = 1.0 / np.median(np.diff(t))
     n = int(round(0.4 * fs)) if window == "0.4s" else int(window)
     if n > 1:
-        v = np.convolve(v, np.ones(n) / n, mode="full")[: len(v)]
+        v = moving_average_causal(v, n)
         v[: n - 1] = np.nan  # not yet a full window
     out = []
     for start, end in zip(step_times[:-1], step_times[1:]):
