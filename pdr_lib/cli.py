@@ -52,6 +52,8 @@ def check_output_path(path, option: str) -> None:
     """An output file's directory must exist (one clear line instead of a failed write later)."""
     if path is None:
         return
+    if not str(path).strip():
+        raise InputError(f"{option}: expected a file name, got ''")
     from pathlib import Path
 
     parent = Path(path).parent
@@ -156,9 +158,9 @@ def main(argv=None) -> int:
 def rounded_rows(array, digits: int = 4, block: int = 8192) -> list[list[float]]:
     """Rows of a 2-D array as lists of Python floats rounded with ``round`` (JSON output), converted
     a block at a time so a day's track is never held twice."""
-    rows = []
+    rows, places = [], [digits] * (array.shape[1] if array.ndim == 2 else 0)
     for start in range(0, len(array), block):
-        rows += [[round(v, digits) for v in row] for row in array[start:start + block].tolist()]
+        rows += [list(map(round, row, places)) for row in array[start:start + block].tolist()]
     return rows
 
 
