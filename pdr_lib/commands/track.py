@@ -22,6 +22,10 @@ the recording allows — gyro + magnetometer, else the calibrated magnetometer, 
 column — and says on stderr (and under ``heading`` in ``--json``) which source, calibration and
 declination it used. The profile's ``compass`` section (``pdr calibrate compass``) is applied when
 present; a profile may hold either section or both.
+
+``--fixes FIXES.json`` (known positions ``[{"t", "x", "y"}, …]``, map frame) fuses landmark fixes
+with the steps (:mod:`pdr_lib.fixes`, ch. 6.4): the track, its CSV and its plot are then in the
+fixes' frame; ``pdr evaluate --fixes`` scores such a track at checkpoints.
 """
 
 from __future__ import annotations
@@ -42,6 +46,7 @@ from ..step_profile import DETECTOR_NAMES, StepConfig, from_section
 from ..thesis import ThesisOptions, run_port
 from ..tracker import TrackerParams, has_heading
 from ..validate import finite_float, float_in, rates_match
+from ..walks import FIX_METHODS
 
 NAME = "track"
 HELP = "Dead-reckon a recording: steps, step lengths (a model or your profile), heading; print the track."
@@ -86,6 +91,10 @@ def add_arguments(parser):
     parser.add_argument("--date", help="date YYYY-MM-DD of the walk, for IGRF")
     parser.add_argument("--repair", action="store_true",
                         help="drop rows with missing values or repeated times")
+    parser.add_argument("--fixes", metavar="FIXES.json",
+                        help='known positions, a JSON list of {"t": s, "x": m, "y": m} (map frame)')
+    parser.add_argument("--fix-method", choices=FIX_METHODS, default="filter",
+                        help="how fixes are used: Kalman filter (default), filter + smoothing, or snap")
 
 
 def parse_start(text, meta) -> tuple[float, float]:
@@ -187,17 +196,25 @@ def run(args) -> int:
                 result = config.track(recording, params, declination_deg=declination)
         except (ValueError, GeomagError) as error:
             raise InputError(f"{recording.path}: {error}") from None
-    rows = rounded_rows(result.track, 4)
+    positions, steps = result.track, result.steps
+    if args.fixes:
+        from ._fixes import steps_on_track, track_with_fixes
+
+        positions = track_with_fixes(result, args.fixes, args.fix_method,
+                                     span=(float(recording.t[0]), float(recording.t[-1])))
+        steps = steps_on_track(result.steps, positions)
+    rows = rounded_rows(positions, 4)
     summary = {"n_steps": len(result.steps), "distance_m": round(result.distance_m, 4), "track": rows}
     if setup is not None:
         summary["heading"] = setup.summary()
-    accuracy = track_accuracy(result, recording)
+    # With fixes the raw track's scores do not apply; `pdr evaluate --fixes` scores the fused one.
+    accuracy = None if args.fixes else track_accuracy(result, recording)
     if accuracy is not None:
         summary["accuracy"] = accuracy
     if args.csv:
-        write_steps_csv(result.steps, args.csv)
+        write_steps_csv(steps, args.csv)
     if args.plot:
-        plot_track_file(result, recording, args)
+        plot_track_file(result, recording, args, positions)
     if setup is not None:  # after the files: an error writing them stays the only line on stderr
         h = setup.summary()
         print(f"pdr: heading {h['source']}; calibration {h['calibration']}; declination "
@@ -208,6 +225,9 @@ def run(args) -> int:
     print(f"{recording.path}: {summary['n_steps']} steps, {summary['distance_m']:.2f} m"
           f" ({'faithful port' if args.faithful else 'corrected tracker'})")
     t, x, y = rows[-1]
+    if args.fixes:
+        x0, y0 = rows[0][1], rows[0][2]
+        print(f"  fused with the fixes of {args.fixes} ({args.fix_method}); track in their frame")
     print(f"  start ({x0:.2f}, {y0:.2f}) m, end ({x:.2f}, {y:.2f}) m at t = {t:.2f} s")
     for line in track_lines(accuracy) if accuracy is not None else []:
         print(line)
@@ -226,7 +246,7 @@ def write_steps_csv(steps, path) -> None:
         steps[columns].to_csv(stream, index=False, float_format="%.6f", lineterminator="\n")
 
 
-def plot_track_file(result, recording, args) -> None:
+def plot_track_file(result, recording, args, positions=None) -> None:
     import pandas as pd
 
     from ..plot_cli import track_figure, write_plot
@@ -235,6 +255,9 @@ def plot_track_file(result, recording, args) -> None:
     truth_path = pd.read_csv(truth_file, usecols=["x", "y"]) if truth_file.exists() else None
     method = "faithful port" if args.faithful else "corrected tracker"
     title = f"{recording.path.name}: {len(result.steps)} steps, {result.distance_m:.1f} m ({method})"
-    fig = track_figure(result.track, title, truth_path, recording.truth.get("checkpoints"))
+    if args.fixes:
+        title += f", fused with {len(positions) - len(result.track)} fixes ({args.fix_method})"
+    track_rows = result.track if positions is None else positions
+    fig = track_figure(track_rows, title, truth_path, recording.truth.get("checkpoints"))
     command = "pdr track --faithful" if args.faithful else "pdr track"
     write_plot(fig, args.plot, source=f"{command} {recording.path.name}")
