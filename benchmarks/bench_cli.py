@@ -1,4 +1,4 @@
-"""End-to-end speed of the command line (issue 14 item 7, reading part): ``pdr track`` as a process.
+"""End-to-end speed of the command line: ``pdr track`` as a process.
 
 Input: a synthetic 24-hour recording at 20 Hz (1,728,000 samples; walking bouts at 1.6–2.0 Hz and
 standing, the day of ``bench_tracker.py``) with the columns of a simulated walk (t, ax..az,

@@ -1,4 +1,4 @@
-"""Benchmark of the streaming gyro + magnetometer heading (thesis ch. 4, issue 9): samples per second.
+"""Benchmark of the streaming gyro + magnetometer heading (thesis ch. 4): samples per second.
 
 A real phone recording (``data/ms-indoor``, 50 Hz after resampling, accelerometer, gyroscope and
 magnetometer) repeated to ``--samples`` samples is fed to :class:`pdr_lib.heading.FusedHeading`
