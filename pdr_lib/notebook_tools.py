@@ -35,10 +35,26 @@ def strip(path: Path) -> bool:
         # Outputs that differ on every run (wall-clock times) are not kept: git diff stays empty.
         if RUN_DEPENDENT in cell.get("metadata", {}).get("tags", []):
             cell["outputs"], cell["execution_count"] = [], None
+        if "outputs" in cell:
+            cell["outputs"] = merge_streams(cell["outputs"])
     changed = json.dumps(notebook, sort_keys=True) != before
     text = json.dumps(notebook, indent=1, ensure_ascii=False) + "\n"
     path.write_text(text, encoding="utf-8")
     return changed
+
+
+def merge_streams(outputs: list) -> list:
+    """Join consecutive outputs of one stream: the kernel splits a print at arbitrary points, by timing."""
+    merged = []
+    for output in outputs:
+        previous = merged[-1] if merged else None
+        if (previous is not None and output.get("output_type") == "stream"
+                and previous.get("output_type") == "stream" and previous.get("name") == output.get("name")):
+            text = "".join(previous["text"]) + "".join(output["text"])
+            previous["text"] = text.splitlines(keepends=True)
+        else:
+            merged.append(output)
+    return merged
 
 
 PARAMETERS = "parameters"

@@ -60,3 +60,15 @@ def test_set_parameters_changes_only_the_named_values(tmp_path):
     assert _source(before).replace("seed = 1 ", "seed = 2 ") == _source(after)
     with pytest.raises(SystemExit):
         set_parameters(source, target, {"no_such_knob": "1"})
+
+
+def test_strip_joins_a_print_split_by_the_kernel():
+    from pdr_lib.notebook_tools import merge_streams
+
+    split = [{"output_type": "stream", "name": "stdout", "text": ["a: 1"]},
+             {"output_type": "stream", "name": "stdout", "text": ["\n", "b: 2\n"]},
+             {"output_type": "display_data", "data": {}, "metadata": {}},
+             {"output_type": "stream", "name": "stdout", "text": ["c\n"]}]
+    merged = merge_streams(split)
+    assert [o["output_type"] for o in merged] == ["stream", "display_data", "stream"]
+    assert merged[0]["text"] == ["a: 1\n", "b: 2\n"]
