@@ -23,7 +23,7 @@ from collections import Counter
 from dataclasses import dataclass
 
 from ..conventions import STANDARD_GRAVITY
-from .lines import LineAssembler
+from .lines import LineAssembler, LineParser
 
 BAUD = 19200
 G_PER_COUNT = 0.0022
@@ -70,7 +70,7 @@ class AccelReading:
     az: float
 
 
-class H48CParser:
+class H48CParser(LineParser):
     """``feed(bytes, t)`` → the samples completed by those bytes, stamped with host time ``t``."""
 
     def __init__(self, fmt: AccelFormat = DEFAULT_FORMAT):
@@ -79,21 +79,6 @@ class H48CParser:
         self._counts: Counter = Counter()
         self._map = fmt.mapping()
         self._limit = int(RANGE_G / G_PER_COUNT) + 2  # counts from VRef at full scale (a margin)
-
-    @property
-    def counts(self) -> Counter:
-        return self._counts + self._lines.counts
-
-    def resync(self) -> None:
-        self._lines.resync()
-
-    def feed(self, data: bytes, t: float) -> list[AccelReading]:
-        readings = []
-        for line in self._lines.feed(data):
-            reading = self._parse(line, t)
-            if reading is not None:
-                readings.append(reading)
-        return readings
 
     def _parse(self, line: bytes, t: float):
         count = self._counts

@@ -29,7 +29,7 @@ import re
 from collections import Counter, deque
 from dataclasses import dataclass
 
-from .lines import LineAssembler
+from .lines import LineAssembler, LineParser
 
 BAUD = 19200
 RATE_HZ = 8.0
@@ -87,7 +87,7 @@ class MagnetometerReading:
     mz: float
 
 
-class HMR3300Parser:
+class HMR3300Parser(LineParser):
     """``feed(bytes, t)`` → readings completed by those bytes, each stamped with host time ``t``."""
 
     def __init__(self, fmt: CompassFormat = DEFAULT_FORMAT, messages: int = 8):
@@ -96,22 +96,6 @@ class HMR3300Parser:
         self._counts: Counter = Counter()
         self.messages: deque[str] = deque(maxlen=messages)
         self._index = [fmt.order.index(name) for name in ("heading", "pitch", "roll")]
-
-    @property
-    def counts(self) -> Counter:
-        """Readings (``heading``, ``magnetometer``) and every drop reason, line assembler's included."""
-        return self._counts + self._lines.counts
-
-    def resync(self) -> None:
-        self._lines.resync()
-
-    def feed(self, data: bytes, t: float) -> list:
-        readings = []
-        for line in self._lines.feed(data):
-            reading = self._parse(line, t)
-            if reading is not None:
-                readings.append(reading)
-        return readings
 
     def _parse(self, line: bytes, t: float):
         count = self._counts

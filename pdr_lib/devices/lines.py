@@ -48,3 +48,33 @@ class LineAssembler:
             tail, self._discard = b"", "overlong"
         self._buffer = tail
         return lines
+
+
+class LineParser:
+    """Base of the device parsers: ``feed(bytes, t)`` → the readings completed by those bytes.
+
+    A subclass sets ``_lines`` (a :class:`LineAssembler`) and ``_counts`` and defines
+    ``_parse(line, t)``, which returns a reading or ``None`` (and counts why).
+    """
+
+    _lines: LineAssembler
+    _counts: Counter
+
+    @property
+    def counts(self) -> Counter:
+        """Readings and every drop reason, the line assembler's included."""
+        return self._counts + self._lines.counts
+
+    def resync(self) -> None:
+        self._lines.resync()
+
+    def feed(self, data: bytes, t: float) -> list:
+        readings = []
+        for line in self._lines.feed(data):
+            reading = self._parse(line, t)
+            if reading is not None:
+                readings.append(reading)
+        return readings
+
+    def _parse(self, line: bytes, t: float):
+        raise NotImplementedError
