@@ -12,16 +12,13 @@ from __future__ import annotations
 
 import math
 
-from .. import step_length as sl
 from ..checkpoints import CheckpointError, check_within, from_sidecar, read_checkpoints
 from ..cli import InputError, print_json, report_repairs
 from ..fixes import FixesError, check_fixes_within, every_nth, read_fixes
 from ..recording import read_recording
-from ..step_length import UNITS
-from ..step_profile import DETECTOR_NAMES
 from ..tracker import TrackerParams
-from ..validate import float_in
 from ..walks import FIX_METHODS, evaluate_walk
+from ._options import add_direction_options, add_step_length_options
 
 NAME = "evaluate"
 HELP = "Score a whole walk at checkpoints: Tables 6.3.1-6.3.3 and Fig 6.3.4 for your recording."
@@ -44,23 +41,10 @@ def add_arguments(parser):
     parser.add_argument("--heading", choices=heading_choices(), default="compass",
                         help="heading source, as for pdr track (default: the compass column, else the"
                              " magnetometer)")
-    parser.add_argument("--heading-offset", type=float, default=0.0, metavar="DEG",
-                        help="degrees added to every heading (the map's rotation from north,"
-                             " a mounting offset)")
-    parser.add_argument("--declination", type=float, metavar="DEG",
-                        help="magnetic declination, east positive (default: sidecar declination_deg, else 0)")
+    add_direction_options(parser, "degrees added to every heading (the map's rotation from north,"
+                                  " a mounting offset)")
     parser.add_argument("--profile", help="a person's profile (pdr calibrate): their step-length model")
-    parser.add_argument("--model", choices=sl.MODELS,
-                        help=f"step-length model, uncalibrated (default: {sl.DEFAULT_MODEL}; --K: weinberg)")
-    parser.add_argument("--height", type=float_in(0.5, 2.6), metavar="M",
-                        help="the walker's height [m], sizing the uncalibrated model (default 1.70)")
-    parser.add_argument("--detector", choices=DETECTOR_NAMES,
-                        help="step detector (default chapter6, the tracker's own rules; or the profile's)")
-    parser.add_argument("--no-turn-shortening", action="store_true",
-                        help="do not shorten steps by their heading change")
-    parser.add_argument("--K", type=float_in(0.0, 10.0, low_open=True),
-                        help="Weinberg constant: L = K·ΔA^¼ [m] (the thesis's: 0.95 for ΔA in g)")
-    parser.add_argument("--K-units", choices=UNITS, default="g", help="unit of ΔA that K belongs to")
+    add_step_length_options(parser)
     parser.add_argument("--step-length", type=float, metavar="M",
                         help="a constant step length [m] instead of Weinberg's (ch. 5.1)")
     parser.add_argument("--repair", action="store_true",

@@ -41,12 +41,12 @@ from ..heading import SOURCES
 from ..heading_setup import setup_heading
 from ..profile import load_profile
 from ..recording import ensure_uniform, read_recording, resample_uniform
-from ..step_length import UNITS
-from ..step_profile import DETECTOR_NAMES, StepConfig, from_section
+from ..step_profile import StepConfig, from_section
 from ..thesis import ThesisOptions, run_port
 from ..tracker import TrackerParams, has_heading
-from ..validate import finite_float, float_in, rates_match
+from ..validate import rates_match
 from ..walks import FIX_METHODS
+from ._options import add_direction_options, add_step_length_options
 
 NAME = "track"
 HELP = "Dead-reckon a recording: steps, step lengths (a model or your profile), heading; print the track."
@@ -61,25 +61,10 @@ def add_arguments(parser):
     parser.add_argument("--faithful", action="store_true", help="run the port of the thesis's program")
     parser.add_argument("--start", metavar="X,Y",
                         help="start position [m] (default: sidecar start, else 0,0)")
-    parser.add_argument("--heading-offset", type=finite_float, default=0.0, metavar="DEG",
-                        help="degrees added to every heading (e.g. a known mounting offset)")
-    parser.add_argument("--declination", type=float_in(-180.0, 180.0), metavar="DEG",
-                        help="magnetic declination, east positive (default: sidecar declination_deg, else 0)")
+    add_direction_options(parser, "degrees added to every heading (e.g. a known mounting offset)")
     parser.add_argument("--profile", help="a person's profile (pdr calibrate): their step-length model "
                                           "and compass calibration")
-    parser.add_argument("--model", choices=sl.MODELS,
-                        help=f"step-length model, uncalibrated (default: {sl.DEFAULT_MODEL}; --K: weinberg)")
-    parser.add_argument("--height", type=float_in(0.5, 2.6), metavar="M",
-                        help="the walker's height [m], sizing the uncalibrated model (default 1.70)")
-    parser.add_argument("--detector", choices=DETECTOR_NAMES,
-                        help="step detector (default chapter6, the tracker's own rules; or the profile's)")
-    parser.add_argument("--no-turn-shortening", action="store_true",
-                        help="do not shorten steps by their heading change")
-    parser.add_argument("--K", type=float_in(0.0, 10.0, low_open=True),
-                        help="Weinberg constant: L = K·ΔA^¼ [m], in (0, 10] (the thesis's: 0.95 for g)")
-    parser.add_argument("--K-units", choices=UNITS, default="g",
-                        help="unit of ΔA that K belongs to (the thesis's 0.95 is for ΔA in g; in m/s² "
-                             "the same constant is 0.537)")
+    add_step_length_options(parser)
     parser.add_argument("--heading", choices=("auto", *SOURCES), default="auto",
                         help="heading source of the corrected tracker (default auto: the best the "
                              "recording allows; compass column, fused gyro + magnetometer, magnetometer)")

@@ -1,0 +1,35 @@
+"""Options that ``pdr track`` and ``pdr evaluate`` share: the step-length model and the direction.
+
+One definition, so both commands size steps and turn headings the same way from the same words.
+"""
+
+from __future__ import annotations
+
+from .. import step_length as sl
+from ..step_length import UNITS
+from ..step_profile import DETECTOR_NAMES
+from ..validate import finite_float, float_in
+
+
+def add_direction_options(parser, offset_help: str) -> None:
+    """``--heading-offset`` and ``--declination`` (degrees, finite)."""
+    parser.add_argument("--heading-offset", type=finite_float, default=0.0, metavar="DEG", help=offset_help)
+    parser.add_argument("--declination", type=float_in(-180.0, 180.0), metavar="DEG",
+                        help="magnetic declination, east positive (default: sidecar declination_deg, else 0)")
+
+
+def add_step_length_options(parser) -> None:
+    """``--model``, ``--height``, ``--detector``, ``--no-turn-shortening``, ``--K``, ``--K-units``."""
+    parser.add_argument("--model", choices=sl.MODELS,
+                        help=f"step-length model, uncalibrated (default: {sl.DEFAULT_MODEL}; --K: weinberg)")
+    parser.add_argument("--height", type=float_in(0.5, 2.6), metavar="M",
+                        help="the walker's height [m], sizing the uncalibrated model (default 1.70)")
+    parser.add_argument("--detector", choices=DETECTOR_NAMES,
+                        help="step detector (default chapter6, the tracker's own rules; or the profile's)")
+    parser.add_argument("--no-turn-shortening", action="store_true",
+                        help="do not shorten steps by their heading change")
+    parser.add_argument("--K", type=float_in(0.0, 10.0, low_open=True),
+                        help="Weinberg constant: L = K·ΔA^¼ [m], in (0, 10] (the thesis's: 0.95 for g)")
+    parser.add_argument("--K-units", choices=UNITS, default="g",
+                        help="unit of ΔA that K belongs to (the thesis's 0.95 is for ΔA in g; in m/s² "
+                             "the same constant is 0.537)")
