@@ -75,6 +75,9 @@ from .vertical import VerticalStream
 #: Samples per update in the batch form :func:`track`.
 BATCH_CHUNK = 65_536
 
+#: The ways a step takes its heading from the heading source's samples (``TrackerParams.step_heading``).
+STEP_HEADINGS = ("sample", "step", "stride")
+
 
 @dataclass(frozen=True)
 class TrackerParams:
@@ -96,6 +99,10 @@ class TrackerParams:
     #: Step features to compute: "model" (those the step-length model reads) or "all" (for refitting
     #: other models on the same steps); the others are NaN in the step events.
     step_features: str = "model"
+    #: Each step's heading (:data:`STEP_HEADINGS`): "sample" — the heading source's at the step's
+    #: sample; "step" — the circular mean over the step (from the previous step's sample through
+    #: its own); "stride" — over the stride ending at it (the two steps' samples).
+    step_heading: str = "sample"
 
     def with_rate(self, rate_hz: float) -> TrackerParams:
         return TrackerParams(**{**self.__dict__, "rate_hz": float(rate_hz)})
@@ -127,10 +134,13 @@ class Tracker:
         self.heading_source = heading_source
         self.detector = detector
         self.model = model if model is not None else Weinberg(params.K, params.K_units)
+        if params.step_heading not in STEP_HEADINGS:
+            raise ValueError(f"step_heading must be one of {', '.join(STEP_HEADINGS)}, not {params.step_heading!r}")
         # Recent vertical acceleration and headings, for each step's features and the stride's turn:
-        # the longest step plus the latency with which a step is reported.
+        # the longest step (two for a stride's heading) plus the latency with which a step is reported.
         latency = detector.core(params.rate_hz).latency if detector is not None else int(params.rate_hz)
-        self._keep = int(MAX_STEP_S * params.rate_hz) + int(latency) + 2
+        steps_back = 2 if params.step_heading == "stride" else 1
+        self._keep = steps_back * (int(MAX_STEP_S * params.rate_hz) + 1) + int(latency) + 2
         self._n = samples_for(params.smoothing_s, params.rate_hz)
         self._gap = samples_for(params.min_step_interval_s, params.rate_hz, minimum=0)
         # The smoothed signal lags the raw one by (n − 1)/2 samples; the extremum sits one sample
@@ -146,6 +156,7 @@ class Tracker:
         self._history = _History(self._keep)
         self._step_headings = []  # headings of the last two steps (for the stride's turn)
         self._previous_index = None
+        self._previous_begin = None  # first sample of the last step (for a stride's heading)
         self._pending = []  # (index, time, ΔA, heading or None) of the steps found in this chunk
         if self.detector is not None:
             self._vertical = VerticalStream(self.params.rate_hz, "auto")
@@ -244,18 +255,13 @@ class Tracker:
         index = np.fromiter((s[0] for s in pending), dtype=np.int64, count=n)
         t = np.fromiter((s[1] for s in pending), dtype=float, count=n)
         delta_a = np.fromiter((s[2] for s in pending), dtype=float, count=n)
-        # Rules steps carry the heading at their minimum; a detector's step reads it from the history.
-        given = [s[3] for s in pending]
-        if any(h is None for h in given):
-            h = self._history.headings(index)
-        else:
-            h = np.array(given, dtype=float)
         last = -1 if self._previous_index is None else self._previous_index
         previous = np.concatenate(([last], index[:-1]))
         isolated = index - previous > MAX_STEP_S * fs
         if self._previous_index is None:
             isolated[0] = True
         begin = np.where(isolated, np.maximum(index - int(round(fs / 1.8)), 0), previous)
+        h = self._step_headings_of(pending, index, begin, isolated)
         duration = np.where(isolated, np.nan, (index - previous) / fs)
         used = self.model.features_used
         variance = excursion = np.full(n, np.nan)
@@ -275,9 +281,31 @@ class Tracker:
         self.x, self.y = x[-1], y[-1]
         self.n_steps += n
         self._previous_index = int(index[-1])
+        self._previous_begin = int(begin[-1])
         return {"t": t, "index": index, "length_m": length, "heading_deg": np.mod(h, 360.0), "x": x, "y": y,
                 "vertical_range": delta_a, "duration": duration, "variance": variance,
                 "excursion": excursion, "turn_deg": turn}
+
+    def _step_headings_of(self, pending, index, begin, isolated) -> np.ndarray:
+        """Each step's heading [deg] (``params.step_heading``).
+
+        "sample": rules steps carry the heading at their minimum, a detector's step reads it from
+        the history at its sample. "step": the circular mean of the history's headings over the
+        samples the step's features use (``begin`` through ``index``). "stride": from the previous
+        step's first sample through this one (an isolated step: its own samples)."""
+        mode = self.params.step_heading
+        if mode == "sample":
+            given = [s[3] for s in pending]
+            if any(h is None for h in given):
+                return self._history.headings(index)
+            return np.array(given, dtype=float)
+        first = begin
+        if mode == "stride":
+            carried = -1 if self._previous_begin is None else self._previous_begin
+            before = np.concatenate(([carried], begin[:-1]))
+            first = np.where(isolated, begin, before)
+        lo, hi = self._history.bounds(first, index + 1)
+        return circular_means_of_segments(self._history.headings_all(), lo, hi)
 
     def _turns(self, h: np.ndarray, isolated: np.ndarray) -> np.ndarray:
         """Heading change per step [deg], half the stride's (:func:`_stride_turn` step by step).
@@ -425,11 +453,33 @@ class _History:
         :meth:`vertical` clips them)."""
         return np.maximum(begin - self.start, 0), np.maximum(end - self.start, 0)
 
+    def headings_all(self) -> np.ndarray:
+        return self._heading
+
     def heading(self, index: int) -> float:
         return self._heading[min(max(index - self.start, 0), len(self._heading) - 1)]
 
     def headings(self, index: np.ndarray) -> np.ndarray:
         return self._heading[np.clip(index - self.start, 0, len(self._heading) - 1)]
+
+
+def circular_means_of_segments(heading_deg, begin, end) -> np.ndarray:
+    """Circular mean [deg, in (−180, 180]] of ``heading_deg[begin[k]:end[k]]`` for every k, at once.
+
+    The segments are grouped by length and each group is one (k, n) array of unit vectors summed
+    along its rows, so a segment's mean depends on its samples only (not on where it sits in the
+    array: the same floats whatever the chunking). An empty segment gives NaN."""
+    heading_deg = np.asarray(heading_deg, dtype=float)
+    begin = np.asarray(begin, dtype=np.int64)
+    end = np.minimum(np.asarray(end, dtype=np.int64), len(heading_deg))
+    size = np.maximum(end - begin, 0)
+    out = np.full(len(size), np.nan)
+    radians = np.deg2rad(heading_deg)
+    for n in np.unique(size[size > 0]).tolist():
+        rows = np.flatnonzero(size == n)
+        block = radians[begin[rows, None] + np.arange(n)]
+        out[rows] = np.rad2deg(np.arctan2(np.sin(block).sum(axis=1), np.cos(block).sum(axis=1)))
+    return out
 
 
 class FixedHeading:
