@@ -125,11 +125,21 @@ class Recording:
 
     @property
     def rate_hz(self) -> float:
-        """The sampling rate: the sidecar's nominal ``rate_hz`` if given, else 1 / median interval."""
+        """The sampling rate: the sidecar's nominal ``rate_hz`` if given; else, for a regular recording
+        (used as it is, sample i standing for ``t[0] + i / rate``), the mean rate — samples per second
+        over the whole recording, which keeps that true to within the jitter from start to end —
+        and for an irregular one (resampled before use, :func:`ensure_uniform`) 1 / median interval.
+
+        The two differ when the intervals are rounded: timestamps in whole milliseconds of a 50.5 Hz
+        clock are 20 ms apart in the median and 19 ms now and then, so the median says 50 Hz and the
+        samples' indices drift 1 % (0.6 s a minute) from their times (D-6.20)."""
         nominal = self.meta.get("rate_hz")
         if nominal:
             return float(nominal)
-        return measured_rate(float(np.median(np.diff(self.t))))
+        timing = self.timing()
+        if timing["regular"] and self.duration > 0:
+            return measured_rate(self.duration / (len(self.samples) - 1))
+        return timing["measured_rate_hz"]
 
     def timing(self) -> dict:
         """Interval statistics: median interval, jitter (MAD/median), gaps, regularity."""

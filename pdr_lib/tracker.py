@@ -195,7 +195,7 @@ class Tracker:
         heading = np.asarray(self.heading_source.update(chunk), dtype=float) + self.params.heading_offset_deg
         if self.detector is not None:
             return self._update_detector(raw, t, heading)
-        self._history.append(raw[:, 0], heading)
+        self._history.append(raw[:, 0], heading, t)
         total, count = self._smooth.update(raw[:, 0])
         smooth = total[:, 0] / count
         previous = smooth[0] if self._last_value is None else self._last_value
@@ -217,7 +217,7 @@ class Tracker:
         """:meth:`flush` as columns (see :meth:`update_columns`)."""
         if self.detector is not None:
             for s in self._stream.flush():
-                self._pending.append((s.index, s.time, s.a_max - s.a_min, None))
+                self._pending.append((s.index, self._history.time(s.index), s.a_max - s.a_min, None))
             return self._emit_pending()
         if self._seeking_trough and self._trough is not None:
             self._step()
@@ -228,14 +228,14 @@ class Tracker:
         """Any :class:`StepDetector` on the vertical acceleration (gravity projection) of the chunk."""
         acc = raw[:, [1, 2, 0]]  # back to x, y, z
         vertical = self._vertical.update(acc)
-        self._history.append(vertical, heading)
-        if self._seen == 0:
-            self._t0 = float(t[0])
+        self._history.append(vertical, heading, t)
         x = np.column_stack((acc[:, 0], vertical)) if self.detector.input_kind == "foot" else vertical
         found = self._stream.update(x)
         self._seen += len(t)
         for s in found:
-            self._pending.append((s.index, self._t0 + s.index / self.params.rate_hz, s.a_max - s.a_min, None))
+            # the step's time is its sample's timestamp (not start + index / rate: a rate off by 1 %
+            # would put the steps of a minute's walk 0.6 s late)
+            self._pending.append((s.index, self._history.time(s.index), s.a_max - s.a_min, None))
         steps = self._emit_pending()
         self._history.trim()
         return steps
@@ -426,21 +426,27 @@ def _stride_turn(previous_headings: list[float], heading: float) -> float:
 
 
 class _History:
-    """The last samples of the vertical acceleration and heading, addressed by absolute index."""
+    """The last samples of the vertical acceleration, heading and time, addressed by absolute index."""
 
     def __init__(self, keep: int):
         self.keep, self.start = int(keep), 0
-        self._vertical, self._heading = np.empty(0), np.empty(0)
+        self._vertical, self._heading, self._t = np.empty(0), np.empty(0), np.empty(0)
 
-    def append(self, vertical, heading) -> None:
+    def append(self, vertical, heading, t) -> None:
         self._vertical = np.concatenate((self._vertical, np.asarray(vertical, float)))
         self._heading = np.concatenate((self._heading, np.asarray(heading, float)))
+        self._t = np.concatenate((self._t, np.asarray(t, float)))
 
     def trim(self) -> None:
         cut = len(self._vertical) - self.keep
         if cut > 0:
             self._vertical, self._heading = self._vertical[cut:].copy(), self._heading[cut:].copy()
+            self._t = self._t[cut:].copy()
             self.start += cut
+
+    def time(self, index: int) -> float:
+        """The timestamp [s] of sample ``index`` (clipped to the samples kept)."""
+        return float(self._t[min(max(index - self.start, 0), len(self._t) - 1)])
 
     def vertical(self, begin: int, end: int) -> np.ndarray:
         return self._vertical[max(begin - self.start, 0):max(end - self.start, 0)]

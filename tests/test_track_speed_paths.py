@@ -115,11 +115,15 @@ def test_blocked_normal_equations_agree_with_svd_least_squares(monkeypatch):
 
 #: ``pdr track`` on data/ (file, options, steps, distance [m], end x, end y [m]), measured with the
 #: step-by-step tracker before the per-chunk vectorisation (main at cc046d1, its default heading).
+#: Re-pinned deliberately when a regular recording without a sidecar rate took its mean rate instead
+#: of 1 / median interval (D-6.20): oxford/user1_bag (100.02 → 100.14 Hz; before: 225.52245397990913,
+#: end y 225.52245397990916) and ms-indoor/5dd3a325 (50 → 50.34 Hz; before: 77.42734438123075,
+#: end 44.648877949094064, −10.686213348493453); the step counts did not change.
 PINNED = [
     ("mobgap/HA-001-Test5-Trial1.csv", [], 12, 6.713063018000287, 4.465587312497426, -5.001232651035961),
-    ("oxford/user1_bag.csv", [], 382, 225.52245397990913, 0.0, 225.52245397990916),
-    ("ms-indoor/5dd3a32544333f00067aa5ab.csv", [], 105, 77.42734438123075, 44.648877949094064,
-     -10.686213348493453),
+    ("oxford/user1_bag.csv", [], 382, 225.25514526463928, 0.0, 225.25514526463914),
+    ("ms-indoor/5dd3a32544333f00067aa5ab.csv", [], 105, 76.9754762195635, 44.70531765819057,
+     -10.785148261595166),
     ("gaitmap/left_foot.csv", ["--detector", "zero-crossing"], 60, 65.55451585323813, 0.0, 65.55451585323813),
     ("mobgap/MS-001-Test11-Trial1.csv", ["--model", "ladetto"], 121, 42.93677903362892, 12.97650751498386,
      -12.168860171082367),
