@@ -135,7 +135,8 @@ class Tracker:
         self.detector = detector
         self.model = model if model is not None else Weinberg(params.K, params.K_units)
         if params.step_heading not in STEP_HEADINGS:
-            raise ValueError(f"step_heading must be one of {', '.join(STEP_HEADINGS)}, not {params.step_heading!r}")
+            raise ValueError(f"step_heading must be one of {', '.join(STEP_HEADINGS)}, "
+                             f"not {params.step_heading!r}")
         # Recent vertical acceleration and headings, for each step's features and the stride's turn:
         # the longest step (two for a stride's heading) plus the latency with which a step is reported.
         latency = detector.core(params.rate_hz).latency if detector is not None else int(params.rate_hz)

@@ -37,7 +37,8 @@ def test_a_regular_recording_on_a_rounded_clock_takes_the_mean_rate_not_the_medi
     # sample i stands for t[0] + i / rate: within the 1 ms rounding over the whole minute
     i = np.arange(len(recording.t))
     assert np.abs(recording.t[0] + i / recording.rate_hz - recording.t).max() < 1.5e-3
-    assert np.abs(recording.t[0] + i / timing["measured_rate_hz"] - recording.t).max() > 0.5  # the median: 0.6 s
+    median_drift = np.abs(recording.t[0] + i / timing["measured_rate_hz"] - recording.t).max()
+    assert median_drift > 0.5  # 1 / median interval: 0.6 s by the end
 
 
 def test_a_stated_rate_and_an_irregular_recording_keep_their_rates():
@@ -66,5 +67,6 @@ def test_streamed_steps_keep_their_timestamps_whatever_the_chunking():
     batch = track(recording, detector=METHODS["band-peaks"]()).steps
     tracker = make_tracker(recording, detector=METHODS["band-peaks"]())
     sizes = np.random.default_rng(5).integers(1, 80, size=len(recording.t))
-    events = [e for c in iter_chunks(columns_of(recording), sizes) for e in tracker.update(c)] + tracker.flush()
+    events = [e for c in iter_chunks(columns_of(recording), sizes) for e in tracker.update(c)]
+    events += tracker.flush()
     assert events_frame(events).equals(batch)

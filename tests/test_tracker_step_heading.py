@@ -5,9 +5,8 @@ every step leaves no bias in the averaged heading while one sample keeps it."""
 import numpy as np
 import pytest
 
-from pdr_lib.conventions import wrap_degrees_signed
+from pdr_lib.conventions import STANDARD_GRAVITY, wrap_degrees_signed
 from pdr_lib.evaluate_heading import circular_mean_deg
-from pdr_lib.conventions import STANDARD_GRAVITY
 from pdr_lib.recording import from_arrays
 from pdr_lib.steps import METHODS
 from pdr_lib.tracker import (
@@ -74,7 +73,8 @@ def test_one_sample_at_a_time_equals_batch(mode):
     params = TrackerParams(step_heading=mode)
     batch = track(recording, params).steps
     tracker = make_tracker(recording, params)
-    events = [e for c in iter_chunks(columns_of(recording), [1] * len(recording.samples)) for e in tracker.update(c)]
+    chunks = iter_chunks(columns_of(recording), [1] * len(recording.samples))
+    events = [e for c in chunks for e in tracker.update(c)]
     events += tracker.flush()
     assert events_frame(events).equals(batch)
 
