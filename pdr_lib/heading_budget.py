@@ -233,3 +233,31 @@ def no_fix_budget(walks, rotation: dict, step_length_m: float | None = None,
                          "p75_m": spread(errors)["p75_m"],
                          "long p75_m": spread(errors, min_route_m)["p75_m"]})
     return pd.DataFrame(rows)
+
+
+def step_heading_table(recordings, modes=("sample", "step", "stride"), detectors=("chapter6", "auto", "band-peaks"),
+                       fix_every: int = 3, min_route_m: float = 50.0, step_length_m: float = 0.7) -> pd.DataFrame:
+    """How each step takes its heading (:data:`pdr_lib.tracker.STEP_HEADINGS`) against the walks'
+    checkpoints: per detector × mode, the 75th percentile without fixes on the walks of at least
+    ``min_route_m`` (the model's lengths, and ``step_length_m`` constant steps) and with a fix at every
+    ``fix_every``-th checkpoint (smoothed). Heading and model: ``pdr track``'s for each recording
+    (:func:`pdr_lib.heading_setup.setup_heading`, the default step-length model, height unknown)."""
+    from . import step_length as sl
+    from .heading_setup import setup_heading
+    from .step_profile import StepConfig
+    from .tracker import TrackerParams
+    from .walks import score_walks, spread, track_walks
+
+    rows = []
+    for detector in detectors:
+        config = StepConfig(sl.default_model(sl.DEFAULT_MODEL, None), detector)
+        for mode in modes:
+            walks = track_walks(recordings, TrackerParams(step_heading=mode),
+                                heading_source_for=lambda r: setup_heading(r).source(r), step_config=config)
+            rows.append({"detector": detector, "step_heading": mode,
+                         "no-fix long p75_m": spread(score_walks(walks), min_route_m)["p75_m"],
+                         "constant steps, no-fix long p75_m": spread(
+                             score_walks(walks, step_length_m=step_length_m), min_route_m)["p75_m"],
+                         "fix p75_m": float(score_walks(walks, fix_every=fix_every, method="smooth")["error_m"]
+                                            .quantile(0.75))})
+    return pd.DataFrame(rows)

@@ -88,18 +88,19 @@ def simulated_correction_table(walks) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def final_errors(walks, step_config_for=None) -> pd.DataFrame:
+def final_errors(walks, step_config_for=None, step_heading: str = "sample") -> pd.DataFrame:
     """Final position error of the corrected tracker as % of the distance, per walk, for the
     default heading (``pdr track``'s ``auto``), the compass column, and the exact true heading
     (the floor that step detection and length leave). Steps are sized with K 0.95 (the library
     tracker's default), or by ``step_config_for(recording)`` (e.g.
-    :func:`pdr_lib.tracker_defaults.default_config`, what ``pdr track`` does with no options)."""
+    :func:`pdr_lib.tracker_defaults.default_config`, what ``pdr track`` does with no options);
+    ``step_heading``: how each step takes its heading (``TrackerParams.step_heading``, DEVIATIONS D-4.8)."""
     rows = []
     for seed, walk in walks.items():
         rec = walk.recording
         cps = rec.truth["checkpoints"]
         end, distance = np.array([cps[-1]["x"], cps[-1]["y"]]), rec.truth["distance_m"]
-        params = TrackerParams(start_x=cps[0]["x"], start_y=cps[0]["y"])
+        params = TrackerParams(start_x=cps[0]["x"], start_y=cps[0]["y"], step_heading=step_heading)
         setup = setup_heading(rec)
         sources = {"default (auto)": setup.source(rec), "compass column": None,
                    "true heading": _TruthHeading(rec.t, walk.truth_path)}

@@ -88,6 +88,25 @@ def test_the_real_walks_budget():
     headings = {n: setup_heading(r).source(r).update(columns_of(r)) for n, r in recordings.items()}
     table, n = hb.error_budget(recordings, headings)
     assert len(table) == 7 and n["first_segments"] == 9
-    assert n["median"] == pytest.approx(8.28, abs=0.3)
+    assert n["median"] == pytest.approx(7.95, abs=0.3)  # at the recordings' mean rate (D-6.20)
     assert n["long6_median"] < n["median"] and n["first_median"] > n["other_median"]
     assert n["walking_median"] > 2 * n["median"]  # the acceleration's walking direction is worse
+
+
+def test_step_heading_table_sample_row_is_the_trackers_default():
+    from pdr_lib import step_length as sl
+    from pdr_lib.heading_setup import setup_heading
+    from pdr_lib.heading_study import ms_indoor_recordings
+    from pdr_lib.step_profile import StepConfig
+    from pdr_lib.walks import score_walks, track_walks
+
+    recordings = [r for n, r in sorted(ms_indoor_recordings().items())][:4]
+    table = hb.step_heading_table(recordings, detectors=("chapter6",), min_route_m=0.0).set_index("step_heading")
+    walks = track_walks(recordings, heading_source_for=lambda r: setup_heading(r).source(r),
+                        step_config=StepConfig(sl.default_model(sl.DEFAULT_MODEL, None)))
+    assert table.loc["sample", "fix p75_m"] == pytest.approx(
+        score_walks(walks, fix_every=3, method="smooth")["error_m"].quantile(0.75), abs=1e-12)
+    assert table.loc["sample", "no-fix long p75_m"] == pytest.approx(
+        score_walks(walks)["error_m"].quantile(0.75), abs=1e-12)
+    # averaging over the step or the stride changes the track, so the errors differ
+    assert table.loc["step", "no-fix long p75_m"] != table.loc["sample", "no-fix long p75_m"]
