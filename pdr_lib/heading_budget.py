@@ -235,8 +235,9 @@ def no_fix_budget(walks, rotation: dict, step_length_m: float | None = None,
     return pd.DataFrame(rows)
 
 
-def step_heading_table(recordings, modes=("sample", "step", "stride"), detectors=("chapter6", "auto", "band-peaks"),
-                       fix_every: int = 3, min_route_m: float = 50.0, step_length_m: float = 0.7) -> pd.DataFrame:
+def step_heading_table(recordings, modes=("sample", "step", "stride"),
+                       detectors=("chapter6", "auto", "band-peaks"), fix_every: int = 3,
+                       min_route_m: float = 50.0, step_length_m: float = 0.7) -> pd.DataFrame:
     """How each step takes its heading (:data:`pdr_lib.tracker.STEP_HEADINGS`) against the walks'
     checkpoints: per detector × mode, the 75th percentile without fixes on the walks of at least
     ``min_route_m`` (the model's lengths, and ``step_length_m`` constant steps) and with a fix at every
@@ -258,6 +259,6 @@ def step_heading_table(recordings, modes=("sample", "step", "stride"), detectors
                          "no-fix long p75_m": spread(score_walks(walks), min_route_m)["p75_m"],
                          "constant steps, no-fix long p75_m": spread(
                              score_walks(walks, step_length_m=step_length_m), min_route_m)["p75_m"],
-                         "fix p75_m": float(score_walks(walks, fix_every=fix_every, method="smooth")["error_m"]
-                                            .quantile(0.75))})
+                         "fix p75_m": float(score_walks(walks, fix_every=fix_every, method="smooth")
+                                            ["error_m"].quantile(0.75))})
     return pd.DataFrame(rows)

@@ -101,7 +101,8 @@ def test_step_heading_table_sample_row_is_the_trackers_default():
     from pdr_lib.walks import score_walks, track_walks
 
     recordings = [r for n, r in sorted(ms_indoor_recordings().items())][:4]
-    table = hb.step_heading_table(recordings, detectors=("chapter6",), min_route_m=0.0).set_index("step_heading")
+    table = hb.step_heading_table(recordings, detectors=("chapter6",), min_route_m=0.0)
+    table = table.set_index("step_heading")
     walks = track_walks(recordings, heading_source_for=lambda r: setup_heading(r).source(r),
                         step_config=StepConfig(sl.default_model(sl.DEFAULT_MODEL, None)))
     assert table.loc["sample", "fix p75_m"] == pytest.approx(

@@ -45,7 +45,8 @@ def run(args) -> int:
         print_json(summary)
         return 0
     print(f"{summary['file']}: {summary['samples']} samples, {summary['duration_s']:.2f} s")
-    print(f"  rate      {summary['rate_hz']:.3f} Hz (1 / median interval {summary['measured_rate_hz']:.3f} Hz, "
+    print(f"  rate      {summary['rate_hz']:.3f} Hz "
+          f"(1 / median interval {summary['measured_rate_hz']:.3f} Hz, "
           f"jitter {summary['jitter']:.2%}, {'regular' if summary['regular'] else 'IRREGULAR'})")
     print(f"  columns   {', '.join(summary['columns'])}")
     gaps = summary["gaps"]
