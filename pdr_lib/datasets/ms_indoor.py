@@ -101,7 +101,8 @@ DATACARD = f"""# Microsoft indoor-location sample (site 2, floor 4) — data car
   gyroscope and Android-calibrated magnetometer, logged together at about 50 Hz.
 - **Timing:** the phone's own timestamps (ms), kept as they are — nothing is resampled or
   filled in. Measured on these files: {{timing}}. No gaps; the rate is not exactly 50 Hz, so
-  use `t`, not the row number × 0.02 s.
+  use `t`, not the row number × 0.02 s (the library reads each file at its mean rate, DEVIATIONS
+  D-6.20; 1 / median interval would say 50 Hz).
 - **Units:** m/s², rad/s, µT. **Time:** s from the file's first sensor row.
 - **Axis mapping:** x_fwd = device y, y_left = −device x, z_up = device z — right for a phone held
   flat with its top pointing forward, which is how the data set describes it.
