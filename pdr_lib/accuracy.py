@@ -20,7 +20,7 @@ import numpy as np
 METHOD_PLACEMENT = {"peak": "waist", "zero-crossing": "waist", "pan-tompkins": "waist",
                     "template": "waist", "combined": "foot",
                     # the modern detectors (not in the thesis) also count the trunk's bounce
-                    "band-peaks": "waist", "band-peaks-bouts": "waist"}
+                    "band-peaks": "waist", "band-peaks-bouts": "waist", "band-peaks-bouts4": "waist"}
 #: Words of the sidecar's ``placement`` that mean the sensor is on a foot.
 FOOT_WORDS = ("foot", "shoe", "ankle")
 #: A track "starts at checkpoint 1" when its start is within this distance of it [m].

@@ -14,11 +14,11 @@ Profile section ``step_length`` (:mod:`pdr_lib.profile`; SI units)::
                     "estimated_m": 19.9, "basis_sums": [16.3]}]}
 
 ``detector`` is the step detector the walks were counted with (``"chapter6"``: the tracker's own
-rules; else a name of :data:`pdr_lib.steps.METHODS`, the thesis's five and band-peaks): a profile is
-used with the same detector. ``"auto"`` picks the detector by the recording's placement
-(:func:`pdr_lib.tracker_defaults.detector_for`: chapter6 at the waist or when no placement is
-stated, band-peaks-bouts for a phone, combined on a foot); a profile stores the detector it
-resolved to.
+rules; else a name of :data:`pdr_lib.steps.METHODS`, the thesis's five and band-peaks, or of
+:data:`pdr_lib.steps.TRACKER_METHODS`): a profile is used with the same detector. ``"auto"`` picks
+the detector by the recording's placement (:func:`pdr_lib.tracker_defaults.detector_for`: chapter6
+at the waist or when no placement is stated, band-peaks-bouts4 — band-peaks inside walking bouts of
+≥ 4 steps — for a phone, combined on a foot); a profile stores the detector it resolved to.
 """
 
 from __future__ import annotations
@@ -32,12 +32,12 @@ from . import step_length as sl
 from . import tracker_defaults
 from .profile import ProfileError
 from .recording import Recording
-from .steps import METHODS, StepDetector
+from .steps import METHODS, TRACKER_METHODS, StepDetector
 from .tracker import TrackerParams, TrackResult, has_heading, track
 
 #: The tracker's own step rules (ch. 6), "auto" (by placement), the five detectors of ch. 2 and
-#: the modern band-peaks (with and without walking bouts).
-DETECTOR_NAMES = ("chapter6", "auto", *METHODS)
+#: the modern band-peaks (with walking bouts of 8 or 4 steps, or none).
+DETECTOR_NAMES = ("chapter6", "auto", *METHODS, *TRACKER_METHODS)
 #: Fewer steps than this on a calibration walk cannot size a step reliably.
 MIN_CALIBRATION_STEPS = 8
 #: A calibration walk's mean step (distance / steps) must lie in this range [m] (D-5.5): adults'
@@ -63,7 +63,7 @@ class StepConfig:
 
     def detector(self, recording: Recording | None = None) -> StepDetector | None:
         name = self.detector_for(recording)
-        return None if name == "chapter6" else METHODS[name]()
+        return None if name == "chapter6" else {**METHODS, **TRACKER_METHODS}[name]()
 
     def track(self, recording: Recording, params: TrackerParams | None = None, **options) -> TrackResult:
         """:func:`pdr_lib.tracker.track` with this model, detector and turn shortening.

@@ -11,7 +11,7 @@ defaults by ``DETECTORS[name]()`` and configured in physical units (s, Hz, m/s²
 
 from __future__ import annotations
 
-from .band_peaks import BandPeakBoutDetector, BandPeakDetector
+from .band_peaks import BandPeakBoutDetector, BandPeakDetector, BandPeakShortBoutDetector
 from .base import Step, StepDetector, StepEvents, StepStream
 from .combined import CombinedDetector
 from .pan_tompkins import PanTompkinsDetector
@@ -37,7 +37,12 @@ METHODS: dict[str, type[StepDetector]] = {**DETECTORS, "band-peaks": BandPeakDet
 ORIGINS = {**{name: f"thesis {section}" for name, section in SECTIONS.items()},
            "band-peaks": "modern baseline, not in the thesis",
            "band-peaks-bouts": "band-peaks inside walking bouts of >= 8 steps, not in the thesis"}
+#: Detectors only the tracker offers (``pdr track --detector``, besides its chapter-6 rules): not
+#: among ``pdr steps``' methods, which are judged on the count alone (D-2.8, D-5.8).
+TRACKER_METHODS: dict[str, type[StepDetector]] = {"band-peaks-bouts4": BandPeakShortBoutDetector}
+ORIGINS["band-peaks-bouts4"] = "band-peaks inside walking bouts of >= 4 steps, not in the thesis"
 
-__all__ = ["DETECTORS", "METHODS", "ORIGINS", "SECTIONS", "BandPeakBoutDetector", "BandPeakDetector",
+__all__ = ["DETECTORS", "METHODS", "ORIGINS", "SECTIONS", "TRACKER_METHODS", "BandPeakBoutDetector",
+           "BandPeakDetector", "BandPeakShortBoutDetector",
            "Step", "StepDetector", "StepEvents", "StepStream", "CombinedDetector", "PanTompkinsDetector",
            "PeakDetector", "TemplateDetector", "ZeroCrossingDetector"]

@@ -17,7 +17,10 @@ Input: the vertical acceleration [m/s²] — the specific force projected on the
    in a row, each within ``max_bout_gap_s`` of the previous and within a factor 2 of the previous
    interval — the debounce phone pedometers use, which drops the peaks of putting a phone into a
    pocket or taking it out (the bout's first steps are reported once it is confirmed; a walk of
-   fewer steps counts nothing). :class:`BandPeakBoutDetector` is band-peaks with bouts of 8.
+   fewer steps counts nothing). :class:`BandPeakBoutDetector` is band-peaks with bouts of 8 (``pdr
+   steps``' phone default, judged on the count, D-2.8); :class:`BandPeakShortBoutDetector` with
+   bouts of 4 (``pdr track``'s phone default, judged on the count and on the positions of hand-held
+   walks that pause at every surveyed point, whose legs are 3–7 steps: D-5.8).
 
 This is the textbook recipe of scipy's ``find_peaks`` with a prominence criterion, written as a
 stream: a candidate is decided once ``max(peak_window_s, prominence_window_s)`` of samples after it
@@ -196,3 +199,16 @@ class BandPeakBoutDetector(BandPeakDetector):
     min_bout_steps: int = 8
     name = "band-peaks-bouts"
 
+
+
+@dataclass(frozen=True)
+class BandPeakShortBoutDetector(BandPeakDetector):
+    """band-peaks counting only inside walking bouts of ≥ 4 steps (``pdr track``'s phone default, D-5.8).
+
+    Bouts of 8 drop the short walks between pauses (12 of the 79 legs between surveyed points of
+    ``data/ms-indoor``, 3–7 steps each, after the walker stops at a point); 4 steps drop none and
+    still keep the Oxford phones' count within 1 % (the pocketing peaks come in ones to threes).
+    """
+
+    min_bout_steps: int = 4
+    name = "band-peaks-bouts4"
