@@ -501,6 +501,35 @@ def simulated_route_runs(walks, detector: str, models=None) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def indoor_positions(recordings, detector: str, heading_sources=None, fix_every: int = 3,
+                     min_route_m: float = 50.0) -> dict:
+    """The walks with surveyed points (``data/ms-indoor``) tracked as ``pdr track`` does — its heading
+    (:func:`pdr_lib.heading_setup.setup_heading`), the default model (1.70 m) — with ``detector``.
+
+    Returns the steps, the legs between surveyed points without a step, the 75th percentile of the
+    checkpoint errors [m] with a fix at every ``fix_every``-th point (smoothed, the fix filter's
+    defaults; scored at the others) and without fixes on the walks of ≥ ``min_route_m``.
+    ``heading_sources``: recording name → heading source (built once for many detectors).
+    """
+    from .fixes import FixFilterParams
+    from .heading_setup import setup_heading
+    from .step_profile import StepConfig
+    from .walks import score_walks, spread, track_walks
+
+    sources = heading_sources or {r.name: setup_heading(r).source(r) for r in recordings}
+    walks = track_walks(recordings, heading_source_for=lambda r: sources[r.name],
+                        step_config=StepConfig(sl.default_model(), detector))
+    empty = 0
+    for walk in walks:
+        t = walk.steps["t"].to_numpy(float)
+        empty += sum(not ((t > a["t"]) & (t <= b["t"])).any()
+                     for a, b in zip(walk.checkpoints[:-1], walk.checkpoints[1:], strict=True))
+    fixed = score_walks(walks, fix_every=fix_every, method="smooth", params=FixFilterParams())
+    return {"steps": int(sum(len(w.steps) for w in walks)), "empty legs": int(empty),
+            "fix p75 m": spread(fixed)["p75_m"],
+            "no-fix long p75 m": spread(score_walks(walks), min_route_m)["p75_m"]}
+
+
 def detector_grid(sets: dict, detectors, calibration: str = "straight",
                   turn_half_deg: float | None = sl.TURN_HALF_DEG) -> pd.DataFrame:
     """Every detector × the default model on every kind of truth in ``data/`` and the simulator.
@@ -508,11 +537,15 @@ def detector_grid(sets: dict, detectors, calibration: str = "straight",
     ``sets``: ``mobgap``, ``oxford``, ``gaitmap``, ``ms-indoor`` (lists of recordings) and
     ``simulated`` (``{seed: simulate.Walk}``). One row per detector: mean |error| [%] of the
     distance on mobgap (uncalibrated, calibrated on one walk of the same person), of the count on
-    oxford and gaitmap, of the distance stepped between checkpoints on ms-indoor, and of the count,
-    the distance and the final position (median) on the simulated route.
+    oxford and gaitmap, of the distance stepped between checkpoints on ms-indoor, the ms-indoor
+    positions (:func:`indoor_positions`: legs without a step, 75th percentile with a fix at every
+    3rd point and without fixes on the long walks), and of the count, the distance and the final
+    position (median) on the simulated route.
     """
+    from .heading_setup import setup_heading
     from .step_profile import StepConfig
 
+    sources = {r.name: setup_heading(r).source(r) for r in sets["ms-indoor"]}
     rows = []
     for detector in detectors:
         walks = tracked_walks(sets["mobgap"],
@@ -521,6 +554,7 @@ def detector_grid(sets: dict, detectors, calibration: str = "straight",
         counts = {name: tracked_counts(sets[name], detector)["count %"].abs()
                   for name in ("oxford", "gaitmap")}
         indoor = stepped_distance(sets["ms-indoor"], detector)["distance %"].abs()
+        positions = indoor_positions(sets["ms-indoor"], detector, sources)
         route = simulated_route_runs(sets["simulated"], detector, [sl.DEFAULT_MODEL])
         rows.append({"detector": detector,
                      "mobgap steps": sum(w.n_steps for w in walks),
@@ -529,6 +563,9 @@ def detector_grid(sets: dict, detectors, calibration: str = "straight",
                      "oxford count %": counts["oxford"].mean(), "oxford worst %": counts["oxford"].max(),
                      "gaitmap count %": counts["gaitmap"].mean(),
                      "ms-indoor distance %": indoor.mean(), "ms-indoor worst %": indoor.max(),
+                     "ms-indoor steps": positions["steps"], "ms-indoor empty legs": positions["empty legs"],
+                     "ms-indoor fix/3 p75 m": positions["fix p75 m"],
+                     "ms-indoor no-fix long p75 m": positions["no-fix long p75 m"],
                      "simulated count %": (100 * (route["counted"] / route["true steps"] - 1)).abs().mean(),
                      "simulated distance %": route[f"{sl.DEFAULT_MODEL} distance %"].abs().mean(),
                      "simulated final % (median)": route["final %"].median()})
@@ -585,17 +622,33 @@ def reference_recording_walks(recordings) -> list[Walk]:
 
 
 #: Which column of :func:`detector_grid` decides each placement group's default detector: the waist
-#: by the real walks' distance (mean of uncalibrated and calibrated), phones and feet by the count
-#: (the only truth every phone placement has; the feet have no distance truth).
-GROUP_CRITERIA = {"waist": ("mobgap uncalibrated %", "mobgap calibrated %"), "phones": ("oxford count %",),
-                  "feet": ("gaitmap count %",)}
+#: by the real walks' distance (mean of uncalibrated and calibrated), the feet by the count (they have
+#: no distance truth). Phones: :data:`PHONE_COUNT_TARGET_PCT` first, then the positions.
+GROUP_CRITERIA = {"waist": ("mobgap uncalibrated %", "mobgap calibrated %"),
+                  "phones": ("oxford count %", "ms-indoor fix/3 p75 m"), "feet": ("gaitmap count %",)}
+#: The issue's step-count target for phones [%]: a phone's detector must count the Oxford phones
+#: within it (mean |error|) before the hand-held walks' positions decide (D-5.8).
+PHONE_COUNT_TARGET_PCT = 1.0
 
 
 def choose_track_detectors(grid: pd.DataFrame) -> dict[str, str]:
-    """Per placement group, the detector of ``grid`` (not ``auto``) with the smallest criterion."""
+    """Per placement group, the detector of ``grid`` (not ``auto``) with the smallest criterion.
+
+    Phones are judged by both of their columns in turn: among the detectors that count the Oxford
+    phones within :data:`PHONE_COUNT_TARGET_PCT`, the one with the smallest 75th percentile at the
+    ms-indoor checkpoints (a fix at every 3rd point) — a phone's track is judged where it goes, not
+    only by how many steps it takes; if none meets the target, the best count.
+    """
     named = grid.drop(index=[d for d in grid.index if d == "auto"])
-    return {group: str(named[list(columns)].mean(axis=1).idxmin())
-            for group, columns in GROUP_CRITERIA.items()}
+    chosen = {}
+    for group, columns in GROUP_CRITERIA.items():
+        if group == "phones":
+            count, position = columns
+            meeting = named[named[count] <= PHONE_COUNT_TARGET_PCT]
+            chosen[group] = str(meeting[position].idxmin() if len(meeting) else named[count].idxmin())
+        else:
+            chosen[group] = str(named[list(columns)].mean(axis=1).idxmin())
+    return chosen
 
 
 def simulated_route_spread(users=("A", "B", "C"), paces=("slow", "normal", "fast"), seeds=range(11, 16),

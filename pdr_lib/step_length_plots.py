@@ -69,6 +69,7 @@ GRID_PANELS = (("mobgap distance (waist)", ("mobgap uncalibrated %", "mobgap cal
                ("Oxford count (phones)", ("oxford count %",)),
                ("gaitmap count (feet)", ("gaitmap count %",)),
                ("ms-indoor stepped distance (phones)", ("ms-indoor distance %",)),
+               ("ms-indoor positions (phones)", ("ms-indoor fix/3 p75 m",)),
                ("simulated route (waist)", ("simulated distance %", "simulated final % (median)")))
 
 
@@ -78,7 +79,7 @@ def detector_grid(grid, chosen: dict):
     from matplotlib.patches import Patch
     from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
-    fig, axes = plotting.figure(1, len(GRID_PANELS), figsize=(13, 3.8), sharey=True)
+    fig, axes = plotting.figure(1, len(GRID_PANELS), figsize=(15, 3.8), sharey=True)
     detectors = [d for d in grid.index if d != "auto"]
     y = np.arange(len(detectors))
     picked = {"mobgap": chosen["waist"], "simulated": chosen["waist"], "Oxford": chosen["phones"],
@@ -91,13 +92,18 @@ def detector_grid(grid, chosen: dict):
             colors = ["C3" if d == default else f"C{j}" for d in detectors]
             ax.barh(y + (j - (len(columns) - 1) / 2) * height, values, height, color=colors,
                     alpha=1.0 if j == 0 else 0.55)
-        ax.set_xscale("log")
-        ax.xaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
-        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
-        ax.xaxis.set_minor_formatter(NullFormatter())
-        ax.set(title=title, xlabel="mean |error| [%]")
+        in_metres = columns[0].endswith(" m")  # a position error: linear from 0
+        if in_metres:
+            ax.set_xlim(0, None)
+        else:
+            ax.set_xscale("log")
+            ax.xaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+            ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+            ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set(title=title, xlabel="75th pct, fix every 3rd point [m]" if in_metres else "mean |error| [%]")
         ax.title.set_fontsize(9)
-        ax.axvline(5.0, color="0.4", lw=0.8, ls="--")
+        if not in_metres:
+            ax.axvline(5.0, color="0.4", lw=0.8, ls="--")
         if len(columns) > 1:
             handles = [Patch(color=f"C{j}", alpha=1.0 if j == 0 else 0.55, label=c.replace(" %", ""))
                        for j, c in enumerate(columns)]
