@@ -6,12 +6,14 @@ with truth (``notebooks/05_step_length.ipynb`` §5, DEVIATIONS D-5.8):
 
 * **detector** by the placement the sidecar states (:data:`TRACK_DETECTORS`): the tracker's own
   chapter-6 rules at the waist (best distance end to end on the real mobgap walks and on the
-  simulated route), band-peaks with walking bouts for a phone (best count on the Oxford phones,
-  in every placement), the thesis's two-axis method on a foot (the only one counting a foot's
-  steps). A recording that states no placement is taken as the thesis's belt (``pdr record``
-  writes none), so it gets the chapter-6 rules. This table differs from ``pdr steps --method
-  auto``'s (:mod:`pdr_lib.steps.selection`) at the waist: there band-peaks counts closest, but
-  its steps give worse distances (D-5.8).
+  simulated route), band-peaks inside walking bouts of ≥ 4 steps for a phone (``band-peaks-bouts4``:
+  of the detectors counting the Oxford phones within 1 %, the best positions on the hand-held
+  ms-indoor walks; bouts of 8 count closer but drop the short walks between pauses), the thesis's
+  two-axis method on a foot (the only one counting a foot's steps). A recording that states no
+  placement is taken as the thesis's belt (``pdr record`` writes none), so it gets the chapter-6
+  rules. This table differs from ``pdr steps --method auto``'s (:mod:`pdr_lib.steps.selection`):
+  at the waist band-peaks counts closest, but its steps give worse distances; on a phone bouts of
+  8 count closest, but leave short legs between pauses without a step (D-5.8).
 * **model** Zijlstra & Hof's inverted pendulum (:data:`pdr_lib.step_length.DEFAULT_MODEL`), sized
   by the walker's height: ``--height``, else the sidecar's (:func:`height_of`), else 1.70 m.
 
@@ -23,7 +25,7 @@ from __future__ import annotations
 from .steps.selection import group_of
 
 #: Placement group (:func:`placement_group`) → the tracker's default detector (measured, D-5.8).
-TRACK_DETECTORS = {"phones": "band-peaks-bouts", "waist": "chapter6", "feet": "combined"}
+TRACK_DETECTORS = {"phones": "band-peaks-bouts4", "waist": "chapter6", "feet": "combined"}
 
 
 def placement_group(recording) -> str:

@@ -23,8 +23,8 @@ def _with_placement(placement):
     (None, "waist", "chapter6"), ("", "waist", "chapter6"),
     ("lower back (waist belt), sensor upright", "waist", "chapter6"),
     ("waist belt (simulated H48C accelerometer and HMR3300 compass)", "waist", "chapter6"),
-    ("trouser back pocket", "phones", "band-peaks-bouts"), ("phone held flat in front of the body", "phones",
-                                                             "band-peaks-bouts"),
+    ("trouser back pocket", "phones", "band-peaks-bouts4"), ("phone held flat in front of the body", "phones",
+                                                              "band-peaks-bouts4"),
     ("left foot (shoe-mounted)", "feet", "combined"),
 ])
 def test_the_default_detector_follows_the_placement(placement, group, detector):
@@ -36,9 +36,10 @@ def test_the_default_detector_follows_the_placement(placement, group, detector):
 
 
 def test_every_detector_of_the_library_is_available_to_the_tracker():
-    from pdr_lib.steps import METHODS
+    from pdr_lib.steps import METHODS, TRACKER_METHODS
 
-    assert set(METHODS) | {"chapter6", "auto"} == set(step_profile.DETECTOR_NAMES)
+    assert set(METHODS) | set(TRACKER_METHODS) | {"chapter6", "auto"} == set(step_profile.DETECTOR_NAMES)
+    assert not set(TRACKER_METHODS) & set(METHODS)  # pdr steps' methods are judged on the count alone
 
 
 @pytest.mark.parametrize("meta, height, source", [
@@ -90,11 +91,11 @@ def test_pdr_track_on_a_phone_uses_band_peaks_with_bouts_and_any_detector_can_be
     path = DATA / "oxford" / "user2_bag.csv"
     assert main(["track", str(path), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["step_length"]["detector"] == "band-peaks-bouts"
+    assert out["step_length"]["detector"] == "band-peaks-bouts4"
     assert out["step_length"]["detector_from"] == "auto: phones placement"
     assert abs(out["n_steps"] - 361) <= 7  # the foot switch counts 361 (chapter6 alone: 361 too, but 172
     # of 335 on user1's armband: notebook 05 §5)
-    for name in ("band-peaks", "chapter6", "template"):
+    for name in ("band-peaks", "band-peaks-bouts", "chapter6", "template"):
         assert main(["track", str(path), "--json", "--detector", name]) == 0
         assert json.loads(capsys.readouterr().out)["step_length"]["detector"] == name
 
@@ -111,7 +112,7 @@ def test_calibration_refuses_an_implausible_mean_step(capsys, tmp_path):
     capsys.readouterr()
     assert main(["calibrate", str(walk), "--distance", "250", "--profile", str(profile)]) == 0
     section = json.loads(profile.read_text())["step_length"]
-    assert section["detector"] == "band-peaks-bouts"  # "auto" is stored resolved
+    assert section["detector"] == "band-peaks-bouts4"  # "auto" is stored resolved
     n = section["fitted_on"][0]["n_steps"]
     assert 0.25 <= 250 / n <= 1.5
 
@@ -145,7 +146,40 @@ def test_the_detector_rule_picks_per_group_and_ignores_auto():
                          "gaitmap count %": [150.0, 90.0, 0.0, 2.0]},
                         index=["chapter6", "band-peaks", "auto", "combined"])
     # chapter6: (6 + 3)/2 = 4.5 beats band-peaks' 5.0; "auto" (the result, not a candidate) never wins.
+    # Phones: only band-peaks counts within 1 % (auto is no candidate), so its positions are not compared.
+    grid["ms-indoor fix/3 p75 m"] = [1.0, 9.0, 0.1, 0.5]
     assert choose_track_detectors(grid) == {"waist": "chapter6", "phones": "band-peaks", "feet": "combined"}
+
+
+def test_phones_are_judged_by_positions_among_the_detectors_that_count_within_the_target():
+    import pandas as pd
+
+    from pdr_lib.step_length_eval import PHONE_COUNT_TARGET_PCT, choose_track_detectors
+
+    grid = pd.DataFrame({"mobgap uncalibrated %": [6.0, 9.0, 9.0, 9.0],
+                         "mobgap calibrated %": [3.0, 9.0, 9.0, 9.0],
+                         "gaitmap count %": [1.0, 90.0, 90.0, 90.0],
+                         "oxford count %": [12.0, 0.3, 0.7, 1.1],
+                         "ms-indoor fix/3 p75 m": [1.8, 2.9, 2.1, 2.0]},
+                        index=["chapter6", "band-peaks-bouts", "band-peaks-bouts4", "band-peaks"])
+    assert PHONE_COUNT_TARGET_PCT == 1.0
+    # The best counter (0.3 %) loses to the one with better positions that still counts within 1 %;
+    # band-peaks' and chapter6's positions are better still but they miss the count target.
+    assert choose_track_detectors(grid)["phones"] == "band-peaks-bouts4"
+    grid["oxford count %"] = [12.0, 1.5, 1.2, 1.1]  # none within the target: the best count
+    assert choose_track_detectors(grid)["phones"] == "band-peaks"
+
+
+def test_short_bouts_keep_every_leg_of_the_hand_held_walks_and_bouts_of_8_drop_some():
+    from pdr_lib.step_length_eval import indoor_positions
+    from pdr_lib.walks import load_walks
+
+    walks = load_walks(DATA / "ms-indoor")
+    short, long = (indoor_positions(walks, name) for name in ("band-peaks-bouts4", "band-peaks-bouts"))
+    # The walkers pause at each surveyed point; legs of 3-7 steps are no bout of 8 (D-5.8).
+    assert short["empty legs"] == 0 and long["empty legs"] == 12
+    assert short["steps"] == 672 and long["steps"] == 610
+    assert short["fix p75 m"] < long["fix p75 m"] - 0.5
 
 
 def test_the_error_budget_multiplies_count_and_length():
@@ -159,11 +193,11 @@ def test_the_error_budget_multiplies_count_and_length():
 
 
 def test_pdr_evaluate_counts_the_steps_pdr_track_counts(capsys):
-    walk = DATA / "ms-indoor" / "5dd3ac0427889b0006b76db6.csv"  # a phone: band-peaks-bouts by default
+    walk = DATA / "ms-indoor" / "5dd3ac0427889b0006b76db6.csv"  # a phone: band-peaks-bouts4 by default
     assert main(["evaluate", str(walk), "--json"]) == 0
     evaluated = json.loads(capsys.readouterr().out)["n_steps"]
     assert main(["track", str(walk), "--json"]) == 0
     tracked = json.loads(capsys.readouterr().out)
-    assert tracked["step_length"]["detector"] == "band-peaks-bouts" and evaluated == tracked["n_steps"]
+    assert tracked["step_length"]["detector"] == "band-peaks-bouts4" and evaluated == tracked["n_steps"]
     assert main(["track", str(walk), "--json", "--detector", "chapter6"]) == 0
     assert json.loads(capsys.readouterr().out)["n_steps"] != evaluated  # the detector matters here (130)

@@ -87,7 +87,7 @@ def test_pdr_evaluate_prints_the_tables_and_draws_the_figure(tmp_path, capsys):
 
 
 def test_pdr_evaluate_json_matches_the_library(capsys):
-    # --detector chapter6: the library tracker's own steps (by default a phone gets band-peaks-bouts).
+    # --detector chapter6: the library tracker's own steps (by default a phone gets band-peaks-bouts4).
     argv = ["evaluate", str(WALK), "--fix-every", "3", "--K", "0.95", "--no-turn-shortening",
             "--detector", "chapter6", "--json"]
     assert main(argv) == 0
@@ -140,9 +140,10 @@ def test_pdr_track_with_fixes_is_in_the_fixes_frame(tmp_path, capsys):
     fixes = [{"t": c["t"], "x": c["x"], "y": c["y"]} for c in cps[::3]]
     path = tmp_path / "fixes.json"
     path.write_text(json.dumps(fixes))
-    # The chapter-6 steps (with a phone's default detector, band-peaks-bouts, the last step before
-    # the first fix lies 0.94 m from it: a frame check needs a step close to the fix).
-    assert main(["track", str(WALK), "--fixes", str(path), "--json", "--detector", "chapter6"]) == 0
+    # A phone's default detector (band-peaks-bouts4): its last step before the first fix lies 0.09 m
+    # from it (0.07 m with chapter6; 0.94 m with bouts of 8, which leave that walk's first leg without
+    # a step): a frame check needs a step close to the fix.
+    assert main(["track", str(WALK), "--fixes", str(path), "--json"]) == 0
     rows = np.array(json.loads(capsys.readouterr().out)["track"])
     at_first = rows[rows[:, 0] <= fixes[0]["t"]][-1]
     assert np.hypot(at_first[1] - fixes[0]["x"], at_first[2] - fixes[0]["y"]) < 0.5

@@ -41,7 +41,7 @@ def add_arguments(parser):
                         help="the person's height [m] (default: the profile's, else 1.70)")
     parser.add_argument("--detector", choices=step_profile.DETECTOR_NAMES, default="auto",
                         help="step detector (default auto: pdr track's for the walk's placement — "
-                             "chapter6 at the waist, band-peaks-bouts for a phone, combined on a foot)")
+                             "chapter6 at the waist, band-peaks-bouts4 for a phone, combined on a foot)")
     parser.add_argument("--repair", action="store_true",
                         help="drop rows with missing values or repeated times")
 

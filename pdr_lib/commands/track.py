@@ -17,7 +17,8 @@ height the sidecar gives — ``pdr simulate`` writes the walker's); ``--K`` mean
 constant. Steps are shortened by their heading change unless ``--no-turn-shortening``. The step
 detector is ``--detector``, else the profile's, else ``auto``: the one measured best for the
 recording's placement (:mod:`pdr_lib.tracker_defaults`: chapter6 at the waist or with no stated
-placement, band-peaks-bouts for a phone, combined on a foot). Stderr says which detector, model
+placement, band-peaks-bouts4 — band-peaks inside walking bouts of ≥ 4 steps — for a phone, combined
+on a foot). Stderr says which detector, model
 and height were used (``step_length`` in ``--json``). A recording without a heading source is
 tracked along one direction (the distance and step count hold; stderr says so).
 
