@@ -17,7 +17,7 @@ from pdr_lib.paths import DATA
 from pdr_lib.placement import PHONE_TO_BODY, phone_to_body, walking_axis_offset
 from pdr_lib.recording import ensure_uniform, from_arrays, read_recording
 from pdr_lib.steps import METHODS, BandPeakDetector
-from pdr_lib.steps.band_peaks import BandPeakBoutDetector
+from pdr_lib.steps.band_peaks import BandPeakBoutDetector, BandPeakShortBoutDetector
 from pdr_lib.steps.selection import DEFAULTS, choose, group_of, method_for, spread
 
 
@@ -58,7 +58,9 @@ def test_band_peaks_counts_nothing_on_a_still_phone():
     assert len(BandPeakDetector().detect(recording)) == 0
 
 
-@pytest.mark.parametrize("detector", [BandPeakDetector(), BandPeakBoutDetector()], ids=lambda d: d.name)
+@pytest.mark.parametrize("detector", [BandPeakDetector(), BandPeakBoutDetector(),
+                                      BandPeakShortBoutDetector()],
+                         ids=lambda d: d.name)
 @pytest.mark.parametrize("path", [DATA / "oxford" / "user1_bag.csv",
                                   DATA / "mobgap" / "HA-001-Test11-Trial1.csv"], ids=lambda p: p.stem)
 def test_band_peaks_batch_equals_stream_in_any_chunking(path, detector):
@@ -102,6 +104,22 @@ def test_bouts_drop_a_short_burst_and_keep_a_walk():
     rec = from_arrays(np.arange(len(signal)) / fs, signal, {"rate_hz": fs})
     plain, bouts = len(BandPeakDetector().detect(rec)), len(BandPeakBoutDetector().detect(rec))
     assert abs(plain - (6 + 54)) <= 2 and abs(bouts - 54) <= 1
+
+
+def test_short_bouts_keep_short_walks_between_pauses_and_drop_a_pocketing_burst():
+    """A hand-held walk that stops at surveyed points: runs of about six steps between 2 s pauses.
+    Bouts of 8 count none of them; bouts of 4 (pdr track's phone default, D-5.8) count them all,
+    and still drop a burst of two peaks (a phone put away)."""
+    t, acc = synthetic_walk(seconds=30.0)
+    fs = 100.0
+    run = acc[: int(6 / 1.8 * fs)]  # about six steps
+    pocket = acc[: int(2 / 1.8 * fs)]  # about two peaks
+    pause = np.tile([0.0, 0.0, 9.80665], (int(2 * fs), 1))
+    signal = np.vstack([pause, run, pause, run, pause, run, pause, pause, pocket, pause, pause])
+    rec = from_arrays(np.arange(len(signal)) / fs, signal, {"rate_hz": fs})
+    plain = len(BandPeakDetector().detect(rec))
+    eight, four = len(BandPeakBoutDetector().detect(rec)), len(BandPeakShortBoutDetector().detect(rec))
+    assert abs(plain - (18 + 2)) <= 3 and eight == 0 and abs(four - 18) <= 2
 
 
 @pytest.mark.parametrize("path", shipped_recordings(), ids=lambda p: f"{p.parent.name}/{p.stem}")
