@@ -170,14 +170,15 @@ def test_phones_are_judged_by_positions_among_the_detectors_that_count_within_th
     assert choose_track_detectors(grid)["phones"] == "band-peaks"
 
 
-def test_short_bouts_keep_every_leg_of_the_hand_held_walks_and_bouts_of_8_drop_some():
+def test_short_bouts_keep_the_legs_of_the_hand_held_walks_and_bouts_of_8_drop_some():
     from pdr_lib.step_length_eval import indoor_positions
     from pdr_lib.walks import load_walks
 
     walks = load_walks(DATA / "ms-indoor")
     short, long = (indoor_positions(walks, name) for name in ("band-peaks-bouts4", "band-peaks-bouts"))
-    # The walkers pause at each surveyed point; legs of 3-7 steps are no bout of 8 (D-5.8).
-    assert short["empty legs"] == 0 and long["empty legs"] == 12
+    # The walkers pause at each surveyed point; legs of 3-7 steps are no bout of 8 (D-5.8). Bouts of 4
+    # miss one leg: 1.5 m at the end of 5dd3bbd3, after the walk's last detected step (D-6.20).
+    assert short["empty legs"] == 1 and long["empty legs"] == 13
     assert short["steps"] == 672 and long["steps"] == 610
     assert short["fix p75 m"] < long["fix p75 m"] - 0.5
 
