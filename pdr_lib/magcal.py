@@ -354,17 +354,36 @@ def distort(points, offset, matrix) -> np.ndarray:
     return np.atleast_2d(np.asarray(points, dtype=float)) @ np.asarray(matrix).T + np.asarray(offset)
 
 
-def walk_points(recording, gravity_window_s: float = 1.0) -> np.ndarray:
+#: A walk of more points than this is self-calibrated from every k-th point, the fewest k leaving at
+#: most :data:`SUBSAMPLE_POINTS` (a day at 20 Hz: every 14th of 1.7 M). Every recording of ``data/``
+#: is smaller and is fitted whole, its floats unchanged (DEVIATIONS.md D-6.19 measures the difference
+#: on the 24 h day of ``benchmarks/bench_cli.py``: < 0.001° of heading).
+SUBSAMPLE_ABOVE = _WHOLE_ROWS
+SUBSAMPLE_POINTS = 2 * _BLOCK_ROWS
+
+
+def subsample_stride(n: int) -> int:
+    """Every how many points :func:`self_calibration` fits a walk of ``n`` samples (1: all)."""
+    return 1 if n <= SUBSAMPLE_ABOVE else -(-n // SUBSAMPLE_POINTS)
+
+
+def walk_points(recording, gravity_window_s: float = 1.0, stride: int = 1) -> np.ndarray:
     """The horizontal field ``(h_fwd, h_left)`` (N, 2) of each sample of a recording with
     ``ax..az, mx..mz``, levelled with gravity averaged over ``gravity_window_s`` (the magnetometer
-    sources' own tilt compensation), for fitting a 2-D calibration."""
+    sources' own tilt compensation), for fitting a 2-D calibration.
+
+    ``stride`` k > 1: the points of samples 0, k, 2k, … only (each still levelled with the gravity of
+    the ``gravity_window_s`` before it, summed from the samples themselves)."""
     from .filters import MovingSum, samples_for
     from .heading import horizontal_components  # heading imports this module
 
     samples = recording.samples
     acc = [samples[c].to_numpy(float) for c in ("ax", "ay", "az")]
     mag = [samples[c].to_numpy(float) for c in ("mx", "my", "mz")]
-    gravity = MovingSum(samples_for(gravity_window_s, recording.rate_hz), width=3)
+    n_window = samples_for(gravity_window_s, recording.rate_hz)
+    if stride > 1:
+        return _strided_walk_points(acc, mag, n_window, int(stride), horizontal_components)
+    gravity = MovingSum(n_window, width=3)
     points = np.empty((len(samples), 2))
     # Block by block (any chunking gives MovingSum's same bits): temporaries of a block, not of a day.
     for first in range(0, len(samples), _BLOCK_ROWS):
@@ -374,8 +393,26 @@ def walk_points(recording, gravity_window_s: float = 1.0) -> np.ndarray:
     return points
 
 
+def _strided_walk_points(acc, mag, n_window: int, stride: int, horizontal_components) -> np.ndarray:
+    """:func:`walk_points` at every ``stride``-th sample: the gravity of each is the sum of the
+    ``n_window`` accelerations ending at it (fewer at the start), gathered block by block."""
+    n = len(acc[0])
+    chosen = np.arange(0, n, stride)
+    points = np.empty((len(chosen), 2))
+    back = np.arange(n_window)
+    for first in range(0, len(chosen), _BLOCK_ROWS // 4):
+        rows = chosen[first:first + _BLOCK_ROWS // 4]
+        window = rows[:, None] - back  # the window's rows, newest first; negative: before the start
+        valid = window >= 0
+        np.maximum(window, 0, out=window)
+        up = np.column_stack([np.where(valid, c[window], 0.0).sum(axis=1) for c in acc])
+        points[first:first + len(rows)] = horizontal_components(np.column_stack([c[rows] for c in mag]), up)
+    return points
+
+
 def self_calibration(recording, method: str = "auto") -> Calibration:
     """Hard/soft iron from the walk itself: a robust 2-D fit (:func:`fit_robust`) of its levelled
     field. A walk must go at least 150° round (a corridor there and back does, a straight line
-    does not); otherwise :class:`CalibrationError`."""
-    return fit_robust(walk_points(recording), method)
+    does not); otherwise :class:`CalibrationError`. A walk longer than :data:`SUBSAMPLE_ABOVE`
+    samples is fitted on an evenly spaced subset of them (:func:`subsample_stride`)."""
+    return fit_robust(walk_points(recording, stride=subsample_stride(len(recording.samples))), method)

@@ -270,3 +270,49 @@ def test_small_fits_keep_their_floats():
     calibration = magcal.fit_robust(field)
     assert calibration.method == "circle"
     assert calibration.offset.tolist() == [11.710638285747617, -0.31640841889991833]
+
+
+def _long_walk(n, rate_hz=20.0, seed=11):
+    """A level walk turning round and round with hard and soft iron and a tilted, bouncing sensor."""
+    from pdr_lib.recording import from_arrays
+
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) / rate_hz
+    heading = np.cumsum(rng.normal(0.0, 0.02, n)) + t * 2 * np.pi / 300.0
+    level = np.column_stack((20.0 * np.cos(heading), -20.0 * np.sin(heading)))
+    field = magcal.distort(level, [4.0, -3.0], [[1.08, 0.04], [0.04, 0.93]]) + rng.normal(0, 0.3, (n, 2))
+    bounce = 1.5 * np.sin(2 * np.pi * 1.8 * t)
+    acc = np.column_stack((rng.normal(0, 0.5, n), rng.normal(0, 0.5, n), 9.81 + bounce))
+    return from_arrays(t, acc, {"rate_hz": rate_hz}, mx=field[:, 0], my=field[:, 1],
+                       mz=-37.0 + rng.normal(0, 0.3, n))
+
+
+def test_self_calibration_of_a_long_walk_fits_a_subsample_within_two_hundredths_of_a_degree():
+    """Measured 0.0075° at most here (0.3 µT noise on a 20 µT field, 100,715 of 302,144 points);
+    0.0004° on the 24 h day of benchmarks/bench_cli.py (D-6.19)."""
+    n = magcal.SUBSAMPLE_ABOVE + 40_000
+    recording = _long_walk(n)
+    stride = magcal.subsample_stride(n)
+    assert stride == 3
+    points = magcal.walk_points(recording)
+    strided = magcal.walk_points(recording, stride=stride)  # gravity summed from the samples
+    np.testing.assert_allclose(strided, points[::stride], rtol=0, atol=1e-11)
+    whole, subsampled = magcal.fit_robust(points), magcal.self_calibration(recording)
+    assert whole.method == subsampled.method == "ellipse"
+    assert not np.array_equal(whole.offset, subsampled.offset)  # the subsample was fitted, not all
+    heading = magcal.heading_of(subsampled.apply(points)), magcal.heading_of(whole.apply(points))
+    difference = wrap_signed(heading[0] - heading[1])
+    assert np.abs(difference).max() < 0.02
+
+
+def test_self_calibration_of_a_walk_at_the_threshold_fits_every_point():
+    recording = _long_walk(magcal.SUBSAMPLE_ABOVE, seed=12)
+    assert magcal.subsample_stride(len(recording.samples)) == 1
+    whole = magcal.fit_robust(magcal.walk_points(recording))
+    calibration = magcal.self_calibration(recording)
+    assert calibration.offset.tolist() == whole.offset.tolist()
+    assert calibration.matrix.tolist() == whole.matrix.tolist()
+
+
+def wrap_signed(degrees):
+    return (np.asarray(degrees) + 180.0) % 360.0 - 180.0
