@@ -162,8 +162,21 @@ def _single_threaded_blas() -> None:
         os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
+def _one_malloc_arena() -> None:
+    """All threads allocate from glibc's main arena (``mallopt(M_ARENA_MAX, 1)``, before any thread
+    starts): each thread's own arena keeps what it frees, 10–20 MB of a 24 h ``pdr track``'s peak
+    (the CSV parser's two threads, the heading computed ahead). Elsewhere a no-op."""
+    import ctypes
+
+    try:
+        ctypes.CDLL(None).mallopt(-8, 1)  # M_ARENA_MAX
+    except (OSError, AttributeError):
+        pass
+
+
 def main(argv=None) -> int:
     _single_threaded_blas()
+    _one_malloc_arena()
     from .commands.calibrate import normalise_argv
 
     argv = normalise_argv(list(sys.argv[1:] if argv is None else argv))

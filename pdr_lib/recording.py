@@ -92,6 +92,7 @@ class Recording:
     meta: dict = field(default_factory=dict)
     path: Path | None = None
     repairs: list[str] = field(default_factory=list)
+    _timing: tuple | None = field(default=None, init=False, repr=False, compare=False)
 
     @property
     def t(self) -> np.ndarray:
@@ -132,18 +133,30 @@ class Recording:
         return measured_rate(float(np.median(np.diff(self.t))))
 
     def timing(self) -> dict:
-        """Interval statistics: median interval, jitter (MAD/median), gaps, regularity."""
-        dt = np.diff(self.t)
-        median = float(np.median(dt))
-        jitter = float(np.median(np.abs(dt - median)) / median)
-        gap_index = np.flatnonzero(dt > GAP_FACTOR * median)
-        return {
-            "median_interval_s": median,
-            "measured_rate_hz": measured_rate(median),
-            "jitter": jitter,
-            "regular": jitter <= IRREGULAR_JITTER and len(gap_index) == 0,
-            "gaps": [(float(self.t[i]), float(dt[i])) for i in gap_index],
-        }
+        """Interval statistics: median interval, jitter (MAD/median), gaps, regularity.
+
+        Computed once per ``t`` column (``pdr track`` asks three times; a day's two medians cost
+        30 ms): a new ``samples`` frame or a reassigned ``t`` column is measured afresh."""
+        t = self.t
+        key = (id(self.samples), t.__array_interface__["data"][0], t.shape, t.strides)
+        if self._timing is None or self._timing[0] != key:
+            self._timing = (key, _timing_of(t))
+        timing = self._timing[1]
+        return {**timing, "gaps": list(timing["gaps"])}
+
+
+def _timing_of(t: np.ndarray) -> dict:
+    dt = np.diff(t)
+    median = float(np.median(dt))
+    jitter = float(np.median(np.abs(dt - median)) / median)
+    gap_index = np.flatnonzero(dt > GAP_FACTOR * median)
+    return {
+        "median_interval_s": median,
+        "measured_rate_hz": measured_rate(median),
+        "jitter": jitter,
+        "regular": jitter <= IRREGULAR_JITTER and len(gap_index) == 0,
+        "gaps": [(float(t[i]), float(dt[i])) for i in gap_index],
+    }
 
 
 def sidecar_path(csv_path: Path) -> Path:
@@ -509,9 +522,8 @@ def _refuse_constant(name):
 
 def _check_units(recording: Recording, lines=None) -> None:
     """Time in seconds at a plausible rate that agrees with the sidecar; physical units per column."""
-    dt = np.diff(recording.t)
-    try:
-        check_rate(float(np.median(dt)), recording.meta.get("rate_hz"))
+    try:  # the median interval of timing(), which is then kept for the readers that ask for it
+        check_rate(recording.timing()["median_interval_s"], recording.meta.get("rate_hz"))
     except ValidationError as error:
         where = sidecar_path(recording.path) if error.field == "rate_hz" else recording.path
         raise RecordingError(where, str(error), column=error.field) from None

@@ -316,3 +316,74 @@ def test_self_calibration_of_a_walk_at_the_threshold_fits_every_point():
 
 def wrap_signed(degrees):
     return (np.asarray(degrees) + 180.0) % 360.0 - 180.0
+
+
+@pytest.mark.parametrize("name, heading", [("ms-indoor/5dd3a32544333f00067aa5ab.csv", "magnetometer"),
+                                           ("synthetic", "compass")])
+def test_heading_computed_ahead_is_the_sources_own_bit_for_bit(name, heading):
+    from pdr_lib.heading_ahead import AheadHeading
+
+    if name == "synthetic":  # no recording of data/ has a compass column
+        recording = _long_walk(20_000)
+        recording.samples["heading"] = np.random.default_rng(13).uniform(0.0, 360.0, 20_000)
+    else:
+        recording = ensure_uniform(read_recording(DATA / name))
+    setup = setup_heading(recording, heading)
+    columns = columns_of(recording)
+    source = setup.source(recording)
+    plain = [source.update(c) for c in iter_chunks(columns, [700] * 1000)]
+    ahead = AheadHeading(setup.source(recording), columns, 700)
+    ahead.reset()  # before use: nothing to redo
+    sizes = [1, 999, 3, 5000, 2000] * 1000  # another chunking than the worker's
+    got = [ahead.update(c) for c in iter_chunks(columns, sizes)]
+    np.testing.assert_array_equal(np.concatenate(got), np.concatenate(plain))
+    ahead.reset()  # after use: the worker starts again from the first row
+    again = np.concatenate([ahead.update(c) for c in iter_chunks(columns, [4096] * 1000)])
+    np.testing.assert_array_equal(again, np.concatenate(plain))
+    with pytest.raises(ValueError, match="other samples"):
+        ahead.update({"t": columns["t"][:10]})  # past the end
+
+
+def test_heading_computed_ahead_raises_the_sources_error_in_the_tracker_thread():
+    from pdr_lib.heading_ahead import AheadHeading
+
+    class Broken:
+        def reset(self):
+            pass
+
+        def update(self, chunk):
+            if chunk["t"][0] > 5:
+                raise ValueError("the source failed")
+            return np.zeros(len(chunk["t"]))
+
+    t = np.arange(100.0)
+    ahead = AheadHeading(Broken(), {"t": t}, 5)
+    assert ahead.update({"t": t[:5]}).tolist() == [0.0] * 5
+    with pytest.raises(ValueError, match="the source failed"):
+        ahead.update({"t": t[5:20]})
+
+
+def test_pdr_track_computes_a_long_walks_heading_ahead_with_the_same_steps(monkeypatch):
+    import pdr_lib.heading_ahead as ahead_module
+
+    path = DATA / "ms-indoor" / "5dd3a32544333f00067aa5ab.csv"
+    parser = argparse.ArgumentParser()
+    track_command.add_arguments(parser)
+    args = parser.parse_args([str(path), "--heading", "magnetometer"])
+    recording = ensure_uniform(read_recording(path))
+    config = track_command.step_config(args, {}, recording)
+    plain, setup = track_command.track_with_heading(args, recording, config, TrackerParams(), {}, None, 0.0)
+    assert setup.name == "magnetometer"
+    made = []
+
+    class Counted(ahead_module.AheadHeading):
+        def __init__(self, *a):
+            made.append(self)
+            super().__init__(*a)
+
+    monkeypatch.setattr(ahead_module, "AHEAD_MIN_SAMPLES", 0)  # this short walk counts as long
+    monkeypatch.setattr(ahead_module, "AheadHeading", Counted)
+    ahead, _ = track_command.track_with_heading(args, recording, config, TrackerParams(), {}, None, 0.0)
+    assert len(made) == 1
+    for name in STEP_COLUMNS:
+        np.testing.assert_array_equal(ahead.steps[name].to_numpy(), plain.steps[name].to_numpy())
