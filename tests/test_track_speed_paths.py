@@ -387,3 +387,32 @@ def test_pdr_track_computes_a_long_walks_heading_ahead_with_the_same_steps(monke
     assert len(made) == 1
     for name in STEP_COLUMNS:
         np.testing.assert_array_equal(ahead.steps[name].to_numpy(), plain.steps[name].to_numpy())
+
+
+@pytest.mark.parametrize("digits", [1, 2, 3, 4])
+@pytest.mark.parametrize("kind", ["positions", "tiny", "whole numbers", "signed zeros", "near the limit",
+                                  "one column"])
+def test_rows_as_json_writes_what_json_dumps_writes(kind, digits):
+    import json
+
+    from pdr_lib.cli import round_like_python, rows_as_json
+
+    rng = np.random.default_rng(14)
+    values = {"positions": rng.normal(0.0, 3000.0, (30_000, 3)),
+              "tiny": rng.normal(0.0, 1e-4, (3000, 3)),  # many round to ±0.0 and to 0.0001
+              "whole numbers": rng.integers(-10**6, 10**6, (3000, 3)).astype(float),
+              "signed zeros": np.array([[-0.0, 0.0, -0.00004], [0.00004, -0.00005, 0.00005]]),
+              "near the limit": rng.uniform(-1.0, 1.0, (3000, 2)) * 10.0 ** (15 - digits),
+              "one column": rng.normal(0.0, 50.0, (3000, 1))}[kind]
+    rounded = round_like_python(values, digits)
+    text = rows_as_json(rounded, digits)
+    assert text is not None
+    assert text == json.dumps(rounded.tolist())[1:-1]
+
+
+def test_rows_as_json_leaves_what_it_cannot_write_to_json():
+    from pdr_lib.cli import rows_as_json
+
+    assert rows_as_json(np.array([[1.0, np.nan]]), 4) is None
+    assert rows_as_json(np.array([[1.0, 1e11]]), 4) is None  # 4 decimals may not be repr's digits
+    assert rows_as_json(np.array([[1.0, 2.0]]), 5) is None  # repr writes 1e-05
