@@ -210,6 +210,10 @@ def _single_threaded_blas() -> None:
     0.06 s for one calibration pass over a 24 h walk on two cores) and give the same floats."""
     if "numpy" not in sys.modules:
         os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+        # And no transparent huge pages for numpy's large arrays: on a kernel that compacts memory
+        # to find them (defrag "madvise"), a 24 h pdr track spent 0.3–0.4 s more system time and
+        # 20 MB more peak memory with them (measured: sys 0.76–0.93 s → 0.41–0.47 s, 288 → 268 MB).
+        os.environ.setdefault("NUMPY_MADVISE_HUGEPAGE", "0")
 
 
 def _one_malloc_arena() -> None:
