@@ -314,18 +314,24 @@ class Tracker:
         seeking, peak, trough, last_step = self._seeking_trough, self._peak, self._trough, self._last_step
         carry_ranges, carry_after = self._ranges, self._after
         a = b = 0
-        closed = []  # per step: (ranges carried from before the chunk, a, b, its minimum)
+        # Per closed step: a, b, its minimum; and the ranges carried from before the chunk for the
+        # few steps that have any (the others' are _EMPTY, which folds to nothing).
+        closed_a, closed_b, closed_troughs, carried = [], [], [], {}
         # Times and headings where a minimum may be (the samples before sign changes), as floats.
         t_at, heading_at = t[change].tolist(), heading[change].tolist()
-        for j, (i, rising_before, value) in enumerate(zip(change.tolist(), before_sign.tolist(),
-                                                          values.tolist())):
+        # The extremum's absolute index: the sample before the sign change.
+        for j, (index, rising_before, value) in enumerate(zip((change + (seen - 1)).tolist(),
+                                                              before_sign.tolist(), values.tolist())):
             c = j + 1  # segments [0, c) seen
             if not seeking:
                 b = c  # the segment joins ``ranges`` (``after`` is empty)
-            index = seen + i - 1
             if rising_before > 0:  # rising then falling: a maximum
                 if seeking and value - trough[0] >= swing:
-                    closed.append((carry_ranges, a, b, trough))
+                    if carry_ranges is not _EMPTY:
+                        carried[len(closed_a)] = carry_ranges
+                    closed_a.append(a)
+                    closed_b.append(b)
+                    closed_troughs.append(trough)
                     last_step = trough[1]
                     carry_ranges, carry_after, a, b = carry_after, _EMPTY, b, c  # ranges ← after
                     seeking, trough = False, None
@@ -335,27 +341,31 @@ class Tracker:
             else:
                 if peak is None or index - last_step < gap:
                     continue
-                candidate = (value, index, t_at[j], heading_at[j])
-                if seeking and value < trough[0]:
-                    trough = candidate
-                    carry_ranges, carry_after, b = _fold(carry_ranges, *_unpack(carry_after)), _EMPTY, c
-                elif not seeking and peak[0] - value >= swing:
-                    seeking, trough, carry_after, b = True, candidate, _EMPTY, c
+                if seeking:
+                    if value < trough[0]:
+                        trough = (value, index, t_at[j], heading_at[j])
+                        if carry_after is not _EMPTY:  # folding _EMPTY in changes nothing
+                            carry_ranges = _fold(carry_ranges, *_unpack(carry_after))
+                        carry_after, b = _EMPTY, c
+                elif peak[0] - value >= swing:
+                    seeking, trough, carry_after, b = True, (value, index, t_at[j], heading_at[j]), _EMPTY, c
         c = len(starts)  # the segment after the last sign change, if any, joins too
         if not seeking:
             b = c
         self._seeking_trough, self._peak, self._trough, self._last_step = seeking, peak, trough, last_step
         self._ranges = _fold(carry_ranges, *_span(seg_min, seg_max, a, b))
         self._after = _fold(carry_after, *_span(seg_min, seg_max, b, c))
-        if closed:
-            self._close_steps(closed, seg_min, seg_max)
+        if closed_a:
+            self._close_steps(closed_a, closed_b, closed_troughs, carried, seg_min, seg_max)
 
-    def _close_steps(self, closed, seg_min, seg_max) -> None:
-        """The P5 range test of the steps closed in a chunk, at once; those passing are queued."""
+    def _close_steps(self, closed_a, closed_b, troughs, carried, seg_min, seg_max) -> None:
+        """The P5 range test of the steps closed in a chunk, at once; those passing are queued.
+
+        Step k's raw ranges are those of segments [a_k, b_k) folded with ``carried[k]`` when given."""
         p = self.params
-        n = len(closed)
-        a = np.fromiter((s[1] for s in closed), dtype=np.int64, count=n)
-        b = np.fromiter((s[2] for s in closed), dtype=np.int64, count=n)
+        n = len(closed_a)
+        a = np.array(closed_a, dtype=np.int64)
+        b = np.array(closed_b, dtype=np.int64)
         low, high = np.full((n, 3), np.inf), np.full((n, 3), -np.inf)
         nonempty = np.flatnonzero(b > a)
         if len(nonempty):  # the runs follow one another: [a_k, b_k) then [b_k, …)
@@ -364,16 +374,19 @@ class Tracker:
             bounds = np.append(bounds, cut) if cut < len(seg_min) else bounds
             low[nonempty] = np.minimum.reduceat(seg_min, bounds, axis=0)[:len(nonempty)]
             high[nonempty] = np.maximum.reduceat(seg_max, bounds, axis=0)[:len(nonempty)]
-        carried = np.array([s[0] for s in closed], dtype=float).reshape(n, 6)
-        low = np.minimum(low, carried[:, 0::2])
-        high = np.maximum(high, carried[:, 1::2])
+        if carried:
+            rows = list(carried)
+            before = np.array([carried[k] for k in rows], dtype=float).reshape(len(rows), 6)
+            low[rows] = np.minimum(low[rows], before[:, 0::2])
+            high[rows] = np.maximum(high[rows], before[:, 1::2])
         vertical = high[:, 0] - low[:, 0]
         horizontal = np.maximum(high[:, 1] - low[:, 1], high[:, 2] - low[:, 2])
         # P5: a step without the vertical and horizontal ranges is dropped, its samples with it
         counted = ~((vertical < p.min_vertical_range) | (horizontal < p.min_horizontal_range))
-        for k in np.flatnonzero(counted).tolist():
-            _, index, t, h = closed[k][3]
-            self._pending.append((index, t - self._lag_s, float(vertical[k]), h))
+        lag = self._lag_s
+        self._pending += [(trough[1], trough[2] - lag, v, trough[3])
+                          for trough, v in zip(itertools.compress(troughs, counted.tolist()),
+                                               vertical[counted].tolist())]
 
     def _step(self) -> None:
         """Close the step at the best minimum; the samples after it start the next step."""
