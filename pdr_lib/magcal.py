@@ -355,11 +355,11 @@ def distort(points, offset, matrix) -> np.ndarray:
 
 
 #: A walk of more points than this is self-calibrated from every k-th point, the fewest k leaving at
-#: most :data:`SUBSAMPLE_POINTS` (a day at 20 Hz: every 14th of 1.7 M). Every recording of ``data/``
+#: most :data:`SUBSAMPLE_POINTS` (a day at 20 Hz: every 27th of 1.7 M). Every recording of ``data/``
 #: is smaller and is fitted whole, its floats unchanged (DEVIATIONS.md D-6.19 measures the difference
-#: on the 24 h day of ``benchmarks/bench_cli.py``: < 0.001° of heading).
+#: on the 24 h day of ``benchmarks/bench_cli.py``: 0.0022° of heading at most).
 SUBSAMPLE_ABOVE = _WHOLE_ROWS
-SUBSAMPLE_POINTS = 2 * _BLOCK_ROWS
+SUBSAMPLE_POINTS = _BLOCK_ROWS
 
 
 def subsample_stride(n: int) -> int:

@@ -288,12 +288,12 @@ def _long_walk(n, rate_hz=20.0, seed=11):
 
 
 def test_self_calibration_of_a_long_walk_fits_a_subsample_within_two_hundredths_of_a_degree():
-    """Measured 0.0075° at most here (0.3 µT noise on a 20 µT field, 100,715 of 302,144 points);
-    0.0004° on the 24 h day of benchmarks/bench_cli.py (D-6.19)."""
+    """Measured 0.0071° at most here (0.3 µT noise on a 20 µT field, 60,429 of 302,144 points);
+    0.0022° on the 24 h day of benchmarks/bench_cli.py (D-6.19)."""
     n = magcal.SUBSAMPLE_ABOVE + 40_000
     recording = _long_walk(n)
     stride = magcal.subsample_stride(n)
-    assert stride == 3
+    assert stride == 5
     points = magcal.walk_points(recording)
     strided = magcal.walk_points(recording, stride=stride)  # gravity summed from the samples
     np.testing.assert_allclose(strided, points[::stride], rtol=0, atol=1e-11)
