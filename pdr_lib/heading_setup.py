@@ -9,8 +9,9 @@ line can report it (stderr and ``--json``):
   for it; else the compass column; else the uncalibrated magnetometer (DEVIATIONS.md D-4.6 gives
   the measurements behind this order);
 * **calibration** (``calibration="auto"``): the profile's ``compass`` section when given, else a
-  self-calibration from the walk (:func:`pdr_lib.magcal.self_calibration`) unless the sidecar says
-  the magnetometer is already calibrated (phones), else none;
+  self-calibration from the walk (:func:`pdr_lib.magcal.self_calibration`; a walk of more than
+  262,144 samples from an evenly spaced subset of at most 65,536, DEVIATIONS.md D-6.19) unless the
+  sidecar says the magnetometer is already calibrated (phones), else none;
 * **declination**: an explicit value, else IGRF at ``lat, lon, date`` (options or the sidecar's
   ``place``), else the sidecar's ``declination_deg``, else 0;
 * **field** (for the fused source's disturbance test): IGRF at the place when known, else the
