@@ -74,6 +74,10 @@ from .vertical import VerticalStream
 
 #: Samples per update in the batch form :func:`track`.
 BATCH_CHUNK = 65_536
+#: From this many samples :func:`track` prepares the chunks (headings, smoothing, extrema) on a
+#: second thread, at most :data:`PREPARE_AHEAD_CHUNKS` ahead of the step rules.
+PREPARE_AHEAD_SAMPLES = 262_144
+PREPARE_AHEAD_CHUNKS = 2
 
 
 @dataclass(frozen=True)
@@ -118,6 +122,25 @@ class StepEvent:
     turn_deg: float = float("nan")  # heading change per step (half the stride's) [deg]
 
 
+@dataclass
+class _Prepared:
+    """A chunk as :meth:`Tracker._prepare` leaves it for :meth:`Tracker._consume`: its samples and
+    headings and, for the chapter-6 rules, the smoothed signal's extrema (absolute index of each,
+    the slope before it, its smoothed value, its time and heading) and the raw (z, x, y) min/max of
+    each segment between sign changes."""
+
+    t: np.ndarray
+    raw: np.ndarray
+    heading: np.ndarray
+    index: list | None = None
+    rising_before: list | None = None
+    value: list | None = None
+    t_at: list | None = None
+    heading_at: list | None = None
+    seg_min: np.ndarray | None = None
+    seg_max: np.ndarray | None = None
+
+
 class Tracker:
     """Streaming tracker: ``update(chunk)`` returns the steps completed in that chunk."""
 
@@ -151,6 +174,7 @@ class Tracker:
             self._vertical = VerticalStream(self.params.rate_hz, "auto")
             self._stream = self.detector.stream(self.params.rate_hz)
         self._seen = 0
+        self._prepared_rows = 0  # samples _prepare has seen (it may run ahead of _seen)
         self._last_value = None
         self._last_sign = 0
         self._seeking_trough = False
@@ -173,18 +197,26 @@ class Tracker:
     def update_columns(self, chunk: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
         """:meth:`update` as columns (name → array, one row per step; :data:`STEP_COLUMNS`): the same
         numbers without one Python object per step (the batch form's path)."""
+        prepared = self._prepare(chunk)
+        return _no_steps() if prepared is None else self._consume(prepared)
+
+    def _prepare(self, chunk: Mapping[str, np.ndarray]) -> _Prepared | None:
+        """The part of an update that depends on the samples alone, not on the steps found so far:
+        the headings, the smoothed signal's turns and the raw ranges between them (numpy, which
+        releases the GIL). Its state (the heading source, the smoothing, the last slope) is its own,
+        so :func:`track` runs it a few chunks ahead on a second thread: the same calls in the same
+        order, the same floats."""
         t = np.asarray(chunk["t"], dtype=float)
         m = len(t)
         if m == 0:
-            return _no_steps()
+            return None
         raw = np.column_stack((chunk["az"], chunk["ax"], chunk["ay"])).astype(float)
         if self.heading_source is None:
             self.heading_source = source_for(chunk.keys(), self.params.rate_hz,
                                              prefer="compass" if "heading" in chunk else "auto")
         heading = np.asarray(self.heading_source.update(chunk), dtype=float) + self.params.heading_offset_deg
         if self.detector is not None:
-            return self._update_detector(raw, t, heading)
-        self._history.append(raw[:, 0], heading)
+            return _Prepared(t, raw, heading)
         total, count = self._smooth.update(raw[:, 0])
         smooth = total[:, 0] / count
         previous = smooth[0] if self._last_value is None else self._last_value
@@ -194,10 +226,23 @@ class Tracker:
             sign[0] = 0  # no slope before the first sample
         before = np.concatenate(([self._last_sign], sign[:-1]))
         change = np.flatnonzero((sign != before) & (before != 0) & (sign != 0))
-        # The extremum is the sample before the sign change that reveals it.
-        self._apply_rules(change, before[change], with_previous[change], raw, t, heading)
         self._last_value, self._last_sign = smooth[-1], int(sign[-1])
-        self._seen += m
+        # The extremum is the sample before the sign change that reveals it. The raw ranges a step is
+        # judged by are min/max over runs of whole segments between sign changes (see _apply_rules).
+        starts = np.concatenate(([0], change + 1))
+        starts = starts[starts < m]
+        seen, self._prepared_rows = self._prepared_rows, self._prepared_rows + m
+        return _Prepared(t, raw, heading, (change + (seen - 1)).tolist(), before[change].tolist(),
+                         with_previous[change].tolist(), t[change].tolist(), heading[change].tolist(),
+                         np.minimum.reduceat(raw, starts, axis=0), np.maximum.reduceat(raw, starts, axis=0))
+
+    def _consume(self, prepared: _Prepared) -> dict[str, np.ndarray]:
+        """The rest of an update: the step rules (or the detector) on a chunk :meth:`_prepare` made."""
+        if self.detector is not None:
+            return self._update_detector(prepared.raw, prepared.t, prepared.heading)
+        self._history.append(prepared.raw[:, 0], prepared.heading)
+        self._apply_rules(prepared)
+        self._seen += len(prepared.t)
         steps = self._emit_pending()
         self._history.trim()
         return steps
@@ -296,7 +341,7 @@ class Tracker:
         self._step_headings = extended[len(extended) - min(int(span[-1]) + 1, 2):].tolist()
         return turn
 
-    def _apply_rules(self, change, before_sign, values, raw, t, heading) -> None:
+    def _apply_rules(self, prepared: _Prepared) -> None:
         """Hysteresis on the smoothed signal: a maximum, a fall of ``min_swing``, the lowest minimum,
         a rise of ``min_swing`` — then the step at that minimum is confirmed (D-6.8) and queued.
 
@@ -305,12 +350,8 @@ class Tracker:
         the last step through the best minimum), ``after`` over [b, c) — plus what came before this
         chunk (``self._ranges``, ``self._after``, folded); each step's ranges are reduced after it.
         """
-        m = len(raw)
-        starts = np.concatenate(([0], change + 1))
-        starts = starts[starts < m]
-        seg_min = np.minimum.reduceat(raw, starts, axis=0)
-        seg_max = np.maximum.reduceat(raw, starts, axis=0)
-        swing, gap, seen = self.params.min_swing, self._gap, self._seen
+        seg_min, seg_max = prepared.seg_min, prepared.seg_max
+        swing, gap = self.params.min_swing, self._gap
         seeking, peak, trough, last_step = self._seeking_trough, self._peak, self._trough, self._last_step
         carry_ranges, carry_after = self._ranges, self._after
         a = b = 0
@@ -318,10 +359,9 @@ class Tracker:
         # few steps that have any (the others' are _EMPTY, which folds to nothing).
         closed_a, closed_b, closed_troughs, carried = [], [], [], {}
         # Times and headings where a minimum may be (the samples before sign changes), as floats.
-        t_at, heading_at = t[change].tolist(), heading[change].tolist()
-        # The extremum's absolute index: the sample before the sign change.
-        for j, (index, rising_before, value) in enumerate(zip((change + (seen - 1)).tolist(),
-                                                              before_sign.tolist(), values.tolist())):
+        t_at, heading_at = prepared.t_at, prepared.heading_at
+        for j, (index, rising_before, value) in enumerate(zip(prepared.index, prepared.rising_before,
+                                                              prepared.value)):
             c = j + 1  # segments [0, c) seen
             if not seeking:
                 b = c  # the segment joins ``ranges`` (``after`` is empty)
@@ -349,7 +389,7 @@ class Tracker:
                         carry_after, b = _EMPTY, c
                 elif peak[0] - value >= swing:
                     seeking, trough, carry_after, b = True, (value, index, t_at[j], heading_at[j]), _EMPTY, c
-        c = len(starts)  # the segment after the last sign change, if any, joins too
+        c = len(seg_min)  # the segment after the last sign change, if any, joins too
         if not seeking:
             b = c
         self._seeking_trough, self._peak, self._trough, self._last_step = seeking, peak, trough, last_step
@@ -569,7 +609,10 @@ def track(recording: Recording, params: TrackerParams | None = None,
     # Fed in chunks (bit-identical to one update, see the streaming tests), each chunk's events made
     # a frame at once: temporaries and event objects stay the size of a chunk, not of a day.
     chunks = iter_chunks(columns_of(recording), itertools.repeat(BATCH_CHUNK))
-    parts = [*map(tracker.update_columns, chunks), tracker.flush_columns()]
+    if len(recording.samples) >= PREPARE_AHEAD_SAMPLES:  # a long walk: _prepare on a second thread
+        parts = [*map(tracker._consume, _prepared_ahead(tracker, chunks)), tracker.flush_columns()]
+    else:
+        parts = [*map(tracker.update_columns, chunks), tracker.flush_columns()]
     steps = steps_frame(parts)
     start = (tracker.params.start_x, tracker.params.start_y)
     return TrackResult(steps, float(recording.t[0]), start)
@@ -586,6 +629,49 @@ def iter_chunks(columns: Mapping[str, np.ndarray], sizes) -> Iterator[dict[str, 
         start += int(size)
     if start < n:
         yield {k: v[start:] for k, v in columns.items()}
+
+
+def _prepared_ahead(tracker: Tracker, chunks) -> Iterator[_Prepared]:
+    """``tracker._prepare`` of each chunk, computed on a worker thread at most
+    :data:`PREPARE_AHEAD_CHUNKS` ahead of the caller; an error there is raised here, in order."""
+    import threading
+
+    results: queue_module.Queue = queue_module.Queue(maxsize=PREPARE_AHEAD_CHUNKS)
+    stop = threading.Event()
+    done = object()
+
+    def put(item) -> bool:
+        while not stop.is_set():
+            try:
+                results.put(item, timeout=0.1)
+                return True
+            except queue_module.Full:
+                continue
+        return False
+
+    def work() -> None:
+        try:
+            for chunk in chunks:
+                prepared = tracker._prepare(chunk)
+                if prepared is not None and not put(prepared):
+                    return
+            put(done)
+        except BaseException as error:  # raised in the caller's thread
+            put(error)
+
+    worker = threading.Thread(target=work, name="tracker-prepare", daemon=True)
+    worker.start()
+    try:
+        while True:
+            item = results.get()
+            if item is done:
+                return
+            if isinstance(item, BaseException):
+                raise item
+            yield item
+    finally:
+        stop.set()
+        worker.join()
 
 
 def track_queue(tracker: Tracker, source: queue_module.Queue, stop=None) -> Iterator[StepEvent]:

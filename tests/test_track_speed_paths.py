@@ -318,77 +318,6 @@ def wrap_signed(degrees):
     return (np.asarray(degrees) + 180.0) % 360.0 - 180.0
 
 
-@pytest.mark.parametrize("name, heading", [("ms-indoor/5dd3a32544333f00067aa5ab.csv", "magnetometer"),
-                                           ("synthetic", "compass")])
-def test_heading_computed_ahead_is_the_sources_own_bit_for_bit(name, heading):
-    from pdr_lib.heading_ahead import AheadHeading
-
-    if name == "synthetic":  # no recording of data/ has a compass column
-        recording = _long_walk(20_000)
-        recording.samples["heading"] = np.random.default_rng(13).uniform(0.0, 360.0, 20_000)
-    else:
-        recording = ensure_uniform(read_recording(DATA / name))
-    setup = setup_heading(recording, heading)
-    columns = columns_of(recording)
-    source = setup.source(recording)
-    plain = [source.update(c) for c in iter_chunks(columns, [700] * 1000)]
-    ahead = AheadHeading(setup.source(recording), columns, 700)
-    ahead.reset()  # before use: nothing to redo
-    sizes = [1, 999, 3, 5000, 2000] * 1000  # another chunking than the worker's
-    got = [ahead.update(c) for c in iter_chunks(columns, sizes)]
-    np.testing.assert_array_equal(np.concatenate(got), np.concatenate(plain))
-    ahead.reset()  # after use: the worker starts again from the first row
-    again = np.concatenate([ahead.update(c) for c in iter_chunks(columns, [4096] * 1000)])
-    np.testing.assert_array_equal(again, np.concatenate(plain))
-    with pytest.raises(ValueError, match="other samples"):
-        ahead.update({"t": columns["t"][:10]})  # past the end
-
-
-def test_heading_computed_ahead_raises_the_sources_error_in_the_tracker_thread():
-    from pdr_lib.heading_ahead import AheadHeading
-
-    class Broken:
-        def reset(self):
-            pass
-
-        def update(self, chunk):
-            if chunk["t"][0] > 5:
-                raise ValueError("the source failed")
-            return np.zeros(len(chunk["t"]))
-
-    t = np.arange(100.0)
-    ahead = AheadHeading(Broken(), {"t": t}, 5)
-    assert ahead.update({"t": t[:5]}).tolist() == [0.0] * 5
-    with pytest.raises(ValueError, match="the source failed"):
-        ahead.update({"t": t[5:20]})
-
-
-def test_pdr_track_computes_a_long_walks_heading_ahead_with_the_same_steps(monkeypatch):
-    import pdr_lib.heading_ahead as ahead_module
-
-    path = DATA / "ms-indoor" / "5dd3a32544333f00067aa5ab.csv"
-    parser = argparse.ArgumentParser()
-    track_command.add_arguments(parser)
-    args = parser.parse_args([str(path), "--heading", "magnetometer"])
-    recording = ensure_uniform(read_recording(path))
-    config = track_command.step_config(args, {}, recording)
-    plain, setup = track_command.track_with_heading(args, recording, config, TrackerParams(), {}, None, 0.0)
-    assert setup.name == "magnetometer"
-    made = []
-
-    class Counted(ahead_module.AheadHeading):
-        def __init__(self, *a):
-            made.append(self)
-            super().__init__(*a)
-
-    monkeypatch.setattr(ahead_module, "AHEAD_MIN_SAMPLES", 0)  # this short walk counts as long
-    monkeypatch.setattr(ahead_module, "AheadHeading", Counted)
-    ahead, _ = track_command.track_with_heading(args, recording, config, TrackerParams(), {}, None, 0.0)
-    assert len(made) == 1
-    for name in STEP_COLUMNS:
-        np.testing.assert_array_equal(ahead.steps[name].to_numpy(), plain.steps[name].to_numpy())
-
-
 @pytest.mark.parametrize("digits", [1, 2, 3, 4])
 @pytest.mark.parametrize("kind", ["positions", "tiny", "whole numbers", "signed zeros", "near the limit",
                                   "one column"])
@@ -416,3 +345,47 @@ def test_rows_as_json_leaves_what_it_cannot_write_to_json():
     assert rows_as_json(np.array([[1.0, np.nan]]), 4) is None
     assert rows_as_json(np.array([[1.0, 1e11]]), 4) is None  # 4 decimals may not be repr's digits
     assert rows_as_json(np.array([[1.0, 2.0]]), 5) is None  # repr writes 1e-05
+
+
+@pytest.mark.parametrize("detector", [None, "peak"])
+def test_chunks_prepared_ahead_give_the_same_steps_bit_for_bit(detector, monkeypatch):
+    import pdr_lib.tracker as tracker_module
+    from pdr_lib.steps import METHODS
+
+    recording = ensure_uniform(read_recording(DATA / "ms-indoor" / "5dd3a32544333f00067aa5ab.csv"))
+
+    def steps():
+        return tracker_module.track(recording, TrackerParams(turn_half_deg=31.0), heading="magnetometer",
+                                    detector=METHODS[detector]() if detector else None).steps
+
+    plain = steps()
+    prepared = []
+    original = tracker_module._prepared_ahead
+    monkeypatch.setattr(tracker_module, "PREPARE_AHEAD_SAMPLES", 0)  # this short walk counts as long
+    monkeypatch.setattr(tracker_module, "BATCH_CHUNK", 1000)  # several chunks, two ahead
+    monkeypatch.setattr(tracker_module, "_prepared_ahead", lambda *a: prepared.append(1) or original(*a))
+    ahead = steps()
+    assert prepared and len(plain) > 20
+    for name in STEP_COLUMNS:
+        np.testing.assert_array_equal(ahead[name].to_numpy(), plain[name].to_numpy())
+
+
+def test_an_error_while_preparing_ahead_is_raised_in_the_callers_thread():
+    from pdr_lib.tracker import Tracker, _prepared_ahead
+
+    class Broken:
+        def reset(self):
+            pass
+
+        def update(self, chunk):
+            if chunk["t"][0] >= 5:
+                raise ValueError("the source failed")
+            return np.zeros(len(chunk["t"]))
+
+    t = np.arange(100.0)
+    columns = {"t": t, "ax": t * 0, "ay": t * 0, "az": 9.81 + np.sin(t)}
+    tracker = Tracker(TrackerParams(), Broken())
+    got = _prepared_ahead(tracker, iter_chunks(columns, [5] * 20))
+    assert len(next(got).t) == 5
+    with pytest.raises(ValueError, match="the source failed"):
+        next(got)

@@ -42,13 +42,12 @@ from .. import step_length as sl
 from ..accuracy import track_accuracy, track_lines, track_placement_warning
 from ..cli import InputError, RoundedRows, check_output_path, print_json, report_repairs
 from ..geomag import GeomagError, check_place, parse_date
-from ..heading_ahead import ahead_if_worth_it
 from ..heading_setup import setup_heading
 from ..profile import load_profile
 from ..recording import ensure_uniform, read_recording, resample_uniform
 from ..step_profile import StepConfig, from_section
 from ..thesis import ThesisOptions, run_port
-from ..tracker import BATCH_CHUNK, TrackerParams, columns_of, has_heading
+from ..tracker import TrackerParams, has_heading
 from ..tracker_defaults import height_of, placement_group
 from ..validate import rates_match
 from ..walks import FIX_METHODS
@@ -102,10 +101,7 @@ def track_with_heading(args, recording, config: StepConfig, params: TrackerParam
     try:
         if has_heading(recording) or args.heading != "auto":
             setup = setup_heading(recording, args.heading, args.calibration, profile, place, args.declination)
-            source = setup.source(recording)
-            if ensure_uniform(recording) is recording:  # a long walk's heading on a second thread
-                source = ahead_if_worth_it(source, columns_of(recording), BATCH_CHUNK)
-            return config.track(recording, params, heading_source=source), setup
+            return config.track(recording, params, heading_source=setup.source(recording)), setup
         print(f"pdr: {recording.path}: no heading source (no 'heading' column, no mx, my, mz):"
               f" distance and steps only, the track runs along one direction", file=sys.stderr)
         return config.track(recording, params, declination_deg=declination), None
