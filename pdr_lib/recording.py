@@ -520,41 +520,19 @@ def _refuse_constant(name):
     raise ValidationError(f"{name} is not a JSON number (NaN and Infinity are not allowed)")
 
 
-#: From this many samples the unit checks run the interval statistics on a second thread beside the
-#: column checks (both numpy, which releases the GIL); the errors come in the same order.
-_PARALLEL_CHECK_ROWS = 262_144
-
-
 def _check_units(recording: Recording, lines=None) -> None:
     """Time in seconds at a plausible rate that agrees with the sidecar; physical units per column."""
-    columns = {name: recording.samples[name].to_numpy() for name in recording.samples.columns}
-    column_error = None
-    if len(recording.samples) >= _PARALLEL_CHECK_ROWS:
-        from concurrent.futures import ThreadPoolExecutor
-
-        with ThreadPoolExecutor(max_workers=1) as pool:
-            timing = pool.submit(recording.timing)
-            column_error = _column_error(columns, recording.meta)
-            timing.result()
     try:  # the median interval of timing(), which is then kept for the readers that ask for it
         check_rate(recording.timing()["median_interval_s"], recording.meta.get("rate_hz"))
     except ValidationError as error:
         where = sidecar_path(recording.path) if error.field == "rate_hz" else recording.path
         raise RecordingError(where, str(error), column=error.field) from None
-    if len(recording.samples) < _PARALLEL_CHECK_ROWS:
-        column_error = _column_error(columns, recording.meta)
-    if column_error is not None:
-        error = column_error
+    columns = {name: recording.samples[name].to_numpy() for name in recording.samples.columns}
+    try:
+        check_columns(columns, recording.meta)
+    except ValidationError as error:
         line = lines(error.line) if (error.line is not None and lines is not None) else None
         raise RecordingError(recording.path, str(error), line=line, column=error.field) from None
-
-
-def _column_error(columns, meta) -> ValidationError | None:
-    try:
-        check_columns(columns, meta)
-    except ValidationError as error:
-        return error
-    return None
 
 
 def resample_uniform(recording: Recording, rate_hz: float | None = None) -> Recording:

@@ -389,24 +389,3 @@ def test_an_error_while_preparing_ahead_is_raised_in_the_callers_thread():
     assert len(next(got).t) == 5
     with pytest.raises(ValueError, match="the source failed"):
         next(got)
-
-
-@pytest.mark.parametrize("path", BAD_FILES + [DATA / "mobgap" / "HA-001-Test5-Trial1.csv"],
-                         ids=lambda p: p.name)
-def test_unit_checks_on_two_threads_give_what_one_thread_gives(path, monkeypatch):
-    import pdr_lib.recording as recording_module
-
-    one = _outcome(path), _outcome(path, repair=True)
-    monkeypatch.setattr(recording_module, "_PARALLEL_CHECK_ROWS", 0)  # every file checked on two threads
-    assert (_outcome(path), _outcome(path, repair=True)) == one
-
-
-def test_unit_checks_on_two_threads_say_the_rate_first(tmp_path, monkeypatch):
-    import pdr_lib.recording as recording_module
-
-    rows = [f"{k * 50},0.01,0.02,1.0\n" for k in range(400)]  # t in ms and acceleration in g: both wrong
-    path = _write_rows(tmp_path / "walk.csv", rows)
-    one = _outcome(path)
-    assert "column 't'" in one
-    monkeypatch.setattr(recording_module, "_PARALLEL_CHECK_ROWS", 0)
-    assert _outcome(path) == one
