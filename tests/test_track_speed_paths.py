@@ -270,3 +270,122 @@ def test_small_fits_keep_their_floats():
     calibration = magcal.fit_robust(field)
     assert calibration.method == "circle"
     assert calibration.offset.tolist() == [11.710638285747617, -0.31640841889991833]
+
+
+def _long_walk(n, rate_hz=20.0, seed=11):
+    """A level walk turning round and round with hard and soft iron and a tilted, bouncing sensor."""
+    from pdr_lib.recording import from_arrays
+
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) / rate_hz
+    heading = np.cumsum(rng.normal(0.0, 0.02, n)) + t * 2 * np.pi / 300.0
+    level = np.column_stack((20.0 * np.cos(heading), -20.0 * np.sin(heading)))
+    field = magcal.distort(level, [4.0, -3.0], [[1.08, 0.04], [0.04, 0.93]]) + rng.normal(0, 0.3, (n, 2))
+    bounce = 1.5 * np.sin(2 * np.pi * 1.8 * t)
+    acc = np.column_stack((rng.normal(0, 0.5, n), rng.normal(0, 0.5, n), 9.81 + bounce))
+    return from_arrays(t, acc, {"rate_hz": rate_hz}, mx=field[:, 0], my=field[:, 1],
+                       mz=-37.0 + rng.normal(0, 0.3, n))
+
+
+def test_self_calibration_of_a_long_walk_fits_a_subsample_within_two_hundredths_of_a_degree():
+    """Measured 0.0071° at most here (0.3 µT noise on a 20 µT field, 60,429 of 302,144 points);
+    0.0022° on the 24 h day of benchmarks/bench_cli.py (D-6.19)."""
+    n = magcal.SUBSAMPLE_ABOVE + 40_000
+    recording = _long_walk(n)
+    stride = magcal.subsample_stride(n)
+    assert stride == 5
+    points = magcal.walk_points(recording)
+    strided = magcal.walk_points(recording, stride=stride)  # gravity summed from the samples
+    np.testing.assert_allclose(strided, points[::stride], rtol=0, atol=1e-11)
+    whole, subsampled = magcal.fit_robust(points), magcal.self_calibration(recording)
+    assert whole.method == subsampled.method == "ellipse"
+    assert not np.array_equal(whole.offset, subsampled.offset)  # the subsample was fitted, not all
+    heading = magcal.heading_of(subsampled.apply(points)), magcal.heading_of(whole.apply(points))
+    difference = wrap_signed(heading[0] - heading[1])
+    assert np.abs(difference).max() < 0.02
+
+
+def test_self_calibration_of_a_walk_at_the_threshold_fits_every_point():
+    recording = _long_walk(magcal.SUBSAMPLE_ABOVE, seed=12)
+    assert magcal.subsample_stride(len(recording.samples)) == 1
+    whole = magcal.fit_robust(magcal.walk_points(recording))
+    calibration = magcal.self_calibration(recording)
+    assert calibration.offset.tolist() == whole.offset.tolist()
+    assert calibration.matrix.tolist() == whole.matrix.tolist()
+
+
+def wrap_signed(degrees):
+    return (np.asarray(degrees) + 180.0) % 360.0 - 180.0
+
+
+@pytest.mark.parametrize("digits", [1, 2, 3, 4])
+@pytest.mark.parametrize("kind", ["positions", "tiny", "whole numbers", "signed zeros", "near the limit",
+                                  "one column"])
+def test_rows_as_json_writes_what_json_dumps_writes(kind, digits):
+    import json
+
+    from pdr_lib.cli import round_like_python, rows_as_json
+
+    rng = np.random.default_rng(14)
+    values = {"positions": rng.normal(0.0, 3000.0, (30_000, 3)),
+              "tiny": rng.normal(0.0, 1e-4, (3000, 3)),  # many round to ±0.0 and to 0.0001
+              "whole numbers": rng.integers(-10**6, 10**6, (3000, 3)).astype(float),
+              "signed zeros": np.array([[-0.0, 0.0, -0.00004], [0.00004, -0.00005, 0.00005]]),
+              "near the limit": rng.uniform(-1.0, 1.0, (3000, 2)) * 10.0 ** (15 - digits),
+              "one column": rng.normal(0.0, 50.0, (3000, 1))}[kind]
+    rounded = round_like_python(values, digits)
+    text = rows_as_json(rounded, digits)
+    assert text is not None
+    assert text == json.dumps(rounded.tolist())[1:-1]
+
+
+def test_rows_as_json_leaves_what_it_cannot_write_to_json():
+    from pdr_lib.cli import rows_as_json
+
+    assert rows_as_json(np.array([[1.0, np.nan]]), 4) is None
+    assert rows_as_json(np.array([[1.0, 1e11]]), 4) is None  # 4 decimals may not be repr's digits
+    assert rows_as_json(np.array([[1.0, 2.0]]), 5) is None  # repr writes 1e-05
+
+
+@pytest.mark.parametrize("detector", [None, "peak"])
+def test_chunks_prepared_ahead_give_the_same_steps_bit_for_bit(detector, monkeypatch):
+    import pdr_lib.tracker as tracker_module
+    from pdr_lib.steps import METHODS
+
+    recording = ensure_uniform(read_recording(DATA / "ms-indoor" / "5dd3a32544333f00067aa5ab.csv"))
+
+    def steps():
+        return tracker_module.track(recording, TrackerParams(turn_half_deg=31.0), heading="magnetometer",
+                                    detector=METHODS[detector]() if detector else None).steps
+
+    plain = steps()
+    prepared = []
+    original = tracker_module._prepared_ahead
+    monkeypatch.setattr(tracker_module, "PREPARE_AHEAD_SAMPLES", 0)  # this short walk counts as long
+    monkeypatch.setattr(tracker_module, "BATCH_CHUNK", 1000)  # several chunks, two ahead
+    monkeypatch.setattr(tracker_module, "_prepared_ahead", lambda *a: prepared.append(1) or original(*a))
+    ahead = steps()
+    assert prepared and len(plain) > 20
+    for name in STEP_COLUMNS:
+        np.testing.assert_array_equal(ahead[name].to_numpy(), plain[name].to_numpy())
+
+
+def test_an_error_while_preparing_ahead_is_raised_in_the_callers_thread():
+    from pdr_lib.tracker import Tracker, _prepared_ahead
+
+    class Broken:
+        def reset(self):
+            pass
+
+        def update(self, chunk):
+            if chunk["t"][0] >= 5:
+                raise ValueError("the source failed")
+            return np.zeros(len(chunk["t"]))
+
+    t = np.arange(100.0)
+    columns = {"t": t, "ax": t * 0, "ay": t * 0, "az": 9.81 + np.sin(t)}
+    tracker = Tracker(TrackerParams(), Broken())
+    got = _prepared_ahead(tracker, iter_chunks(columns, [5] * 20))
+    assert len(next(got).t) == 5
+    with pytest.raises(ValueError, match="the source failed"):
+        next(got)
