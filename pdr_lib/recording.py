@@ -251,8 +251,8 @@ def _read_header(path: Path) -> list[str]:
 _PARALLEL_BYTES = 8_000_000
 
 
-def _reader_options(header: list[str], chunk_rows: int = _CHUNK_ROWS) -> dict:
-    return dict(names=header, dtype=np.float64, engine="c", skipinitialspace=True,
+def _reader_options(header: list[str], chunk_rows: int = _CHUNK_ROWS, skip_spaces: bool = True) -> dict:
+    return dict(names=header, dtype=np.float64, engine="c", skipinitialspace=skip_spaces,
                 na_values=list(MISSING_TEXT), keep_default_na=False, chunksize=chunk_rows, index_col=False)
 
 
@@ -326,9 +326,28 @@ def _split_point(path: Path, size: int) -> tuple[int, int, int] | None:
     return data, middle, newlines
 
 
+#: What a parse that does not skip spaces may raise; the parse that skips them is then the answer.
+_PARSE_ERRORS = (ValueError, pd.errors.ParserError, pd.errors.ParserWarning)
+
+
 def _parse_floats(path: Path, header: list[str]) -> tuple[np.ndarray, bool]:
     """All cells as float64 (missing text as NaN) in one array filled chunk by chunk, and whether
     every cell is finite.
+
+    First parsed without skipping the spaces after each comma (a fifth less CPU on a 24 h file,
+    measured, D-6.19): a number's own spaces are skipped by the float conversion, so where this
+    parse succeeds its floats are those of the parse that skips them. Any cell it cannot read
+    (`` nan``, a line of spaces, a quoted field after a space) makes the file parse again with
+    ``skipinitialspace``, which is what the errors and line numbers of a bad file come from.
+    """
+    try:
+        return _parse_floats_with(path, header, skip_spaces=False)
+    except _PARSE_ERRORS:
+        return _parse_floats_with(path, header, skip_spaces=True)
+
+
+def _parse_floats_with(path: Path, header: list[str], skip_spaces: bool) -> tuple[np.ndarray, bool]:
+    """:func:`_parse_floats` with or without pandas' ``skipinitialspace``.
 
     The array is sized for the most rows the file's bytes can hold (a row is at least two bytes
     per field); untouched pages of it are never resident, so memory follows the data actually read.
@@ -342,22 +361,25 @@ def _parse_floats(path: Path, header: list[str]) -> tuple[np.ndarray, bool]:
         warnings.simplefilter("error", pd.errors.ParserWarning)
         if split is not None:
             try:
-                return _parse_halves(path, header, size, *split)
+                return _parse_halves(path, header, size, *split, skip_spaces=skip_spaces)
             except _Overflow:
                 pass
         capacity = max(16, size // (2 * len(header)) + 1)
         values = np.empty((len(header), capacity))  # column-major: each column one contiguous array
-        reader = pd.read_csv(path, header=0, encoding="utf-8-sig", **_reader_options(header))
+        options = _reader_options(header, skip_spaces=skip_spaces)
+        reader = pd.read_csv(path, header=0, encoding="utf-8-sig", **options)
         n, finite = _fill(reader, values, 0, capacity)
     return values[:, :n].T, finite  # (rows, columns) view; DataFrame(values) keeps the columns contiguous
 
 
-def _parse_halves(path: Path, header: list[str], size: int, data: int, middle: int, newlines: int):
+def _parse_halves(path: Path, header: list[str], size: int, data: int, middle: int, newlines: int,
+                  skip_spaces: bool = True):
     from concurrent.futures import ThreadPoolExecutor
 
     second_capacity = (size - middle) // (2 * len(header)) + 1
     values = np.empty((len(header), newlines + second_capacity))
-    options = _reader_options(header, _CHUNK_ROWS // 4)  # two parsers' buffers at once: smaller chunks
+    # two parsers' buffers at once: smaller chunks
+    options = _reader_options(header, _CHUNK_ROWS // 4, skip_spaces)
     streams = [io.BufferedReader(_Range(path, start, stop), 1 << 20)
                for start, stop in ((data, middle), (middle, size))]
     try:
