@@ -205,7 +205,8 @@ def test_split_read_of_damaged_files_matches_one_parse(damage, tmp_path, monkeyp
     monkeypatch.setattr(recording_module, "_PARALLEL_BYTES", 0)
     halves = []
     parse_halves = recording_module._parse_halves
-    monkeypatch.setattr(recording_module, "_parse_halves", lambda *a: halves.append(a) or parse_halves(*a))
+    monkeypatch.setattr(recording_module, "_parse_halves",
+                        lambda *a, **k: halves.append(a) or parse_halves(*a, **k))
     assert (_outcome(path), _outcome(path, repair=True)) == one
     assert halves  # the file was read in two halves
 
