@@ -64,15 +64,22 @@ def test_band_peaks_counts_nothing_on_a_still_phone():
 @pytest.mark.parametrize("path", [DATA / "oxford" / "user1_bag.csv",
                                   DATA / "mobgap" / "HA-001-Test11-Trial1.csv"], ids=lambda p: p.stem)
 def test_band_peaks_batch_equals_stream_in_any_chunking(path, detector):
-    rec = ensure_uniform(read_recording(path))
-    batch = detector.detect(rec)
-    for size in (1, 7, 100, 4096):
-        stream = detector.stream(rec.rate_hz, vertical="auto")
-        steps = []
-        for i in range(0, len(rec.acc), size):
-            steps += stream.update(rec.acc[i:i + size])
-        steps += stream.flush()
-        assert [s.index for s in steps] == batch.index.tolist(), size
+    from pdr_lib.step_length_eval import crop
+
+    whole = ensure_uniform(read_recording(path))
+    middle = float(whole.samples["t"].median())
+    # one sample at a time on a minute from the middle (the whole file that way took 10-19 s a case)
+    stretch = crop(whole, middle - 30.0, middle + 30.0)
+    for rec, sizes in ((whole, (100, 4096)), (stretch, (1, 7))):
+        batch = detector.detect(rec)
+        assert len(batch) > 20  # walking in every stretch tested
+        for size in sizes:
+            stream = detector.stream(rec.rate_hz, vertical="auto")
+            steps = []
+            for i in range(0, len(rec.acc), size):
+                steps += stream.update(rec.acc[i:i + size])
+            steps += stream.flush()
+            assert [s.index for s in steps] == batch.index.tolist(), size
 
 
 def test_the_rule_picks_the_best_method_per_group_on_a_small_table():
