@@ -83,11 +83,16 @@ def steps_lines(accuracy: dict) -> list[str]:
 
 
 def track_accuracy(result, recording) -> dict | None:
-    """True distance and its error; checkpoint errors (Table 6.3.3); ``None`` when there is no truth."""
+    """Reference steps and the count error; true distance and its error; checkpoint errors (Table
+    6.3.3); ``None`` when there is no truth."""
     from .evaluate_track import bout_distances, checkpoint_errors, distance_error
 
     truth = recording.truth
     report: dict = {}
+    times = result.steps["t"].to_numpy(float) if "t" in result.steps else np.empty(0)
+    steps = steps_accuracy(times, recording)
+    if steps is not None:  # the same scoring as ``pdr steps``: the tracker's steps against the reference
+        report["steps"] = steps
     bouts = [b for b in truth.get("walking_bouts", []) if "length_m" in b]
     if bouts:
         inside = bout_distances(result.steps, bouts)
@@ -113,7 +118,7 @@ def track_accuracy(result, recording) -> dict | None:
 
 
 def track_lines(accuracy: dict) -> list[str]:
-    lines = []
+    lines = steps_lines(accuracy["steps"])[:1] if "steps" in accuracy else []
     if "distance" in accuracy:
         d = accuracy["distance"]
         lines.append(f"  true distance {d['true_m']:.2f} m: estimated {d['estimated_m']:.2f} m "

@@ -72,6 +72,23 @@ def test_track_on_mobgap_reports_distance_inside_bouts(capsys):
     assert summary["accuracy"]["bouts"]["true_m"] == pytest.approx(true_m, abs=1e-3)
 
 
+def test_track_reports_the_reference_step_count_as_steps_does(capsys):
+    oxford = DATA / "oxford" / "user1_bag.csv"
+    summary, _ = _json(["track", str(oxford)], capsys)
+    recording = read_recording(oxford)
+    steps = summary["accuracy"]["steps"]
+    assert steps["reference_steps"] == recording.truth["n_steps"] == 346
+    assert steps["detected_in_scope"] == summary["n_steps"]  # the whole file is the reference's scope
+    assert steps["count_error"] == summary["n_steps"] - 346
+    waist, _ = _json(["track", str(DATA / "mobgap" / "HA-001-Test11-Trial1.csv")], capsys)
+    assert waist["accuracy"]["steps"]["scope"] == "bouts"
+    assert waist["accuracy"]["steps"]["detected_in_scope"] < waist["n_steps"]  # steps outside bouts drop out
+    assert main(["track", str(oxford)]) == 0
+    assert "reference: 346 steps over the whole file" in capsys.readouterr().out
+    ms_indoor = sorted((DATA / "ms-indoor").glob("*.csv"))[0]
+    assert "steps" not in _json(["track", str(ms_indoor)], capsys)[0]["accuracy"]  # no reference steps
+
+
 def test_checkpoints_far_from_the_start_are_not_scored(capsys):
     path = sorted((DATA / "ms-indoor").glob("*.csv"))[0]
     summary, _ = _json(["track", str(path)], capsys)

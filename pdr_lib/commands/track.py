@@ -6,7 +6,8 @@ lines). Positions in m, x east, y north; headings in degrees. The start point an
 default to the sidecar's ``start`` and ``declination_deg`` when present, so a simulated walk is
 tracked in its own map frame with no options.
 
-When the sidecar carries truth the command says how good the track is (:mod:`pdr_lib.accuracy`):
+When the sidecar carries truth the command says how good the track is (:mod:`pdr_lib.accuracy`): the
+reference step count and the count error (scored as `pdr steps` scores them),
 the true distance and its error (inside the reference walking bouts for mobgap), and the error at
 each checkpoint (thesis Table 6.3.3 for the simulated route). ``--csv OUT.csv`` writes one row per
 step (``t, length_m, heading_deg, x, y``), ``--plot OUT.png`` draws the track beside the truth.
