@@ -20,6 +20,7 @@ line can report it (stderr and ``--json``):
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 from .geomag import Field, field_at, place_of
@@ -60,8 +61,13 @@ class HeadingSetup:
 
 
 def _precalibrated(meta: dict) -> bool:
+    """The sidecar's ``units.mag`` says the magnetometer is calibrated ("uT (Android-calibrated)"),
+    and not that it is not ("as recorded (uncalibrated, …)", "not calibrated", "raw")."""
     units = meta.get("units", {})
-    return isinstance(units, dict) and "calibrated" in str(units.get("mag", "")).lower()
+    text = str(units.get("mag", "")).lower() if isinstance(units, dict) else ""
+    if re.search(r"uncalibrated|un-calibrated|not calibrated|non-calibrated|\braw\b", text):
+        return False
+    return "calibrated" in text
 
 
 def setup_heading(recording: Recording, heading: str = "auto", calibration: str = "auto",

@@ -141,3 +141,23 @@ def test_track_takes_place_and_date_from_the_sidecar(tmp_path, capsys):
     assert heading["declination_deg"] == pytest.approx(3.61, abs=0.01) and heading["field"] == "IGRF"
     assert main(["track", str(turn), "--json", "--declination", "1.5"]) == 0  # an explicit value wins
     assert json.loads(capsys.readouterr().out)["heading"]["declination_from"] == "option"
+
+
+@pytest.mark.parametrize("words, calibrated", [
+    ("uT (Android-calibrated)", True), ("calibrated uT", True),
+    ("as recorded (uncalibrated, nominally uT)", False), ("not calibrated", False), ("raw counts", False),
+    ("uT", False), (None, False)])
+def test_only_a_sidecar_that_says_calibrated_skips_the_self_calibration(tmp_path, capsys, words, calibrated):
+    # "uncalibrated" contains "calibrated": the mobgap sidecars were once read as calibrated.
+    from pdr_lib.recording import read_recording
+
+    recording = read_recording(_turn(tmp_path / "turn.csv"))
+    path = tmp_path / "worded.csv"
+    meta = {**recording.meta, "units": {"mag": words} if words is not None else {}}
+    samples = recording.samples
+    write_recording(from_arrays(samples["t"].to_numpy(), samples[["ax", "ay", "az"]].to_numpy(), meta,
+                                **{c: samples[c].to_numpy() for c in ("mx", "my", "mz")}), path)
+    assert main(["track", str(path), "--json"]) == 0
+    calibration = json.loads(capsys.readouterr().out)["heading"]["calibration"]
+    assert calibration.startswith("none (sidecar") == calibrated
+    assert calibration.startswith("self") == (not calibrated)
