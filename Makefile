@@ -7,6 +7,8 @@ NOTEBOOKS := $(sort $(wildcard notebooks/[0-9]*.ipynb))
 # Fixed seed for Python's hash so set/dict orders cannot move a figure between runs.
 export PYTHONHASHSEED := 0
 export MPLBACKEND := Agg
+# Where `make data` finds the original public data sets (one folder per set, as downloaded).
+SOURCE ?= ../shared/data
 
 .DEFAULT_GOAL := help
 .PHONY: help env figures test lint unit notebooks knobs lab bench data clean
@@ -54,8 +56,8 @@ bench: $(STAMP) ## Speed and memory benchmarks (figures printed, targets checked
 	@status=0; for b in $(sort $(wildcard benchmarks/bench_*.py)); do \
 	  echo "== $$b"; $(BIN)/python "$$b" || status=1; done; exit $$status
 
-data: $(STAMP) ## Re-convert the public recordings of ../shared/data into data/ (maintainers)
-	$(BIN)/python -m pdr_lib.datasets --source ../shared/data --out data
+data: $(STAMP) ## Re-convert the original data sets (sources in each data/*/DATACARD.md; SOURCE=their folder) into data/
+	$(BIN)/python -m pdr_lib.datasets --source $(SOURCE) --out data
 
 clean: ## Remove the environment and caches (figures/ and data/ stay: they are tracked)
 	rm -rf $(VENV) .pytest_cache .ruff_cache build *.egg-info pdr_lib.egg-info
