@@ -34,7 +34,8 @@ RATE_DIGITS = 9
 #: span 7.25–11.22; in g it would be ≈ 1, in mg or cm/s² ≈ 1000, without gravity ≈ 0.
 GRAVITY_MEDIAN_RANGE = (4.0, 20.0)
 #: Physical bounds of each column's absolute value (saturation of the widest sensors made, with
-#: margin): 50 g, 50 rad/s (2900 °/s), 5000 µT (the shipped data reach 158 m/s² on one axis, 12.6 rad/s, 208 µT).
+#: margin): 50 g, 50 rad/s (2900 °/s), 5000 µT (the shipped data reach 158 m/s² on one axis,
+#: 12.6 rad/s, 208 µT).
 COLUMN_LIMITS = {"ax": 490.0, "ay": 490.0, "az": 490.0, "gx": 50.0, "gy": 50.0, "gz": 50.0,
                  "mx": 5000.0, "my": 5000.0, "mz": 5000.0, "pitch": 360.0, "roll": 360.0}
 #: Compass heading: degrees in [-360, 720] (wrapped or not).
