@@ -204,10 +204,11 @@ def _command_in(argv: list[str]) -> str:
     return next((word for word in argv if not word.startswith("-")), "")
 
 
-def _single_threaded_blas() -> None:
-    """One BLAS thread for this process (set before numpy loads): the command line's arrays are tall
-    and thin (a day × 2 or 3 columns), where OpenBLAS's threads cost more than they save (0.37 s →
-    0.06 s for one calibration pass over a 24 h walk on two cores) and give the same floats."""
+def _numpy_environment() -> None:
+    """numpy's settings for this process, set before numpy loads. One BLAS thread: the command
+    line's arrays are tall and thin (a day × 2 or 3 columns), where OpenBLAS's threads cost more
+    than they save (0.37 s → 0.06 s for one calibration pass over a 24 h walk on two cores) and
+    give the same floats."""
     if "numpy" not in sys.modules:
         os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
         # And no transparent huge pages for numpy's large arrays: on a kernel that compacts memory
@@ -229,7 +230,7 @@ def _one_malloc_arena() -> None:
 
 
 def main(argv=None) -> int:
-    _single_threaded_blas()
+    _numpy_environment()
     _one_malloc_arena()
     from .commands.calibrate import normalise_argv
 

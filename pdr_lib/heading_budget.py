@@ -259,6 +259,6 @@ def step_heading_table(recordings, modes=("sample", "step", "stride"),
                          "no-fix long p75_m": spread(score_walks(walks), min_route_m)["p75_m"],
                          "constant steps, no-fix long p75_m": spread(
                              score_walks(walks, step_length_m=step_length_m), min_route_m)["p75_m"],
-                         "fix p75_m": float(score_walks(walks, fix_every=fix_every, method="smooth")
-                                            ["error_m"].quantile(0.75))})
+                         "fix p75_m": spread(
+                             score_walks(walks, fix_every=fix_every, method="smooth"))["p75_m"]})
     return pd.DataFrame(rows)

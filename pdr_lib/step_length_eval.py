@@ -626,7 +626,7 @@ def reference_recording_walks(recordings) -> list[Walk]:
 #: no distance truth). Phones: :data:`PHONE_COUNT_TARGET_PCT` first, then the positions.
 GROUP_CRITERIA = {"waist": ("mobgap uncalibrated %", "mobgap calibrated %"),
                   "phones": ("oxford count %", "ms-indoor fix/3 p75 m"), "feet": ("gaitmap count %",)}
-#: The issue's step-count target for phones [%]: a phone's detector must count the Oxford phones
+#: The project's step-count target for phones [%]: a phone's detector must count the Oxford phones
 #: within it (mean |error|) before the hand-held walks' positions decide (D-5.8).
 PHONE_COUNT_TARGET_PCT = 1.0
 

@@ -200,7 +200,6 @@ class BandPeakBoutDetector(BandPeakDetector):
     name = "band-peaks-bouts"
 
 
-
 @dataclass(frozen=True)
 class BandPeakShortBoutDetector(BandPeakDetector):
     """band-peaks counting only inside walking bouts of ≥ 4 steps (``pdr track``'s phone default, D-5.8).
