@@ -680,7 +680,8 @@ STRIDE_BINS = (0.0, 0.6, 0.8, 1.0, 2.0)
 def stride_model_table(recordings, turn_half_deg: float | None = sl.TURN_HALF_DEG) -> pd.DataFrame:
     """Per reference stride of mobgap: its length [m], the default model's two steps (person's
     height, uncalibrated, turning steps shortened as the tracker does) [m], their ratio, the mean
-    step duration [s] and the heading change per step [deg] — where the model's length error sits."""
+    step duration [s], the heading change per step [deg] and the two steps' mean vertical range
+    [m/s²] and variance [(m/s²)²] — where the model's length error sits."""
     rows = []
     for recording in recordings:
         fs = recording.rate_hz
@@ -690,16 +691,20 @@ def stride_model_table(recordings, turn_half_deg: float | None = sl.TURN_HALF_DE
         for bout in recording.truth["walking_bouts"]:
             heel = np.asarray(bout["step_times"], float)
             index = np.round((heel - recording.t[0]) * fs).astype(int)
-            lengths = model.lengths(sl.features_from_signal(vertical, fs, index))
+            features = sl.features_from_signal(vertical, fs, index)
+            lengths = model.lengths(features)
             if turn_half_deg is not None:
                 lengths = lengths * sl.turn_factor(stride_turn_deg(yaw[index]), turn_half_deg)
             for i, stride in enumerate(bout["stride_lengths"]):
                 if stride is None or i + 2 >= len(index):
                     continue
+                two = [i + 1, i + 2]  # the stride's two steps
                 rows.append({"recording": recording.name, "stride_m": stride,
                              "model_m": float(lengths[i + 1] + lengths[i + 2]),
                              "step_duration_s": float(heel[i + 2] - heel[i]) / 2,
-                             "turn_per_step_deg": abs(float(yaw[index[i + 2]] - yaw[index[i]])) / 2})
+                             "turn_per_step_deg": abs(float(yaw[index[i + 2]] - yaw[index[i]])) / 2,
+                             "delta_a": float(np.mean(features.delta_a[two])),
+                             "variance": float(np.mean(features.variance[two]))})
     table = pd.DataFrame(rows)
     table["ratio"] = table.model_m / table.stride_m
     return table
@@ -714,3 +719,60 @@ def ratio_by(table: pd.DataFrame, column: str, bins) -> pd.DataFrame:
     out["share of distance"] = out.true_m / out.true_m.sum()
     out["sum ratio"] = out.model_m / out.true_m
     return out.drop(columns=["true_m", "model_m"])
+
+
+#: The model families of :func:`fitted_models_lopo`: the columns of their least-squares basis.
+FITTED_FAMILIES = {
+    "default × scale": ("default",),
+    "frequency (5.3)": ("H", "H·f"),
+    "Weinberg (5.2)": ("H·Δa^¼",),
+    "Weinberg + constant": ("H", "H·Δa^¼"),
+    "variance": ("H", "H·√var"),
+    "frequency + Weinberg": ("H", "H·f", "H·Δa^¼"),
+    "frequency + variance (Ladetto-like)": ("H", "H·f", "H·√var"),
+}
+
+
+def fitted_models_lopo(per_stride: pd.DataFrame, heights: dict[str, float],
+                       turn_half_deg: float = sl.TURN_HALF_DEG) -> pd.DataFrame:
+    """Could a model fitted on these people size a new person's walk? Leave one person out.
+
+    On the reference strides of :func:`stride_model_table` (the reference heel strikes as steps: no
+    detector error), each family of :data:`FITTED_FAMILIES` is fitted on the *other* two people's
+    recordings — least squares on each recording's summed length over its true summed length, the
+    quantity that is judged — and judged on the third person's recordings. Every basis column is
+    scaled by the person's height ``heights[recording]`` [m] (as the uncalibrated default is) and by
+    the tracker's turn factor; ``default`` is the default model's own stride. One row per family:
+    the mean |error| per recording [%] and the signed errors. The first row is the default unfitted.
+    """
+    table = per_stride.assign(person=per_stride.recording.str.split("-Test").str[0])
+    height = table.recording.map(heights).to_numpy(dtype=float)
+    turn = sl.turn_factor(table.turn_per_step_deg.to_numpy(), turn_half_deg)
+    frequency = 1.0 / np.clip(table.step_duration_s.to_numpy(), 1.0 / sl.MAX_STEP_HZ, 1.0 / sl.MIN_STEP_HZ)
+    columns = {"default": table.model_m.to_numpy(), "H": height * turn, "H·f": height * frequency * turn,
+               "H·Δa^¼": height * table.delta_a.to_numpy() ** 0.25 * turn,
+               "H·√var": height * np.sqrt(table.variance.to_numpy()) * turn}
+    recordings = table.recording.to_numpy()
+    names = sorted(set(recordings))
+
+    def errors(predicted, judged) -> list[float]:
+        return [100 * (predicted[recordings == r].sum() / table.stride_m[recordings == r].sum() - 1)
+                for r in names if r in judged]
+
+    rows = [{"family": "default (not fitted)", "fitted on": "—",
+             "errors_%": errors(columns["default"], names)}]
+    for family, used in FITTED_FAMILIES.items():
+        basis = np.column_stack([columns[c] for c in used])
+        found = []
+        for person in sorted(set(table.person)):
+            train = sorted(set(recordings[table.person != person]))
+            sums = np.array([basis[recordings == r].sum(axis=0) for r in train])
+            truth = np.array([table.stride_m[recordings == r].sum() for r in train])
+            coef, *_ = np.linalg.lstsq(sums / truth[:, None], np.ones(len(train)), rcond=None)
+            found += errors(basis @ coef, set(recordings[table.person == person]))
+        rows.append({"family": family, "fitted on": "the other two people", "errors_%": found})
+    out = pd.DataFrame(rows)
+    out.insert(2, "mean |error| %", [float(np.mean(np.abs(e))) for e in out["errors_%"]])
+    out["errors_%"] = [" ".join(f"{e:+.1f}" for e in errs) for errs in out["errors_%"]]
+    return out
+

@@ -215,3 +215,31 @@ def test_fit_turn_half_recovers_a_known_shortening():
     turn = np.concatenate((np.zeros(50), np.linspace(5, 60, 200)))  # straight strides, then turning ones
     table = pd.DataFrame({"turn_per_step_deg": turn, "K": 0.6 * sl.turn_factor(turn, 25.0)})
     assert fit_turn_half_deg(table) == pytest.approx(25.0, rel=1e-6)
+
+
+def test_fitted_models_lopo_recovers_a_family_that_made_the_strides():
+    """Strides made by the frequency family with one (a, b) for everybody: fitted on two people it
+    sizes the third exactly; the default, 10 % long everywhere, is 10 % off, and rescaled it is exact."""
+    import pandas as pd
+
+    from pdr_lib.step_length_eval import fitted_models_lopo
+
+    rng = np.random.default_rng(3)
+    rows, heights = [], {}
+    for person, height in (("HA-001", 1.6), ("HA-002", 1.7), ("MS-001", 1.8)):
+        for trial in (1, 2):
+            name = f"{person}-Test11-Trial{trial}"
+            heights[name] = height
+            duration = rng.uniform(0.45, 0.9, 30)
+            turn = rng.uniform(0.0, 40.0, 30)
+            stride = height * (0.1 + 0.35 / duration) * sl.turn_factor(turn)
+            rows += [{"recording": name, "stride_m": s, "model_m": 1.1 * s, "step_duration_s": d,
+                      "turn_per_step_deg": h, "delta_a": 5.0, "variance": 2.0}
+                     for s, d, h in zip(stride, duration, turn)]
+    out = fitted_models_lopo(pd.DataFrame(rows), heights).set_index("family")
+    assert out.loc["default (not fitted)", "mean |error| %"] == pytest.approx(10.0, abs=1e-9)
+    assert out.loc["default × scale", "mean |error| %"] == pytest.approx(0.0, abs=1e-9)
+    assert out.loc["frequency (5.3)", "mean |error| %"] == pytest.approx(0.0, abs=1e-9)
+    # a single-column family cannot make a line through the origin fit a + b·f: it is off
+    assert out.loc["Weinberg (5.2)", "mean |error| %"] > 1.0
+    assert len(out.loc["frequency (5.3)", "errors_%"].split()) == 6
