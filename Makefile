@@ -7,6 +7,11 @@ NOTEBOOKS := $(sort $(wildcard notebooks/[0-9]*.ipynb))
 # Fixed seed for Python's hash so set/dict orders cannot move a figure between runs.
 export PYTHONHASHSEED := 0
 export MPLBACKEND := Agg
+# Test processes (pytest-xdist): one per core, at most 4; `make test WORKERS=0` runs in this process.
+WORKERS ?= auto
+TEST_PROCESSES := $(if $(filter 0,$(WORKERS)),,-n $(WORKERS) --maxprocesses=4)
+# A notebook's cells share one kernel: each notebook stays whole in one process.
+NOTEBOOK_PROCESSES := $(if $(TEST_PROCESSES),$(TEST_PROCESSES) --dist loadfile)
 # Where `make data` finds the original public data sets (one folder per set, as downloaded).
 SOURCE ?= ../shared/data
 
@@ -38,10 +43,11 @@ lint: $(STAMP) ## ruff on the library, tests, benchmarks and notebooks
 	$(BIN)/ruff check pdr_lib tests benchmarks notebooks
 
 unit: $(STAMP) ## pytest on tests/
-	$(BIN)/python -m pytest -q tests
+	$(BIN)/python -m pytest -q $(TEST_PROCESSES) tests
 
 notebooks: $(STAMP) ## Execute every notebook under nbval (result cells assert the numbers)
-	$(BIN)/python -m pytest -q -p no:cacheprovider --nbval-lax --nbval-current-env $(NOTEBOOKS)
+	$(BIN)/python -m pytest -q -p no:cacheprovider $(NOTEBOOK_PROCESSES) --nbval-lax --nbval-current-env \
+	  $(NOTEBOOKS)
 
 test: lint unit notebooks ## ruff, pytest on tests/, and nbval on every notebook
 
