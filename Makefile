@@ -12,6 +12,8 @@ WORKERS ?= auto
 TEST_PROCESSES := $(if $(filter 0,$(WORKERS)),,-n $(WORKERS) --maxprocesses=4)
 # A notebook's cells share one kernel: each notebook stays whole in one process.
 NOTEBOOK_PROCESSES := $(if $(TEST_PROCESSES),$(TEST_PROCESSES) --dist loadfile)
+# Notebooks executed at once by `make figures` (each writes only its own figures): cores, at most 4.
+FIGURE_JOBS := $(if $(filter 0,$(WORKERS)),1,$(shell n=$$(getconf _NPROCESSORS_ONLN 2>/dev/null || echo 1); [ $$n -gt 4 ] && n=4; echo $$n))
 # Where `make data` finds the original public data sets (one folder per set, as downloaded).
 SOURCE ?= ../shared/data
 
@@ -31,12 +33,11 @@ $(STAMP): requirements.lock pyproject.toml
 
 env: $(STAMP) ## Create .venv from python3 and install the exact versions of requirements.lock
 
-figures: $(STAMP) ## Execute every notebook in order on a fresh kernel, writing figures/
-	@for nb in $(NOTEBOOKS); do \
-	  echo "executing $$nb"; \
+figures: $(STAMP) ## Execute every notebook on a fresh kernel (several at once, one per core), writing figures/
+	@printf '%s\n' $(NOTEBOOKS) | xargs -P $(FIGURE_JOBS) -I {} sh -c 'echo "executing {}"; \
 	  PDR_WRITE_FIGURES=1 $(BIN)/jupyter nbconvert --log-level=WARN --to notebook --execute --inplace \
-	    --ExecutePreprocessor.timeout=1800 --ExecutePreprocessor.record_timing=False "$$nb" || exit 1; \
-	done
+	    --ExecutePreprocessor.timeout=1800 --ExecutePreprocessor.record_timing=False {}' \
+	  || { echo "make figures: a notebook failed (its error is above)"; exit 1; }
 	@$(BIN)/python -m pdr_lib.notebook_tools strip $(NOTEBOOKS)
 
 lint: $(STAMP) ## ruff on the library, tests, benchmarks and notebooks
