@@ -34,9 +34,9 @@ $(STAMP): requirements.lock pyproject.toml
 env: $(STAMP) ## Create .venv from python3 and install the exact versions of requirements.lock
 
 figures: $(STAMP) ## Execute every notebook on a fresh kernel (several at once, one per core), writing figures/
-	@printf '%s\n' $(NOTEBOOKS) | xargs -P $(FIGURE_JOBS) -I {} sh -c 'echo "executing {}"; \
-	  PDR_WRITE_FIGURES=1 $(BIN)/jupyter nbconvert --log-level=WARN --to notebook --execute --inplace \
-	    --ExecutePreprocessor.timeout=1800 --ExecutePreprocessor.record_timing=False {}' \
+	@printf '%s\n' $(NOTEBOOKS) | xargs -P $(FIGURE_JOBS) -n 1 env PDR_WRITE_FIGURES=1 $(BIN)/jupyter nbconvert \
+	  --to notebook --execute --inplace --ExecutePreprocessor.timeout=1800 --ExecutePreprocessor.record_timing=False \
+	  '--ExecutePreprocessor.extra_arguments=["--log-level=ERROR"]' \
 	  || { echo "make figures: a notebook failed (its error is above)"; exit 1; }
 	@$(BIN)/python -m pdr_lib.notebook_tools strip $(NOTEBOOKS)
 
