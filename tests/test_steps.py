@@ -165,3 +165,19 @@ def test_pdr_steps_bad_input_is_one_line(tmp_path, capsys):
     assert main(["steps", str(short)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "too few" in err
+
+
+def test_the_foot_method_below_twice_its_band_says_what_rate_it_needs(tmp_path, capsys):
+    from pdr_lib.recording import resample_uniform, write_recording
+    from pdr_lib.steps.combined import CombinedDetector
+
+    with pytest.raises(ValueError, match="more than 16 Hz sampling; this signal is 15 Hz"):
+        CombinedDetector().core(15.0)
+    CombinedDetector().core(16.5)  # just above: accepted
+    foot = resample_uniform(read_recording(DATA / "gaitmap" / "left_foot.csv"), 15.0)
+    write_recording(foot, tmp_path / "foot15.csv")
+    assert main(["steps", str(tmp_path / "foot15.csv")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"pdr: error: {tmp_path / 'foot15.csv'}: the combined (foot) method band-passes up to 8 Hz"
+                   " and needs more than 16 Hz sampling; this signal is 15 Hz (a foot's heel strikes need a"
+                   " faster recording)"]

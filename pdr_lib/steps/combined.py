@@ -52,6 +52,10 @@ class CombinedDetector(StepDetector):
 class _CombinedCore(Core):
     def __init__(self, p: CombinedDetector, fs: float):
         self.p = p
+        if fs <= 2 * p.band_hz[1]:  # the band's top must sit below the Nyquist frequency
+            raise ValueError(f"the combined (foot) method band-passes up to {p.band_hz[1]:g} Hz and needs"
+                             f" more than {2 * p.band_hz[1]:g} Hz sampling; this signal is {fs:g} Hz"
+                             " (a foot's heel strikes need a faster recording)")
         self.band = SosStream(butter_sos(fs, list(p.band_hz), "bandpass", 2))
         self.integrate = MovingAverageStream(window_samples(p.window_s, fs))
         self.span = max(1, int(round(p.threshold_window_s * fs)))
