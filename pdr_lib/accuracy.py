@@ -76,10 +76,23 @@ def steps_accuracy(times, recording) -> dict | None:
 
 def steps_lines(accuracy: dict) -> list[str]:
     a = accuracy
-    return [f"  reference: {a['reference_steps']} steps {SCOPE_WORDS[a['scope']]}; detected there "
-            f"{a['detected_in_scope']} ({a['count_error']:+d}, {a['count_error_pct']:+.1f} %)",
-            f"  F1 {a['f1']:.3f} (precision {a['precision']:.3f}, recall {a['recall']:.3f}; matched within "
-            f"0.2 s after removing the method's lag of {a['lag_s']:+.3f} s)"]
+    count = (f"  reference: {a['reference_steps']} steps {SCOPE_WORDS[a['scope']]}; detected there "
+             f"{a['detected_in_scope']} ({a['count_error']:+d}, {_pct(a['count_error_pct'])})")
+    if not a["detected_in_scope"]:  # precision is 0 / 0: say why instead of a number
+        return [count, f"  F1 {_three(a['f1'])}: no step detected there (precision undefined, recall "
+                       f"{_three(a['recall'])})"]
+    scores = f"precision {_three(a['precision'])}, recall {_three(a['recall'])}"
+    return [count, f"  F1 {_three(a['f1'])} ({scores}; matched within 0.2 s after removing the method's lag"
+                   f" of {a['lag_s']:+.3f} s)"]
+
+
+def _three(value) -> str:
+    """A score to three decimals; "undefined" where it is 0 / 0 (None in ``--json``)."""
+    return "undefined" if value is None else f"{value:.3f}"
+
+
+def _pct(value) -> str:
+    return "undefined" if value is None else f"{value:+.1f} %"
 
 
 def track_accuracy(result, recording) -> dict | None:

@@ -156,3 +156,19 @@ def test_help_shows_defaults(command, capsys):
         assert "(default: zijlstra" in text and "(default: g)" in text
     if command == "simulate":
         assert "Froude" in text and "(default: normal)" in text
+
+
+def test_no_step_detected_where_the_reference_has_steps_is_said_not_a_traceback(tmp_path, capsys):
+    """Band-peaks with bouts of 8 on a foot at 10 Hz finds no step among the 29 reference steps:
+    precision is 0 / 0 (null in --json), and the text says so (it once raised a TypeError)."""
+    from pdr_lib.recording import resample_uniform, write_recording
+
+    path = tmp_path / "foot10.csv"
+    write_recording(resample_uniform(read_recording(DATA / "gaitmap" / "right_foot.csv"), 10.0), path)
+    assert main(["steps", str(path), "--method", "band-peaks-bouts"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[1:] == ["  reference: 29 steps from the first to the last reference step; detected there 0 "
+                       "(-29, -100.0 %)",
+                       "  F1 0.000: no step detected there (precision undefined, recall 0.000)"]
+    accuracy = _json(["steps", str(path), "--method", "band-peaks-bouts"], capsys)[0]["accuracy"]
+    assert accuracy["precision"] is None and accuracy["f1"] == 0.0 and accuracy["detected_in_scope"] == 0

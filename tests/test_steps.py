@@ -181,3 +181,18 @@ def test_the_foot_method_below_twice_its_band_says_what_rate_it_needs(tmp_path, 
     assert err == [f"pdr: error: {tmp_path / 'foot15.csv'}: the combined (foot) method band-passes up to 8 Hz"
                    " and needs more than 16 Hz sampling; this signal is 15 Hz (a foot's heel strikes need a"
                    " faster recording)"]
+
+
+@pytest.mark.parametrize("name", ["peak", "zero-crossing", "pan-tompkins", "template"])
+def test_every_thesis_waist_method_counts_a_10_hz_recording(name):
+    """At 10 Hz Pan-Tompkins' low-pass is one sample (M = 1, the identity); scipy's filter state needs
+    two taps, and the method once failed there with scipy's own message. Batch and stream agree."""
+    from pdr_lib.recording import resample_uniform
+
+    recording = resample_uniform(read_recording(DATA / "oxford" / "user2_bag.csv"), 10.0)  # 361 steps
+    detector = DETECTORS[name]()
+    batch = detector.detect(recording)
+    assert abs(len(batch) - 361) <= 0.1 * 361  # measured: 364-370 (peak 386)
+    streamed = _chunked(detector, recording, 37)
+    assert len(streamed) == len(batch)
+    assert np.max(np.abs(streamed.index - batch.index)) <= 1

@@ -6,7 +6,8 @@ a. low-pass: the printed H(z) = (1/16)(1 − z⁻⁴)²/(1 − z⁻¹)² is two 
    In samples, its pass band scales with the rate: −3 dB at ≈ 0.08·fs, i.e. 16 Hz at 200 Hz (the
    ECG rate it was designed for) but 1.6 Hz at 20 Hz, below the step frequency. Here the two running
    sums have length M = round(0.32·fs/``lowpass_hz``) (≥ 1), which puts −3 dB at ``lowpass_hz``
-   (see :func:`lowpass_length` and DEVIATIONS D-2.3);
+   (see :func:`lowpass_length` and DEVIATIONS D-2.3); below ≈ 14 Hz M is 1 and the stage passes the
+   signal as it is (the rate's own band limit is then the only low-pass);
 b. derivative: the printed 5-point operator (1/8)[2x(n) + x(n−1) − x(n−3) − 2x(n−4)], rescaled by
    fs·8/10 so that it returns dv/dt in m/s³ at every rate (its low-frequency gain is 10/8 per sample);
 c. squaring;
@@ -56,6 +57,13 @@ def stage_taps(fs: float, cutoff_hz: float) -> tuple[np.ndarray, np.ndarray]:
     return lowpass, np.convolve(lowpass, derivative)
 
 
+def initial_state(taps: np.ndarray, x0: float) -> np.ndarray:
+    """``lfilter``'s state for a signal that has been ``x0`` forever; none for a one-tap filter (at a
+    rate so low that M = 1, the low-pass is the identity: scipy's ``lfilter_zi`` needs two taps)."""
+    from scipy import signal  # lazy: importing scipy takes ~1 s
+    return signal.lfilter_zi(taps, 1.0) * x0 if len(taps) > 1 else np.zeros(0)
+
+
 def cutoff_hz_of(taps: np.ndarray, fs: float) -> float:
     """The −3 dB frequency [Hz] of a low-pass FIR with unit DC gain."""
     from scipy import signal  # lazy: importing scipy takes ~1 s
@@ -80,8 +88,8 @@ class PanTompkinsDetector(StepDetector):
         from scipy import signal  # lazy: importing scipy takes ~1 s
         lowpass, both = stage_taps(fs, self.lowpass_hz)
         v = np.asarray(v, float)
-        smoothed = signal.lfilter(lowpass, 1.0, v, zi=signal.lfilter_zi(lowpass, 1.0) * v[0])[0]
-        derivative = signal.lfilter(both, 1.0, v, zi=signal.lfilter_zi(both, 1.0) * v[0])[0]
+        smoothed = signal.lfilter(lowpass, 1.0, v, zi=initial_state(lowpass, v[0]))[0]
+        derivative = signal.lfilter(both, 1.0, v, zi=initial_state(both, v[0]))[0]
         squared = derivative**2
         integrated = MovingAverageStream(window_samples(self.window_s, fs)).update(squared)
         slope = np.sign(np.diff(integrated, prepend=integrated[0]))
@@ -111,8 +119,8 @@ class _PanTompkinsCore(Core):
     def process(self, x, start):
         from scipy import signal  # lazy: importing scipy takes ~1 s
         if self.zi_lowpass is None:
-            self.zi_lowpass = signal.lfilter_zi(self.lowpass_taps, 1.0) * x[0]
-            self.zi_both = signal.lfilter_zi(self.both_taps, 1.0) * x[0]
+            self.zi_lowpass = initial_state(self.lowpass_taps, x[0])
+            self.zi_both = initial_state(self.both_taps, x[0])
         smoothed, self.zi_lowpass = signal.lfilter(self.lowpass_taps, 1.0, x, zi=self.zi_lowpass)
         derivative, self.zi_both = signal.lfilter(self.both_taps, 1.0, x, zi=self.zi_both)
         integrated = self.integrate.update(derivative * derivative)
