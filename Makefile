@@ -53,7 +53,8 @@ notebooks: $(STAMP) ## Execute every notebook under nbval (result cells assert t
 test: lint unit notebooks ## ruff, pytest on tests/, and nbval on every notebook
 
 knobs: $(STAMP) ## Execute every notebook with its parameters turned (its "# make knobs:" line): runs to the end
-	$(BIN)/python -m pdr_lib.notebook_tools knobs $(NOTEBOOKS)
+	@printf '%s\n' $(NOTEBOOKS) | xargs -P $(FIGURE_JOBS) -n 1 $(BIN)/python -m pdr_lib.notebook_tools knobs \
+	  || { echo "make knobs: a notebook failed with its knobs turned (above)"; exit 1; }
 
 # Figures inline (the Agg default above is for batch runs); root (containers) needs --allow-root.
 lab: $(STAMP) ## Open JupyterLab in the project environment

@@ -113,6 +113,7 @@ def run_knobs(paths: list[Path]) -> int:
             os.environ.pop("PDR_WRITE_FIGURES", None)  # a turned knob never writes the tracked figures
             try:
                 NotebookClient(notebook, timeout=1800, kernel_name="python3",
+                               extra_arguments=["--log-level=ERROR"],  # the kernel's TCP warning: localhost
                                resources={"metadata": {"path": str(path.parent)}}).execute()
             except Exception as error:  # noqa: BLE001 (report which notebook, keep going)
                 failed += 1

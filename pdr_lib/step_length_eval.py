@@ -734,7 +734,7 @@ FITTED_FAMILIES = {
 
 
 def fitted_models_lopo(per_stride: pd.DataFrame, heights: dict[str, float],
-                       turn_half_deg: float = sl.TURN_HALF_DEG) -> pd.DataFrame:
+                       turn_half_deg: float | None = sl.TURN_HALF_DEG) -> pd.DataFrame:
     """Could a model fitted on these people size a new person's walk? Leave one person out.
 
     On the reference strides of :func:`stride_model_table` (the reference heel strikes as steps: no
@@ -742,12 +742,14 @@ def fitted_models_lopo(per_stride: pd.DataFrame, heights: dict[str, float],
     recordings — least squares on each recording's summed length over its true summed length, the
     quantity that is judged — and judged on the third person's recordings. Every basis column is
     scaled by the person's height ``heights[recording]`` [m] (as the uncalibrated default is) and by
-    the tracker's turn factor; ``default`` is the default model's own stride. One row per family:
+    the tracker's turn factor (none when ``turn_half_deg`` is None); ``default`` is the default model's
+    own stride, as :func:`stride_model_table` sized it. One row per family:
     the mean |error| per recording [%] and the signed errors. The first row is the default unfitted.
     """
     table = per_stride.assign(person=per_stride.recording.str.split("-Test").str[0])
     height = table.recording.map(heights).to_numpy(dtype=float)
-    turn = sl.turn_factor(table.turn_per_step_deg.to_numpy(), turn_half_deg)
+    turn = (np.ones(len(table)) if turn_half_deg is None
+            else sl.turn_factor(table.turn_per_step_deg.to_numpy(), turn_half_deg))
     frequency = 1.0 / np.clip(table.step_duration_s.to_numpy(), 1.0 / sl.MAX_STEP_HZ, 1.0 / sl.MIN_STEP_HZ)
     columns = {"default": table.model_m.to_numpy(), "H": height * turn, "H·f": height * frequency * turn,
                "H·Δa^¼": height * table.delta_a.to_numpy() ** 0.25 * turn,

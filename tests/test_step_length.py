@@ -243,3 +243,7 @@ def test_fitted_models_lopo_recovers_a_family_that_made_the_strides():
     # a single-column family cannot make a line through the origin fit a + b·f: it is off
     assert out.loc["Weinberg (5.2)", "mean |error| %"] > 1.0
     assert len(out.loc["frequency (5.3)", "errors_%"].split()) == 6
+    # without turn shortening (a notebook knob) the frequency family no longer matches the strides
+    plain = fitted_models_lopo(pd.DataFrame(rows), heights, turn_half_deg=None).set_index("family")
+    assert plain.loc["default (not fitted)", "mean |error| %"] == pytest.approx(10.0, abs=1e-9)
+    assert plain.loc["frequency (5.3)", "mean |error| %"] > 1.0
