@@ -777,4 +777,3 @@ def fitted_models_lopo(per_stride: pd.DataFrame, heights: dict[str, float],
     out.insert(2, "mean |error| %", [float(np.mean(np.abs(e))) for e in out["errors_%"]])
     out["errors_%"] = [" ".join(f"{e:+.1f}" for e in errs) for errs in out["errors_%"]]
     return out
-
