@@ -743,8 +743,8 @@ def fitted_models_lopo(per_stride: pd.DataFrame, heights: dict[str, float],
     quantity that is judged — and judged on the third person's recordings. Every basis column is
     scaled by the person's height ``heights[recording]`` [m] (as the uncalibrated default is) and by
     the tracker's turn factor (none when ``turn_half_deg`` is None); ``default`` is the default model's
-    own stride, as :func:`stride_model_table` sized it. One row per family:
-    the mean |error| per recording [%] and the signed errors. The first row is the default unfitted.
+    own stride, as :func:`stride_model_table` sized it. One row per family: the mean |error| per
+    recording [%] and the signed errors. The first row is the default, not fitted.
     """
     table = per_stride.assign(person=per_stride.recording.str.split("-Test").str[0])
     height = table.recording.map(heights).to_numpy(dtype=float)
