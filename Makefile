@@ -7,13 +7,14 @@ NOTEBOOKS := $(sort $(wildcard notebooks/[0-9]*.ipynb))
 # Fixed seed for Python's hash so set/dict orders cannot move a figure between runs.
 export PYTHONHASHSEED := 0
 export MPLBACKEND := Agg
-# Test processes (pytest-xdist): one per core, at most 4; `make test WORKERS=0` runs in this process.
-WORKERS ?= auto
-TEST_PROCESSES := $(if $(filter 0,$(WORKERS)),,-n $(WORKERS) --maxprocesses=4)
+# Processes for tests, figures and knobs: one per core, at most 4; WORKERS=N sets them, WORKERS=0 runs
+# the tests in this process and the notebooks one at a time.
+WORKERS ?= $(shell n=$$(getconf _NPROCESSORS_ONLN 2>/dev/null || echo 1); [ $$n -gt 4 ] && n=4; echo $$n)
+TEST_PROCESSES := $(if $(filter 0,$(WORKERS)),,-n $(WORKERS))
 # A notebook's cells share one kernel: each notebook stays whole in one process.
 NOTEBOOK_PROCESSES := $(if $(TEST_PROCESSES),$(TEST_PROCESSES) --dist loadfile)
-# Notebooks executed at once by `make figures` (each writes only its own figures): cores, at most 4.
-FIGURE_JOBS := $(if $(filter 0,$(WORKERS)),1,$(shell n=$$(getconf _NPROCESSORS_ONLN 2>/dev/null || echo 1); [ $$n -gt 4 ] && n=4; echo $$n))
+# Notebooks executed at once by `make figures` and `make knobs` (each writes only its own figures).
+FIGURE_JOBS := $(if $(filter 0,$(WORKERS)),1,$(WORKERS))
 # Where `make data` finds the original public data sets (one folder per set, as downloaded).
 SOURCE ?= ../shared/data
 

@@ -92,6 +92,7 @@ def _three(value) -> str:
 
 
 def _pct(value) -> str:
+    """A signed percentage to one decimal; "undefined" where there is none."""
     return "undefined" if value is None else f"{value:+.1f} %"
 
 
