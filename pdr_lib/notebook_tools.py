@@ -1,7 +1,8 @@
 """Keep executed notebooks byte-stable: drop per-run metadata after ``make figures``.
 
 ``python -m pdr_lib.notebook_tools strip NB.ipynb ...`` removes execution timings, normalises the
-kernel metadata and empties the outputs of cells tagged ``run-dependent`` (wall-clock timings), so
+kernel metadata, empties the outputs of cells tagged ``run-dependent`` (wall-clock timings) and drops
+the views of sliders (``plotting.slider``: their widget ids change on every run; the figure stays), so
 re-running the notebooks on the same machine leaves ``git diff`` empty.
 
 ``python -m pdr_lib.notebook_tools set NB.ipynb OUT.ipynb name=value ...`` writes a copy of a
@@ -20,6 +21,7 @@ import sys
 from pathlib import Path
 
 RUN_DEPENDENT = "run-dependent"
+WIDGET_VIEW = "application/vnd.jupyter.widget-view+json"
 KERNELSPEC = {"display_name": "Python 3 (ipykernel)", "language": "python", "name": "python3"}
 
 
@@ -36,7 +38,9 @@ def strip(path: Path) -> bool:
         if RUN_DEPENDENT in cell.get("metadata", {}).get("tags", []):
             cell["outputs"], cell["execution_count"] = [], None
         if "outputs" in cell:
-            cell["outputs"] = merge_streams(cell["outputs"])
+            # A slider's view names a fresh widget id on every run; the figure it drives stays.
+            outputs = merge_streams(cell["outputs"])
+            cell["outputs"] = [output for output in outputs if WIDGET_VIEW not in output.get("data", {})]
     changed = json.dumps(notebook, sort_keys=True) != before
     text = json.dumps(notebook, indent=1, ensure_ascii=False) + "\n"
     path.write_text(text, encoding="utf-8")

@@ -122,11 +122,60 @@ def save_table(table: pd.DataFrame, number: str, float_format: str = "%.3f") -> 
     table.to_csv(path, index=False, float_format=float_format, lineterminator="\n")
 
 
-def _display_png(png: bytes) -> None:
+def _display_png(png: bytes, display_id: bool = False):
+    """Show PNG bytes inline in a notebook; with ``display_id``, return the handle that updates them."""
     if _in_notebook():
         from IPython.display import Image, display
 
-        display(Image(data=png, format="png"))
+        return display(Image(data=png, format="png"), display_id=display_id or None)
+    return None
+
+
+def slider(draw, values, value, description: str, number: str | None = None, source: str | None = None):
+    """Draw ``draw(value)`` now; in a running notebook, a slider under it redraws it for each of ``values``.
+
+    ``draw(v)`` returns a new matplotlib figure for the knob's value ``v``. The figure at ``value``
+    (the notebook's default) is the one an executed notebook keeps and, with ``number``, the one
+    ``save_figure`` writes; moving the slider replaces the picture in place and never writes a file.
+    The slider exists only where ipywidgets and a live kernel are, and ``notebook_tools strip``
+    drops its output, so committed notebooks and ``make figures`` stay byte-stable. Returns the
+    slider (``None`` outside a notebook).
+    """
+    values = list(values)
+    if value not in values:
+        raise ValueError(f"slider {description!r}: the default {value!r} is not among its values {values}")
+
+    def render(v) -> bytes:
+        fig = draw(v)
+        if source is not None:
+            stamp_source(fig, source)
+        png = png_bytes(fig)
+        plt.close(fig)
+        return png
+
+    png = render(value)
+    if number is not None and writing_figures():
+        path = figure_path(number)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(png)
+    handle = _display_png(png, display_id=True)
+    if handle is None:
+        return None
+    try:
+        import ipywidgets
+        from IPython.display import Image, display
+    except ImportError:  # the static figure is still shown: only the knob is missing
+        return None
+    knob = ipywidgets.SelectionSlider(options=values, value=value, description=description,
+                                      continuous_update=False, style={"description_width": "initial"},
+                                      layout=ipywidgets.Layout(width="60%"))
+
+    def redraw(change) -> None:
+        handle.update(Image(data=render(change["new"]), format="png"))
+
+    knob.observe(redraw, names="value")
+    display(knob)
+    return knob
 
 
 def mark_times(ax, times, color="C3", label=None, **kwargs):
