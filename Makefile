@@ -3,7 +3,8 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
-NOTEBOOKS := $(sort $(wildcard notebooks/[0-9]*.ipynb))
+# The lessons, then the evidence notebooks behind them (each runs on its own, in any order).
+NOTEBOOKS := $(sort $(wildcard notebooks/[0-9]*.ipynb)) $(sort $(wildcard notebooks/evidence/[0-9]*.ipynb))
 # Fixed seed for Python's hash so set/dict orders cannot move a figure between runs.
 export PYTHONHASHSEED := 0
 export MPLBACKEND := Agg

@@ -134,7 +134,8 @@ def tradeoff(table, highlight: str | None = None):
     return fig
 
 
-def smoothing_example(t, raw, smoothed: dict, t0: float, t1: float, reference=()):
+def smoothing_example(t, raw, smoothed: dict, t0: float, t1: float, reference=(),
+                      title: str = "the same share of the > 3 Hz content let through, three smoothers"):
     """A few seconds of a real signal with several smoothers over it."""
     fig, ax = plotting.figure(figsize=(8.0, 3.4))
     w = (t >= t0) & (t <= t1)
@@ -143,8 +144,7 @@ def smoothing_example(t, raw, smoothed: dict, t0: float, t1: float, reference=()
         ax.plot(t[w], y[w], color=f"C{i}", lw=1.2, label=label)
     steps = np.asarray(reference)
     plotting.mark_times(ax, steps[(steps >= t0) & (steps <= t1)], color="0.2", label="reference step", ls=":")
-    ax.set(xlabel="time [s]", ylabel="vertical acceleration [m/s²]", xlim=(t0, t1),
-           title="the same share of the > 3 Hz content let through, three smoothers")
+    ax.set(xlabel="time [s]", ylabel="vertical acceleration [m/s²]", xlim=(t0, t1), title=title)
     ax.legend(loc="upper right", ncol=2)
     fig.tight_layout()
     return fig

@@ -11,7 +11,8 @@ name. Result cells then check their numbers through ``check``::
 
     check.close("F1 on HA-001", f1, 0.95, tol=0.02)
 
-At the defaults that is an ``assert`` (a failure stops ``make test``); with any parameter changed
+At the defaults that is a silent ``assert`` (a failure stops ``make test``; a pass prints nothing,
+so a reader sees the results, not the receipts); with any parameter changed
 it prints the value beside the default-run expectation and asserts nothing, so a student's
 experiment runs end to end and says plainly which checks it skipped. Checks that hold for any
 parameters (a count is not negative, F1 lies in [0, 1]) stay plain ``assert`` statements.
@@ -82,7 +83,6 @@ class Checks:
     def _report(self, held: bool, line: str) -> bool:
         if self.at_defaults:
             assert held, f"at the defaults, expected: {line}"
-            print(f"ok   {line}")
         else:
             self.skipped += 1
             print(f"{'same' if held else 'DIFF'} {line} — not asserted")

@@ -11,6 +11,7 @@ import pytest
 from pdr_lib.notebook_tools import set_parameters
 
 NOTEBOOKS = sorted((Path(__file__).parent.parent / "notebooks").glob("[0-9]*.ipynb"))
+EVIDENCE = sorted((Path(__file__).parent.parent / "notebooks" / "evidence").glob("[0-9]*.ipynb"))
 #: Notebooks this template already applies to (others adopt it as they are written).
 FOLLOWING = {"01_overview", "02_step_detection", "03_filtering", "04_heading", "05_step_length",
              "06_system", "07_simulator", "10_walks_and_fixes"}
@@ -25,7 +26,8 @@ def _source(cell):
     return "".join(cell["source"])
 
 
-@pytest.mark.parametrize("path", [p for p in NOTEBOOKS if p.stem in FOLLOWING], ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", [p for p in NOTEBOOKS if p.stem in FOLLOWING] + EVIDENCE,
+                         ids=lambda p: p.parent.name + "/" + p.stem)
 def test_parameters_cell_sets_exactly_its_defaults(path):
     cells = [c for c in _cells(path) if "parameters" in c.get("metadata", {}).get("tags", [])]
     assert len(cells) == 1, "one cell tagged 'parameters'"

@@ -68,7 +68,9 @@ def test_checks_assert_at_defaults(capsys):
         check.allclose("errors", [1.0, 2.5], [1.0, 2.0], atol=0.1)
     with pytest.raises(AssertionError):
         check.allclose("errors", [1.0], [1.0, 2.0], atol=0.1)
-    assert "defaults" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "defaults" in out  # the status line of the parameters cell
+    assert "ok" not in out.split("\n", 1)[1]  # a passing check prints no receipt: the reader sees results
 
 
 def test_checks_report_and_skip_when_a_parameter_changed(capsys):
