@@ -1,4 +1,4 @@
-"""Measurements on real data that size the simulator's effects (used by notebook 07).
+"""Measurements on real data that size the simulator's effects (evidence notebook 07).
 
 * :func:`belt_lean` — the mounting tilt of a real lower-back sensor (mobgap, standing still);
 * :func:`still_noise` — the sample-to-sample noise of a real accelerometer standing still;

@@ -1,4 +1,4 @@
-"""What notebook 07 shows about the simulator: effect-by-effect measurements and the figures.
+"""What notebook 07 and its evidence show of the simulator: effect-by-effect measurements and figures.
 
 Kept here so the notebook holds only the idea: :func:`effect_table` switches each sensor effect on
 alone and measures what it does; the ``plot_*`` functions draw the notebook's figures with the

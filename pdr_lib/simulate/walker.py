@@ -84,16 +84,16 @@ class Walker:
     length_cadence_corr: float = 0.6
     #: Scale of the pendulum arc's horizontal argument: 1 is the plain compass-gait pendulum. Zijlstra &
     #: Hof's correction (real step / pendulum step ≈ 1.25) is not put in: it emerges from the
-    #: transition (the simulated walk, read back their way, gives ≈ 1.3; notebook 07, section 2).
+    #: transition (the simulated walk, read back their way, gives ≈ 1.3; evidence notebook 07 §2).
     pendulum_c: float = 1.0
     #: Duration of the step-to-step transition between pendulum arcs, as a fraction of a step:
     #: fitted so that the per-step peak-to-peak vertical acceleration matches the median of the
-    #: straight mobgap walks (notebook 07, section "Realism"); physically push-off plus double support.
+    #: straight mobgap walks (evidence notebook 07 §3); physically push-off plus double support.
     transition: float = 0.6
     #: Step-to-step spread of that duration (coefficient of variation).
     transition_cv: float = 0.15
     #: Broadband trunk and soft-tissue vibration while walking, 3–15 Hz, RMS [m/s²] (forward, left,
-    #: up): sized on the healthy straight mobgap walks (notebook 07, section 6) — the vertical on its
+    #: up): sized on the healthy straight mobgap walks (evidence notebook 07 §3) — the vertical on its
     #: 6–12 Hz band, the horizontal axes on their power above 2.5 Hz.
     wobble_ms2: tuple = (0.6, 0.7, 0.6)
     #: CoM speed at heel strike relative to the step's mean speed, minus one.
@@ -104,7 +104,7 @@ class Walker:
     heel_strike_tau_s: float = 0.025
     #: Pelvis and CoM oscillation amplitudes (Perry & Burnfield 2010: pelvic rotation ±4°,
     #: obliquity ±4°, tilt ±1–2°; lateral CoM excursion 4–7 cm in all, Orendurff et al. 2004,
-    #: *J Rehabil Res Dev* 41:829 — ±3 cm here, checked against mobgap's lateral RMS in notebook 07).
+    #: *J Rehabil Res Dev* 41:829 — ±3 cm here, checked on mobgap's lateral RMS, evidence notebook 07 §3).
     sway_m: float = 0.03
     pelvis_yaw_deg: float = 4.0
     pelvis_roll_deg: float = 4.0
