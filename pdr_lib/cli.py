@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import contextlib
 import importlib
 import json
 import os
@@ -55,13 +56,129 @@ def check_output_path(path, option: str) -> None:
         return
     if not str(path).strip():
         raise InputError(f"{option}: expected a file name, got ''")
-    from pathlib import Path
-
     parent = Path(path).parent
     if not parent.is_dir():
         raise InputError(f"{option} {path}: directory {parent} does not exist")
     if Path(path).is_dir():  # (a recorder wrote OUT.json beside it before failing on OUT)
         raise InputError(f"{option} {path}: is a directory, not a file name")
+
+
+#: Why a path that is read can never be a path that is written (the end of every such refusal).
+NEVER_REPLACED = "an output never replaces an input: name another file"
+
+
+def check_outputs(outputs, inputs=(), exports=()) -> None:
+    """Refuse, in one line, an output that would replace a file the command reads, before any work.
+
+    ``outputs`` are (option, path) pairs (path None: not given), each also checked by
+    :func:`check_output_path`; ``inputs`` are (what, path) pairs of the files read
+    (:func:`recording_inputs` gives a recording's CSV, sidecar and truth); ``exports`` are folders
+    (or files) whose every file is an input (``pdr import``). Two paths are one file when they
+    resolve to the same path (symlinks followed) or, both existing, have the same inode (a hard
+    link). Two outputs that are one file are refused too (one would be lost)."""
+    outputs = [(option, Path(path)) for option, path in outputs if path is not None]
+    for option, path in outputs:
+        check_output_path(path, option)
+    for i, (option, path) in enumerate(outputs):
+        for other_option, other in outputs[:i]:
+            if _same_file(path, other):
+                raise InputError(f"{other_option} {other} and {option} {path} are the same file:"
+                                 " name two files")
+        for what, source in inputs:
+            if source is not None and str(source).strip() and _same_file(path, source):
+                named = "" if str(source) in (str(path), what.rsplit(" ", 1)[-1]) else f" ({source})"
+                raise InputError(f"{option} {path}: is {what}{named}; {NEVER_REPLACED}")
+        for export in exports:
+            if _same_file(path, export) or _inside(path, Path(export)):
+                raise InputError(f"{option} {path}: is inside the export {export} (every file of it is read);"
+                                 f" {NEVER_REPLACED}")
+
+
+def recording_inputs(*paths) -> list[tuple[str, Path]]:
+    """(what, path) for :func:`check_outputs` of each recording a command reads: the CSV, its sidecar
+    and its truth (``NAME.truth.csv``, which ``pdr simulate`` writes and ``pdr track --plot`` draws)."""
+    from .recording import sidecar_path, truth_path_file
+
+    pairs = []
+    for path in paths:
+        if path is not None and str(path).strip():
+            pairs += [(f"the recording {path}", Path(path)), (f"the sidecar of {path}", sidecar_path(path)),
+                      (f"the truth of {path}", truth_path_file(path))]
+    return pairs
+
+
+def recording_outputs(option: str, path, truth: bool = False) -> list[tuple[str, Path]]:
+    """(option, path) for :func:`check_outputs` of a recording a command writes: the CSV, its sidecar
+    and, with ``truth``, its ``NAME.truth.csv`` (``pdr simulate``)."""
+    from .recording import sidecar_path, truth_path_file
+
+    if path is None:
+        return []
+    pairs = [(option, Path(path)), (f"{option}'s sidecar", sidecar_path(path))]
+    return pairs + ([(f"{option}'s truth", truth_path_file(path))] if truth else [])
+
+
+def check_figure_output(path, option: str) -> None:
+    """A figure output's extension names a format matplotlib can write here (before any work)."""
+    if path is None:
+        return
+    from .plotting import figure_format
+
+    try:
+        figure_format(path)
+    except ValueError as error:
+        raise InputError(f"{option} {path}: {error}") from None
+
+
+def check_new_recording(path, force: bool, option: str = "--out") -> None:
+    """A recording the devices are about to fill (``pdr record``, ``pdr live``): ``NAME.csv``, so
+    that its sidecar ``NAME.json`` (written first) is another file, and neither existing unless
+    ``--force`` (a recording started by mistake would replace a walk, or a profile named NAME.json,
+    before its first row)."""
+    from .recording import sidecar_path
+
+    path = Path(path)
+    if path.suffix.lower() != ".csv":
+        raise InputError(f"{option} {path}: must name a .csv file (its sidecar {sidecar_path(path).name}"
+                         " is written beside it)")
+    if not force:
+        for existing in (path, sidecar_path(path)):
+            if existing.exists() or existing.is_symlink():
+                raise InputError(f"{option} {path}: {existing} exists; give --force to replace it")
+
+
+def _same_file(a, b) -> bool:
+    try:
+        if os.path.samefile(a, b):  # both exist: one inode (a hard link, a symlink)
+            return True
+    except (OSError, ValueError):  # one does not exist (or a NUL in a name)
+        pass
+    return _resolved(a) == _resolved(b)
+
+
+def _resolved(path) -> Path:
+    try:
+        return Path(path).resolve()
+    except (OSError, RuntimeError, ValueError):  # a symlink loop: the absolute path, as written
+        return Path(os.path.abspath(path))
+
+
+def _inside(path: Path, folder: Path) -> bool:
+    """Whether ``path`` lies in ``folder`` (resolved) or, existing, is a hard link to a file in it."""
+    if not folder.is_dir():
+        return False
+    if _resolved(folder) in _resolved(path).parents:
+        return True
+    try:
+        inode = os.stat(path)
+    except OSError:
+        return False
+    for root, _, names in os.walk(folder):
+        for name in names:
+            with contextlib.suppress(OSError):
+                if os.path.samestat(inode, os.stat(os.path.join(root, name))):
+                    return True
+    return False
 
 
 def _command_modules() -> dict[str, tuple[str, str, str]]:
@@ -240,13 +357,14 @@ def main(argv=None) -> int:
     if not getattr(args, "run", None):
         parser.print_help()
         return 0
+    from .files import WriteError
     from .profile import ProfileError
     from .recording import RecordingError
     from .validate import ValidationError
 
     try:
         return int(args.run(args) or 0)
-    except (RecordingError, InputError, ProfileError) as error:
+    except (RecordingError, InputError, ProfileError, WriteError) as error:
         print(f"pdr: error: {one_line(error)}", file=sys.stderr)
         return 2
     except ValidationError as error:
@@ -263,9 +381,9 @@ def main(argv=None) -> int:
         return 130
     except BrokenPipeError:
         return 0
-    except OSError as error:  # a directory, a full disk, a symlink loop …: say which file
-        name = error.filename if error.filename is not None else ""
-        print(f"pdr: error: {name}: {error.strerror or error}", file=sys.stderr)
+    except OSError as error:  # a directory, a symlink loop …: say which file (writes: WriteError)
+        name = f"{error.filename}: " if error.filename not in (None, "") else ""
+        print(f"pdr: error: {name}{one_line(error.strerror or error)}", file=sys.stderr)
         return 2
 
 

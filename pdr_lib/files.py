@@ -2,7 +2,8 @@
 
 Two writers of the same path each write their own temporary file; the last rename wins whole, so
 the result is one writer's file, never a splice. Used for every file the command line writes
-(recordings, sidecars, profiles, figures of ``--plot``).
+(recordings, sidecars, profiles, figures of ``--plot``). A write that fails (a full disk, a
+read-only folder) raises :class:`WriteError` naming the user's path, never the temporary file.
 """
 
 from __future__ import annotations
@@ -13,13 +14,27 @@ import tempfile
 from pathlib import Path
 
 
+class WriteError(OSError):
+    """Writing a file failed; ``filename`` is the path the user named (``cannot write OUT.csv: No space
+    left on device``), whatever temporary file the failure happened in."""
+
+    def __str__(self) -> str:
+        return f"cannot write {self.filename}: {self.strerror}"
+
+
 @contextlib.contextmanager
 def atomic_write(path, mode: str = "w", encoding: str | None = "utf-8", newline: str | None = None):
-    """``with atomic_write(p) as f: f.write(...)`` — p appears complete or not at all."""
+    """``with atomic_write(p) as f: f.write(...)`` — p appears complete or not at all.
+
+    An OSError of the write itself (none or the temporary named, as a full disk's) is raised as
+    :class:`WriteError` naming ``p``; one naming another file (the caller read something) passes."""
     path = Path(path)
     if path.exists() and not path.is_file():  # a directory, or a device such as /dev/full: never replace
         raise IsADirectoryError(21, "is a directory" if path.is_dir() else "not a regular file", str(path))
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
+    try:
+        handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
+    except OSError as error:
+        raise WriteError(error.errno, error.strerror or str(error), str(path)) from None
     try:
         os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes 0600; a written file gets the usual mode
         binary = "b" in mode
@@ -29,9 +44,12 @@ def atomic_write(path, mode: str = "w", encoding: str | None = "utf-8", newline:
             stream.flush()
             os.fsync(stream.fileno())
         os.replace(temporary, path)
-    except BaseException:
+    except BaseException as error:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(temporary)
+        if isinstance(error, OSError) and not isinstance(error, WriteError) \
+                and error.filename in (None, temporary):
+            raise WriteError(error.errno, error.strerror or str(error), str(path)) from None
         raise
 
 
@@ -51,6 +69,30 @@ def directory_lock(folder):
         yield
         return
     descriptor = os.open(folder, os.O_RDONLY)
+    try:
+        fcntl.flock(descriptor, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(descriptor)  # closing releases the lock
+
+
+@contextlib.contextmanager
+def lock_beside(path):
+    """An exclusive advisory lock (POSIX ``flock``) for a read-modify-write of ``path``, held on the
+    lock file ``.NAME.lock`` beside it: the file itself is replaced by each write (a new inode), so
+    a lock on it would not exclude the next writer. The lock file is left in place (removing it
+    would let a third writer lock a new one while the second still holds the old)."""
+    try:
+        import fcntl
+    except ImportError:  # not POSIX: each write is still atomic on its own
+        yield
+        return
+    path = Path(path)
+    lock = path.with_name(f".{path.name}.lock")
+    try:
+        descriptor = os.open(lock, os.O_RDWR | os.O_CREAT, 0o666)  # the umask applies
+    except OSError as error:
+        raise WriteError(error.errno, error.strerror or str(error), str(path)) from None
     try:
         fcntl.flock(descriptor, fcntl.LOCK_EX)
         yield

@@ -1,7 +1,8 @@
 """The pictures the command line draws with ``--plot OUT.png`` (``pdr steps``, ``pdr track``).
 
 Units: s, m/s², m; map x east, y north. Written byte-stable (the project's fixed PNG metadata), with
-the recording's name as the source line, and only to the path the user gave.
+the recording's name as the source line, and only to the path the user gave, in the format its
+extension names (``.png``, ``.svg``, ``.pdf`` …: :func:`pdr_lib.plotting.figure_format`).
 """
 
 from __future__ import annotations
@@ -10,8 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .files import atomic_write
-from .plotting import figure, mark_times, png_bytes, stamp_source
+from .plotting import figure, mark_times, stamp_source, write_figure
 
 #: Length of the zoomed panel of ``pdr steps --plot`` [s].
 ZOOM_S = 8.0
@@ -66,13 +66,13 @@ def track_figure(track, title: str, truth_path=None, checkpoints=None):
 
 
 def write_plot(fig, path, source: str) -> Path:
-    """Stamp the source and write the PNG to ``path`` (atomically; nothing half-written on error)."""
-    stamp_source(fig, source)
-    data = png_bytes(fig)
-    path = Path(path)
-    with atomic_write(path, mode="wb", encoding=None) as handle:
-        handle.write(data)
+    """Stamp the source and write the figure to ``path`` in its extension's format (PNG without one),
+    atomically (:func:`pdr_lib.plotting.write_figure`: nothing half-written on error); ``--plot`` of
+    ``pdr steps``, ``pdr track`` and ``pdr evaluate``."""
     import matplotlib.pyplot as plt
 
-    plt.close(fig)
-    return path
+    stamp_source(fig, source)
+    try:
+        return write_figure(fig, path)
+    finally:
+        plt.close(fig)

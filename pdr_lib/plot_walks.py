@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .plotting import PNG_METADATA, figure
+from .plotting import figure
 
 TRACK_COLORS = ["C1", "C0", "C2", "C4", "C5"]
 
@@ -60,9 +60,11 @@ def plot_error_spread(errors, order=None, title="Checkpoint errors over every wa
 
 
 def save_plot(fig, path, source: str) -> None:
-    """Write a figure to a path of the user's choosing (``pdr evaluate --plot``), its source stamped."""
-    fig.text(0.99, -0.01, source, ha="right", va="top", fontsize=7, color="0.35")
-    fig.savefig(path, metadata=PNG_METADATA, bbox_inches="tight", pad_inches=0.1)
+    """Write a figure to a path of the user's choosing (``pdr evaluate --plot``), its source stamped:
+    the command line's one figure writer (:func:`pdr_lib.plot_cli.write_plot`, atomic, any format)."""
+    from .plot_cli import write_plot
+
+    write_plot(fig, path, source)
 
 
 def plot_leg_offsets(legs, title="How far the compass is off on each leg between checkpoints"):

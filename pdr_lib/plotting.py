@@ -80,11 +80,73 @@ def writing_figures() -> bool:
     return os.environ.get(WRITE_ENV, "") not in ("", "0")
 
 
+#: Metadata per format that keeps the bytes free of dates (the formats not named take none).
+FORMAT_METADATA = {"png": PNG_METADATA, "svg": {"Date": None}, "svgz": {"Date": None},
+                   "pdf": {"CreationDate": None}}
+#: Formats matplotlib writes through Pillow, and the Pillow feature each needs (None: always built in).
+PILLOW_FORMATS = {"jpg": "jpg", "jpeg": "jpg", "webp": "webp", "avif": "avif", "gif": None, "tif": None,
+                  "tiff": None}
+
+
+def figure_format(path) -> str:
+    """The format a figure file at ``path`` is written in: its extension (``png`` without one, as
+    matplotlib's default); ValueError, naming the formats this installation writes, for one it
+    cannot (``.txt``, ``.json``, ``.jpg`` without Pillow, ``.pgf`` without LaTeX)."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    suffix = os.path.splitext(str(path))[1].lower().lstrip(".")
+    fmt = suffix or "png"
+    writable = sorted(f for f in FigureCanvasBase.get_supported_filetypes() if _can_write(f))
+    if fmt not in writable:
+        why = "" if fmt in FigureCanvasBase.get_supported_filetypes() else "; matplotlib has no such format"
+        raise ValueError(f"cannot draw a .{fmt} figure here{why} (it writes "
+                         f"{', '.join('.' + f for f in writable)})")
+    return fmt
+
+
+def _can_write(fmt: str) -> bool:
+    """Whether this installation has what matplotlib needs for ``fmt`` (Pillow, a LaTeX for pgf)."""
+    if fmt in PILLOW_FORMATS:
+        try:
+            from PIL import features
+        except ImportError:
+            return False
+        feature = PILLOW_FORMATS[fmt]
+        return feature is None or bool(features.check(feature))
+    if fmt == "pgf":
+        import shutil
+
+        return shutil.which(plt.rcParams["pgf.texsystem"]) is not None
+    return True
+
+
+def figure_bytes(fig, fmt: str = "png", tight: bool = True) -> bytes:
+    """The figure in ``fmt`` (:func:`figure_format`), with the format's date-free metadata and, with
+    ``tight``, the tight bounding box the command line's and notebooks' figures use."""
+    buffer = io.BytesIO()
+    options = {"bbox_inches": "tight", "pad_inches": 0.1} if tight else {}
+    fig.savefig(buffer, format=fmt, metadata=FORMAT_METADATA.get(fmt), **options)
+    return buffer.getvalue()
+
+
 def png_bytes(fig) -> bytes:
     """The figure as PNG bytes, with the project's fixed metadata and tight bounding box."""
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", metadata=PNG_METADATA, bbox_inches="tight", pad_inches=0.1)
-    return buffer.getvalue()
+    return figure_bytes(fig, "png")
+
+
+def write_figure(fig, path, tight: bool = True):
+    """The one writer of figure files the command line names (``--plot``, ``--png``): drawn in the
+    format of ``path``'s extension, then written atomically (:func:`pdr_lib.files.atomic_write`), so
+    a full disk or a failed draw leaves the old file or none, never a part of one."""
+    from pathlib import Path
+
+    from .files import atomic_write
+
+    data = figure_bytes(fig, figure_format(path), tight)  # drawn whole before the file is touched
+    path = Path(path)
+    with atomic_write(path, mode="wb", encoding=None) as handle:
+        handle.write(data)
+    return path
 
 
 def stamp_source(fig, source: str) -> None:

@@ -10,7 +10,9 @@ versioned and human-readable (indented JSON, SI units, each section saying what 
      "compass": {"offset_uT": [...], "soft_iron": [[...]], "fitted_on": [...]}}
 
 Sections are written by their own calibrations and left alone by the others. Every write is atomic
-(:mod:`pdr_lib.files`), so a crash never leaves half a profile.
+(:mod:`pdr_lib.files`), so a crash never leaves half a profile, and every update (read, change one
+section, write) holds an exclusive lock on ``.NAME.lock`` beside the profile, so two calibrations of
+one profile at once (``pdr calibrate steps`` and ``pdr calibrate compass``) both keep their section.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from .files import write_text_atomic
+from .files import lock_beside, write_text_atomic
 
 VERSION = 1
 
@@ -54,8 +56,22 @@ def load_profile(path, must_exist: bool = True) -> dict:
     return profile
 
 
-def update_profile(path, section: str, values: dict, person: dict | None = None) -> dict:
-    """Replace one section of the profile at ``path`` (created when missing); returns the profile."""
+def profile_lock(path):
+    """``with profile_lock(p):`` — no other update of the profile ``p`` runs meanwhile (a file lock,
+    across processes). Hold it from the read a section is computed from to the write of that section;
+    it is not re-entrant: inside it, call :func:`update_profile` with ``locked=True``."""
+    return lock_beside(path)
+
+
+def update_profile(path, section: str, values: dict, person: dict | None = None, *,
+                   locked: bool = False) -> dict:
+    """Replace one section of the profile at ``path`` (created when missing); returns the profile.
+
+    The read and the write happen under :func:`profile_lock` (taken here unless ``locked``: the
+    caller holds it), so a section another process writes meanwhile is kept, not lost."""
+    if not locked:
+        with profile_lock(path):
+            return update_profile(path, section, values, person, locked=True)
     profile = load_profile(path, must_exist=False)
     profile[section] = values
     if person:

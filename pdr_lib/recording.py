@@ -173,6 +173,12 @@ def sidecar_path(csv_path: Path) -> Path:
     return Path(csv_path).with_suffix(".json")
 
 
+def truth_path_file(csv_path) -> Path:
+    """``walk.csv`` → ``walk.truth.csv`` (the per-sample truth ``pdr simulate`` writes beside a walk)."""
+    csv_path = Path(csv_path)
+    return csv_path.with_name(csv_path.stem + ".truth.csv")
+
+
 def read_recording(path, *, repair: bool = False) -> Recording:
     """Read and validate ``path`` (CSV) and its sidecar; see the module docstring for the rules."""
     path = _existing_file(path)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..cli import InputError, print_json, report_repairs
+from ..cli import InputError, check_outputs, print_json, recording_inputs, report_repairs
 from ..magcal import METHODS, CalibrationError, fit_robust, heading_of, walk_points
 from ..profile import update_profile
 from ..recording import ensure_uniform, read_recording
@@ -31,6 +31,7 @@ def add_arguments(parser):
 
 
 def run(args) -> int:
+    check_outputs([("--profile", args.profile)], recording_inputs(*args.recordings))
     two_d, three_d, names = [], [], []
     for path in args.recordings:
         recording = read_recording(path)

@@ -21,8 +21,8 @@ import sys
 
 from .. import step_length as sl
 from .. import step_profile, tracker_defaults
-from ..cli import InputError, report_repairs
-from ..profile import load_profile, update_profile
+from ..cli import InputError, check_outputs, recording_inputs, report_repairs
+from ..profile import load_profile, profile_lock, update_profile
 from ..recording import read_recording
 
 HELP = "Fit a person's step-length model from walks of known length (ch. 5.4)."
@@ -56,6 +56,14 @@ def run(args) -> int:
     for d in distances:
         if not (math.isfinite(d) and d > 0):
             raise InputError(f"--distance must be a positive number of metres, got {d}")
+    check_outputs([("--profile", args.profile)], recording_inputs(*args.recordings))
+    # Locked from the read of the walks already fitted to the write: a walk another run adds meanwhile
+    # is kept (and `pdr calibrate compass` on the same profile keeps its section).
+    with profile_lock(args.profile):
+        return _fit(args, distances)
+
+
+def _fit(args, distances) -> int:
     profile = load_profile(args.profile, must_exist=False)
     recordings = []
     for path in args.recordings:
@@ -86,7 +94,8 @@ def run(args) -> int:
     except ValueError as error:
         raise InputError(str(error)) from None
     person = {"height_m": float(height)} if height is not None else None
-    update_profile(args.profile, "step_length", step_profile.section(fitted, fitted_on), person=person)
+    update_profile(args.profile, "step_length", step_profile.section(fitted, fitted_on), person=person,
+                   locked=True)
     params = ", ".join(f"{k} {v}" for k, v in fitted.model.params().items())
     print(f"{args.profile}: {fitted.model.name} ({params}) fitted on {len(fitted_on)} walk(s):")
     for walk in fitted_on:

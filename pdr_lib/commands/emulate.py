@@ -12,8 +12,9 @@ import json
 import math
 import signal
 import sys
+from pathlib import Path
 
-from ..cli import InputError
+from ..cli import InputError, check_outputs, recording_inputs
 from ..recording import read_recording
 
 NAME = "emulate"
@@ -54,6 +55,9 @@ def run(args) -> int:
     from ..devices.hmr3300 import CompassFormat
 
     speed = parse_speed(args.speed)
+    if args.link is not None:  # the two links it makes (DIR/compass, DIR/accel) replace no file it reads
+        check_outputs([("--link", Path(args.link) / name) for name in ("compass", "accel")],
+                      recording_inputs(args.recording))
     try:
         faults = tuple(f for text in args.fault or () for f in parse_fault(text))
         compass_format = CompassFormat(order=tuple(n.strip() for n in args.compass_order.split(",")))

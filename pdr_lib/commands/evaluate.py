@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 
 from ..checkpoints import CheckpointError, check_within, from_sidecar, read_checkpoints
-from ..cli import InputError, check_output_path, print_json, report_repairs
+from ..cli import InputError, check_figure_output, check_outputs, print_json, recording_inputs, report_repairs
 from ..fixes import FixesError, check_fixes_within, every_nth, read_fixes
 from ..recording import read_recording
 from ..tracker import TrackerParams
@@ -102,7 +102,11 @@ def check_options(args) -> None:
 
 def run(args) -> int:
     check_options(args)
-    check_output_path(args.plot, "--plot")
+    check_outputs([("--plot", args.plot)],
+                  [*recording_inputs(args.recording), ("the --checkpoints file", args.checkpoints),
+                   ("the --taps file", args.taps), ("the --fixes file", args.fixes),
+                   ("the --profile file", args.profile)])
+    check_figure_output(args.plot, "--plot")
     recording = read_recording(args.recording, repair=args.repair)
     report_repairs(recording)
     if len(recording.samples) < 2:
@@ -120,7 +124,6 @@ def run(args) -> int:
     params = TrackerParams(heading_offset_deg=args.heading_offset)
     config = step_config(args, profile, recording)  # detector and height as pdr track picks them
     result, setup = track_with_heading(args, recording, config, params, profile, place, declination)
-    print_heading(setup)
     steps = result.steps
     if args.step_length is not None:
         steps = steps.assign(length_m=args.step_length)
@@ -139,10 +142,8 @@ def run(args) -> int:
         tracks = {f"track ({evaluation.method})": evaluation.track}
         fig = plot_walk(checkpoints, tracks, fixes, title=f"Fig 6.3.4 for {recording.path.name}:"
                         f" {len(steps)} steps, {evaluation.method}")
-        try:
-            save_plot(fig, args.plot, source=f"real: {recording.path.name}")
-        except OSError as error:
-            raise InputError(f"--plot {args.plot}: cannot write ({error.strerror})") from None
+        save_plot(fig, args.plot, source=f"real: {recording.path.name}")  # a failed write: WriteError
+    print_heading(setup)  # after the refusals and the file: an error stays the only line on stderr
     summary = evaluation.summary
     if args.json:
         rows = [_finite(row) for row in evaluation.table.round(4).to_dict(orient="records")]

@@ -12,7 +12,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ..cli import InputError, print_json
+from ..cli import InputError, check_outputs, print_json, recording_outputs
 from ..importers import FORMATS, import_path
 from ..placement import PLACEMENTS
 from ..recording import write_recording
@@ -36,8 +36,7 @@ def run(args) -> int:
     out = Path(args.out)
     if out.suffix.lower() != ".csv":
         raise InputError(f"{out}: --out must name a .csv file")
-    if out.resolve() == Path(args.export).resolve():
-        raise InputError(f"{out}: --out would overwrite the export")
+    check_outputs(recording_outputs("--out", out), exports=[args.export])
     recording = import_path(args.export, args.format, args.placement)
     write_recording(recording, out)
     for repair in recording.meta.get("import_repairs", []):

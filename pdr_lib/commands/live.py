@@ -16,9 +16,9 @@ import sys
 import threading
 
 from .. import step_length as sl
-from ..cli import InputError, check_output_path
+from ..cli import InputError, check_figure_output, check_outputs, recording_inputs, recording_outputs
 from ..recording import read_recording
-from .record import check_seconds, device_specs, interrupt_on_sigterm
+from .record import check_record_out, check_seconds, device_specs, interrupt_on_sigterm
 
 NAME = "live"
 HELP = "Watch the track grow (steps, heading) from the devices or a replayed recording."
@@ -30,7 +30,9 @@ def add_arguments(parser):
                         help="replay speed (1 = real time; 'max': as fast as drawn)")
     parser.add_argument("--compass", metavar="DEV", help="the compass's port or pyserial URL")
     parser.add_argument("--accel", metavar="DEV", help="the accelerometer's port or URL")
-    parser.add_argument("--out", metavar="OUT.csv", help="with devices: also record to this file")
+    parser.add_argument("--out", metavar="OUT.csv", help="with devices: also record to this file (and its"
+                                                         " .json sidecar; neither may exist unless --force)")
+    parser.add_argument("--force", action="store_true", help="replace an existing --out recording")
     parser.add_argument("--view", choices=("auto", "window", "terminal"), default="auto",
                         help="where to draw (auto: a window if there is a screen, else the terminal)")
     parser.add_argument("--png", metavar="PATH", help="also write the figure to PATH at every frame")
@@ -84,8 +86,11 @@ def run(args) -> int:
     from .track import step_config
 
     check_seconds("every", args.every, allow_none=False)
-    check_output_path(args.png, "--png")
-    check_output_path(args.out, "--out")
+    check_outputs([("--png", args.png), *recording_outputs("--out", args.out)],
+                  [*recording_inputs(args.replay), ("the --profile file", args.profile),
+                   ("the --compass device", args.compass), ("the --accel device", args.accel)])
+    check_figure_output(args.png, "--png")
+    check_record_out(args)
     if args.K is not None and not (math.isfinite(args.K) and args.K > 0):
         raise InputError(f"--K must be a positive number, got {args.K}")
     config = step_config(args)  # the step-length model and detector pdr track would use
@@ -132,6 +137,7 @@ def run(args) -> int:
 def _run_devices(args, LiveFigure, LiveTrack, chunk_of, run_live, sizing) -> int:
     """The session (reader threads, merger, optional file) in a thread; the view in this one."""
     from ..devices.recorder import record, record_to_file
+    from ..files import WriteError
 
     compass, accel = device_specs(args)
     columns = _columns(compass)
@@ -149,8 +155,9 @@ def _run_devices(args, LiveFigure, LiveTrack, chunk_of, run_live, sizing) -> int
                                                    extra_sinks=(rows_queue.put,), **options)
             else:
                 outcome["result"] = record(accel, compass, sinks=(rows_queue.put,), **options)
-        except OSError as error:
-            outcome["error"] = f"{args.out}: cannot write ({error.strerror})"
+        except OSError as error:  # the sidecar's WriteError names itself
+            outcome["error"] = str(error) if isinstance(error, WriteError) else \
+                f"cannot write {args.out}: {error.strerror}"
         finally:
             rows_queue.put(done)
 

@@ -13,7 +13,14 @@ import math
 import signal
 import sys
 
-from ..cli import InputError, check_output_path, print_json
+from ..cli import (
+    InputError,
+    check_new_recording,
+    check_output_path,
+    check_outputs,
+    print_json,
+    recording_outputs,
+)
 
 NAME = "record"
 HELP = "Record the HMR3300 compass and the H48C accelerometer from serial ports (or emulators) to a file."
@@ -42,7 +49,7 @@ def device_specs(args):
     from ..devices.recorder import DeviceSpec
 
     scale = args.mag_counts_per_uT if args.mag_counts_per_uT is not None else COUNTS_PER_UT
-    check_output_path(getattr(args, "out", None), "--out")
+    check_record_out(args)
     try:
         if not (math.isfinite(scale) and scale > 0):
             raise ValueError(f"--mag-counts-per-uT must be a positive number, got {scale}")
@@ -58,9 +65,25 @@ def device_specs(args):
     return compass, DeviceSpec(args.accel, accel_format)
 
 
+def check_record_out(args) -> None:
+    """``--out`` of ``pdr record`` and ``pdr live``: not a device read, a new ``NAME.csv`` (and
+    ``NAME.json``) unless ``--force``."""
+    out = getattr(args, "out", None)
+    if out is None:
+        return
+    check_output_path(out, "--out")  # a folder that is missing, a directory: said first
+    check_new_recording(out, getattr(args, "force", False))
+    check_outputs(recording_outputs("--out", out),
+                  [("the --compass device", args.compass), ("the --accel device", args.accel)])
+
+
 def add_arguments(parser):
     add_device_arguments(parser)
-    parser.add_argument("--out", required=True, help="output CSV; its .json sidecar is written beside it")
+    parser.add_argument("--out", required=True,
+                        help="output NAME.csv; its sidecar NAME.json is written beside it (neither may exist"
+                             " unless --force)")
+    parser.add_argument("--force", action="store_true",
+                        help="replace an existing --out recording and its sidecar")
     parser.add_argument("--duration", type=float, metavar="S", help="stop after S seconds")
     parser.add_argument("--idle", type=float, default=2.0, metavar="S",
                         help="stop when both devices have been silent for S seconds")
@@ -88,6 +111,7 @@ def interrupt_on_sigterm() -> None:
 
 def run(args) -> int:
     from ..devices.recorder import record_to_file
+    from ..files import WriteError
 
     compass, accel = device_specs(args)
     check_seconds("duration", args.duration)
@@ -105,8 +129,10 @@ def run(args) -> int:
         result = record_to_file(args.out, accel, compass, declination_deg=args.declination,
                                 duration_s=args.duration, idle_s=args.idle, reconnect_s=args.reconnect,
                                 rate_hz=args.rate, on_event=say)
+    except WriteError:  # the sidecar: its own path named
+        raise
     except OSError as error:
-        raise InputError(f"{args.out}: cannot write ({error.strerror})") from None
+        raise InputError(f"cannot write {args.out}: {error.strerror}") from None
     summary = {"file": str(args.out), "stop": result.stop, "rows": result.rows,
                "duration_s": round(result.duration_s, 3), "counts": result.counts}
     if result.stop == "unavailable":

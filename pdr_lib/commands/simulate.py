@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..cli import InputError, print_json
+from ..cli import InputError, check_outputs, print_json, recording_outputs
 from ..simulate import DEFAULT_EFFECTS, USERS, parse_route_text, simulate_walk, truth_path_file, write_walk
 from ..simulate.sensors import EFFECTS
 from ..simulate.walker import PACE_FROUDE
@@ -44,6 +44,7 @@ def add_arguments(parser):
 
 
 def run(args) -> int:
+    check_outputs(recording_outputs("--out", args.out, truth=True))  # its folder; it reads no file
     route = args.route
     if route not in ("thesis", "straight"):
         try:

@@ -15,7 +15,7 @@ from __future__ import annotations
 import sys
 
 from ..accuracy import placement_warning, steps_accuracy, steps_lines
-from ..cli import InputError, check_output_path, print_json, report_repairs
+from ..cli import InputError, check_figure_output, check_outputs, print_json, recording_inputs, report_repairs
 from ..recording import ensure_uniform, read_recording
 from ..steps import METHODS, ORIGINS
 from ..steps.selection import method_for
@@ -42,6 +42,8 @@ def add_arguments(parser):
 
 
 def run(args) -> int:
+    check_outputs([("--plot", args.plot)], recording_inputs(args.recording))
+    check_figure_output(args.plot, "--plot")
     recording = read_recording(args.recording, repair=args.repair)
     if len(recording.t) < 10:
         raise InputError(f"{recording.path}: only {len(recording.t)} samples, too few to detect steps")
@@ -51,7 +53,6 @@ def run(args) -> int:
     if args.vertical == "z" and tilt > UPRIGHT_TOLERANCE_DEG:
         print(f"pdr: warning: {recording.path}: the sensor is tilted {tilt:.0f}° from upright; "
               "--vertical auto projects on gravity", file=sys.stderr)
-    check_output_path(args.plot, "--plot")
     method = method_for(recording) if args.method == "auto" else args.method
     warning = placement_warning(method, recording.meta)
     if warning:

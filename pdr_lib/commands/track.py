@@ -42,11 +42,19 @@ import sys
 
 from .. import step_length as sl
 from ..accuracy import track_accuracy, track_lines, track_placement_warning
-from ..cli import InputError, RoundedRows, check_output_path, print_json, report_repairs
+from ..cli import (
+    InputError,
+    RoundedRows,
+    check_figure_output,
+    check_outputs,
+    print_json,
+    recording_inputs,
+    report_repairs,
+)
 from ..geomag import GeomagError, check_place, parse_date
 from ..heading_setup import setup_heading
 from ..profile import load_profile
-from ..recording import ensure_uniform, read_recording, resample_uniform
+from ..recording import ensure_uniform, read_recording, resample_uniform, truth_path_file
 from ..step_profile import StepConfig, from_section
 from ..thesis import ThesisOptions, run_port
 from ..tracker import TrackerParams, has_heading
@@ -195,6 +203,10 @@ def sizing_summary(args, profile, recording, config) -> dict:
 
 
 def run(args) -> int:
+    check_outputs([("--csv", args.csv), ("--plot", args.plot)],
+                  [*recording_inputs(args.recording), ("the --profile file", args.profile),
+                   ("the --fixes file", args.fixes)])
+    check_figure_output(args.plot, "--plot")
     recording = read_recording(args.recording, repair=args.repair)
     regular = recording.timing()["regular"]
     if args.faithful and not (rates_match(recording.rate_hz, 20.0, 1e-9) and regular):
@@ -209,8 +221,6 @@ def run(args) -> int:
     warning = track_placement_warning(recording.meta)
     if warning:
         print(f"pdr: warning: {recording.path}: {warning}", file=sys.stderr)
-    check_output_path(args.csv, "--csv")
-    check_output_path(args.plot, "--plot")
     x0, y0 = parse_start(args.start, recording.meta)
     declination = args.declination if args.declination is not None else float(
         recording.meta.get("declination_deg", 0.0))
@@ -289,7 +299,7 @@ def plot_track_file(result, recording, args, positions=None) -> None:
 
     from ..plot_cli import track_figure, write_plot
 
-    truth_file = recording.path.with_name(recording.path.stem + ".truth.csv")  # written by pdr simulate
+    truth_file = truth_path_file(recording.path)  # written by pdr simulate
     truth_path = pd.read_csv(truth_file, usecols=["x", "y"]) if truth_file.exists() else None
     method = "faithful port" if args.faithful else "corrected tracker"
     title = f"{recording.path.name}: {len(result.steps)} steps, {result.distance_m:.1f} m ({method})"

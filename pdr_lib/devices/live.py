@@ -29,9 +29,8 @@ from collections.abc import Iterable, Iterator
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..files import atomic_write
 from ..heading import source_for
-from ..plotting import PNG_METADATA, figure, use_style
+from ..plotting import PNG_METADATA, figure, use_style, write_figure
 from ..recording import Recording
 from ..tracker import StepEvent, Tracker, TrackerParams, columns_of, iter_chunks
 
@@ -244,15 +243,14 @@ class TerminalView(View):
 
 
 class PngView(View):
-    """The figure written to ``path`` at every frame, atomically (a viewer never sees half a file)."""
+    """The figure written to ``path`` at every frame, atomically (a viewer never sees half a file), in
+    the format of its extension (PNG, or any other :func:`pdr_lib.plotting.figure_format` accepts)."""
 
     def __init__(self, figure_: LiveFigure, path):
         self.figure, self.path = figure_, path
 
     def frame(self) -> None:
-        data = self.figure.png()
-        with atomic_write(self.path, "wb") as stream:
-            stream.write(data)
+        write_figure(self.figure.draw(), self.path, tight=False)  # as png(): the whole canvas
 
 
 class NotebookView(View):

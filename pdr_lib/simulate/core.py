@@ -19,7 +19,7 @@ import pandas as pd
 
 from ..conventions import STANDARD_GRAVITY, wrap_degrees
 from ..files import atomic_write, directory_lock
-from ..recording import Recording, RecordingError, read_recording, write_recording
+from ..recording import Recording, RecordingError, read_recording, truth_path_file, write_recording
 from ..validate import MIN_RATE_HZ
 from . import sensors
 from .route import Polyline, route_polyline
@@ -246,12 +246,6 @@ def _sidecar(walker, pace, route, rate_hz, seed, effects, plan, polyline, motion
             "walk_end": round(float(plan.times[-1]), 6),
         },
     }
-
-
-def truth_path_file(csv_path) -> Path:
-    """``walk.csv`` → ``walk.truth.csv``."""
-    csv_path = Path(csv_path)
-    return csv_path.with_name(csv_path.stem + ".truth.csv")
 
 
 def write_walk(walk: Walk, path) -> Path:
