@@ -50,14 +50,15 @@ class DefaultsHelpFormatter(argparse.HelpFormatter):
         return f"{text} (default: {shown})"
 
 
-def check_output_path(path, option: str) -> None:
-    """An output file's directory must exist (one clear line instead of a failed write later)."""
+def check_output_path(path, option: str, make_folder: bool = False) -> None:
+    """An output file's directory must exist, unless the command makes it (``make_folder``), and the
+    path must not be a directory (one clear line instead of a failed write later)."""
     if path is None:
         return
     if not str(path).strip():
         raise InputError(f"{option}: expected a file name, got ''")
     parent = Path(path).parent
-    if not parent.is_dir():
+    if not make_folder and not parent.is_dir():
         raise InputError(f"{option} {path}: directory {parent} does not exist")
     if Path(path).is_dir():  # (a recorder wrote OUT.json beside it before failing on OUT)
         raise InputError(f"{option} {path}: is a directory, not a file name")
@@ -67,7 +68,7 @@ def check_output_path(path, option: str) -> None:
 NEVER_REPLACED = "an output never replaces an input: name another file"
 
 
-def check_outputs(outputs, inputs=(), exports=()) -> None:
+def check_outputs(outputs, inputs=(), exports=(), make_folders: bool = False) -> None:
     """Refuse, in one line, an output that would replace a file the command reads, before any work.
 
     ``outputs`` are (option, path) pairs (path None: not given), each also checked by
@@ -75,10 +76,12 @@ def check_outputs(outputs, inputs=(), exports=()) -> None:
     (:func:`recording_inputs` gives a recording's CSV, sidecar and truth); ``exports`` are folders
     (or files) whose every file is an input (``pdr import``). Two paths are one file when they
     resolve to the same path (symlinks followed) or, both existing, have the same inode (a hard
-    link). Two outputs that are one file are refused too (one would be lost)."""
-    outputs = [(option, Path(path)) for option, path in outputs if path is not None]
+    link). Two outputs that are one file are refused too (one would be lost). ``make_folders``: the
+    command makes a missing output folder (``pdr import``, ``pdr simulate``)."""
+    outputs = [(option, path) for option, path in outputs if path is not None]
     for option, path in outputs:
-        check_output_path(path, option)
+        check_output_path(path, option, make_folders)
+    outputs = [(option, Path(path)) for option, path in outputs]
     for i, (option, path) in enumerate(outputs):
         for other_option, other in outputs[:i]:
             if _same_file(path, other):

@@ -36,7 +36,7 @@ def run(args) -> int:
     out = Path(args.out)
     if out.suffix.lower() != ".csv":
         raise InputError(f"{out}: --out must name a .csv file")
-    check_outputs(recording_outputs("--out", out), exports=[args.export])
+    check_outputs(recording_outputs("--out", out), exports=[args.export], make_folders=True)
     recording = import_path(args.export, args.format, args.placement)
     write_recording(recording, out)
     for repair in recording.meta.get("import_repairs", []):

@@ -44,7 +44,7 @@ def add_arguments(parser):
 
 
 def run(args) -> int:
-    check_outputs(recording_outputs("--out", args.out, truth=True))  # its folder; it reads no file
+    check_outputs(recording_outputs("--out", args.out, truth=True), make_folders=True)  # reads no file
     route = args.route
     if route not in ("thesis", "straight"):
         try:
