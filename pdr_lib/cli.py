@@ -64,6 +64,9 @@ def check_output_path(path, option: str, make_folder: bool = False) -> None:
         raise InputError(f"{option} {path}: is a directory, not a file name")
 
 
+#: Files of an export folder compared by inode with an existing output, at most (a phone app's export
+#: holds 1–5 in tests/samples; the search for a hard link stays bounded whatever folder is named).
+EXPORT_FILES_LOOKED_AT = 10_000
 #: Why a path that is read can never be a path that is written (the end of every such refusal).
 NEVER_REPLACED = "an output never replaces an input: name another file"
 
@@ -89,10 +92,12 @@ def check_outputs(outputs, inputs=(), exports=(), make_folders: bool = False) ->
                                  " name two files")
         for what, source in inputs:
             if source is not None and str(source).strip() and _same_file(path, source):
-                named = "" if str(source) in (str(path), what.rsplit(" ", 1)[-1]) else f" ({source})"
+                named = "" if str(source) == str(path) or what.endswith(str(source)) else f" ({source})"
                 raise InputError(f"{option} {path}: is {what}{named}; {NEVER_REPLACED}")
         for export in exports:
-            if _same_file(path, export) or _inside(path, Path(export)):
+            if _same_file(path, export):
+                raise InputError(f"{option} {path}: is the export {export}; {NEVER_REPLACED}")
+            if _inside(path, Path(export)):
                 raise InputError(f"{option} {path}: is inside the export {export} (every file of it is read);"
                                  f" {NEVER_REPLACED}")
 
@@ -176,8 +181,12 @@ def _inside(path: Path, folder: Path) -> bool:
         inode = os.stat(path)
     except OSError:
         return False
+    looked = 0
     for root, _, names in os.walk(folder):
         for name in names:
+            looked += 1
+            if looked > EXPORT_FILES_LOOKED_AT:  # an export is a few files; a home folder is not one
+                return False
             with contextlib.suppress(OSError):
                 if os.path.samestat(inode, os.stat(os.path.join(root, name))):
                     return True

@@ -143,7 +143,7 @@ def test_an_output_inside_an_export_is_refused(capsys, tmp_path):
     assert fingerprints(tmp_path) == before
     log = tmp_path / "log.csv"  # an export that is one file: its own --out
     shutil.copy(next((SAMPLES / "getsensordata").glob("*.txt")), log)
-    refused(capsys, "import", log, "--out", log, words=("inside the export",))
+    refused(capsys, "import", log, "--out", log, words=("is the export",))
     succeeds(capsys, "import", export, "--out", tmp_path / "imported.csv")  # beside it: fine
     assert (tmp_path / "imported.json").exists()
 
