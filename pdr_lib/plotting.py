@@ -166,13 +166,21 @@ def save_figure(fig, number: str, source: str) -> None:
     stamp_source(fig, source)
     png = png_bytes(fig)
     if writing_figures():
-        path = figure_path(number)
-        path.parent.mkdir(parents=True, exist_ok=True)
         # Same bytes as shown: the file and the notebook's image cannot disagree.
-        path.write_bytes(png)
+        _write_figure_file(number, png)
     _display_png(png)
     # Closed, so the inline backend does not draw it a second time at the end of the cell.
     plt.close(fig)
+
+
+def _write_figure_file(number: str, png: bytes) -> None:
+    """figures/fig-<number>.png, written atomically (an interrupted ``make figures`` leaves no half file)."""
+    from .files import atomic_write
+
+    path = figure_path(number)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_write(path, mode="wb", encoding=None) as handle:
+        handle.write(png)
 
 
 def save_table(table: pd.DataFrame, number: str, float_format: str = "%.3f") -> None:
@@ -217,9 +225,7 @@ def slider(draw, values, value, description: str, number: str | None = None, sou
 
     png = render(value)
     if number is not None and writing_figures():
-        path = figure_path(number)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_bytes(png)
+        _write_figure_file(number, png)
     handle = _display_png(png, display_id=True)
     if handle is None:
         return None
