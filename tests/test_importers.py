@@ -136,8 +136,10 @@ def test_sensor_logger_zip_equals_folder_and_ios_is_negated(tmp_path):
     (ios / "Metadata.csv").write_text(meta, encoding="utf-8")
     flipped = import_path(ios)
     assert flipped.acc == pytest.approx(-folder.acc)
-    expected = (-folder.samples["heading"].to_numpy()) % 360
-    assert flipped.samples["heading"].to_numpy() == pytest.approx(expected)
+    # An Android yaw read by the iOS rule (x axis, counter-clockwise: -yaw - 90) disagrees with the
+    # magnetometer: the app's heading is dropped, and said (tests/test_importers_formats.py has real iOS).
+    assert "heading" not in flipped.samples
+    assert any("dropped the app's heading" in r for r in flipped.meta["import_repairs"])
 
 
 def test_sensor_logger_without_gravity_is_refused(tmp_path):

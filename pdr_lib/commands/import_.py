@@ -1,7 +1,10 @@
 """``pdr import EXPORT --out REC.csv``: a phone app's export → a recording (CSV + JSON sidecar).
 
 The format is recognised by content (phyphox, Sensor Logger, GetSensorData/IPIN, Microsoft
-indoor-location traces; :mod:`pdr_lib.importers`). ``--placement front`` (default) maps the phone
+indoor-location traces, a generic CSV with a time and three acceleration columns;
+:mod:`pdr_lib.importers`, ``docs/phone-formats.md``). ``--columns t=Time,ax=AccX,…`` names a generic
+CSV's columns and ``--units t=ms,acc=g,…`` states its units (else they are recognised by their
+magnitudes, and every conversion is said). ``--placement front`` (default) maps the phone
 frame to the body frame for a phone held in front, top edge forward; ``--placement other`` keeps
 the phone frame (pocket, bag, armband, swinging hand: steps still work, heading is the device's).
 Every repair made while importing is listed in the sidecar (``import_repairs``) and on stderr.
@@ -14,11 +17,13 @@ from pathlib import Path
 
 from ..cli import InputError, print_json
 from ..importers import FORMATS, import_path
+from ..importers.generic import parse_columns, parse_units
 from ..placement import PLACEMENTS
 from ..recording import write_recording
 
 NAME = "import"
-HELP = "Convert a phone app's export (phyphox, Sensor Logger, GetSensorData, MS indoor) to a recording."
+HELP = ("Convert a phone app's export (phyphox, Sensor Logger, GetSensorData, MS indoor, or a generic CSV) "
+        "to a recording.")
 
 
 def add_arguments(parser):
@@ -29,6 +34,12 @@ def add_arguments(parser):
     parser.add_argument("--placement", default="front", choices=PLACEMENTS,
                         help="front: phone held in front, top edge forward → body frame (default); "
                              "other: keep the phone frame")
+    parser.add_argument("--columns", metavar="t=H,ax=H,ay=H,az=H",
+                        help="a generic CSV's columns by header name (also gx..gz, mx..mz); default: "
+                             "common names recognised")
+    parser.add_argument("--units", metavar="t=s|ms|us|ns,acc=m/s2|g|mg,gyr=rad/s|deg/s,mag=uT|gauss|mG|nT",
+                        help="a generic CSV's units (default: from the header's brackets, else the"
+                             " magnitudes)")
     parser.add_argument("--json", action="store_true", help="print one JSON summary instead of text")
 
 
@@ -36,9 +47,15 @@ def run(args) -> int:
     out = Path(args.out)
     if out.suffix.lower() != ".csv":
         raise InputError(f"{out}: --out must name a .csv file")
-    if out.resolve() == Path(args.export).resolve():
-        raise InputError(f"{out}: --out would overwrite the export")
-    recording = import_path(args.export, args.format, args.placement)
+    export = Path(args.export)
+    if out.resolve() == export.resolve() or (export.is_dir() and export.resolve() in out.resolve().parents):
+        raise InputError(f"{out}: --out would overwrite the export or write inside it")
+    try:
+        columns = parse_columns(args.columns) if args.columns else None
+        units = parse_units(args.units) if args.units else None
+    except ValueError as error:
+        raise InputError(str(error)) from None
+    recording = import_path(args.export, args.format, args.placement, columns=columns, units=units)
     write_recording(recording, out)
     for repair in recording.meta.get("import_repairs", []):
         print(f"pdr: import {args.export}: {repair}", file=sys.stderr)

@@ -1,23 +1,34 @@
 """Sensor Logger exports (Kelvin Choi's app, Android and iOS): a zip or folder of CSV tables.
 
-Layout (checked on a public export, see ``tests/samples/README.md``; units and frames as the app's
-own documentation states them): ``Metadata.csv`` (``platform`` android/ios, ``device name``,
-``appVersion`` …) and one table per sensor with columns ``time`` (ns since the epoch),
-``seconds_elapsed`` (s since the start) and the values by name (``x, y, z`` in any column order):
+Source of every convention below: the app's own documentation, ``tszheichoi/awesome-sensor-logger``
+(``UNITS.md``, ``COORDINATES.md``, ``CROSSPLATFORM.md``), and three real exports checked against it
+(``docs/phone-formats.md``). Layout: ``Metadata.csv`` (a header and one row: ``version``,
+``platform`` android/ios, ``device name``, ``appVersion``, since app 1.29 ``standardisation``) and
+one table per sensor, values by column name (``x, y, z`` in any order, written ``z, y, x``):
 
-* ``TotalAcceleration.csv`` — specific force with gravity [m/s²] (Android only), or
-  ``Accelerometer.csv`` (gravity removed) + ``Gravity.csv``, added sample by sample (gravity is
-  interpolated onto the accelerometer's times);
-* ``Gyroscope.csv`` [rad/s], ``Magnetometer.csv`` [µT];
-* ``Orientation.csv`` — the app's fused orientation: ``yaw, pitch, roll`` [rad] (and a quaternion).
+* time: ``time`` [ns since the epoch] and ``seconds_elapsed`` [s since the start]; Metadata
+  ``version`` 2 (2021) writes ``time`` only — then ``t`` is ``time`` in s from the first
+  accelerometer sample;
+* ``TotalAcceleration.csv`` (Android only) — specific force with gravity [m/s²]; else
+  ``Accelerometer.csv`` (gravity removed, m/s²) + ``Gravity.csv`` [m/s²], added sample by sample
+  (gravity interpolated onto the accelerometer's times); else ``AccelerometerUncalibrated.csv``
+  (with gravity; in g on iOS unless ``standardisation`` is true, m/s² on Android);
+* ``Gyroscope.csv`` [rad/s, the same signs on both platforms], ``Magnetometer.csv`` [µT];
+* ``Orientation.csv`` — the app's fused attitude: ``yaw, pitch, roll`` [rad] and a quaternion.
 
-Frames: the phone's axes (x right, y top, z out of the screen). Android reports the specific force
-(flat: +9.81 on z); iOS the opposite sign — iOS accelerations and gravity are negated here so every
-recording follows Android's convention (:mod:`pdr_lib.placement`). The app's ``yaw`` is the heading
-of the phone's top edge: on Android clockwise from magnetic north, on iOS counter-clockwise from
-true north; it becomes the ``heading`` column in degrees clockwise (iOS negated), with ``pitch`` and
-``roll`` in degrees as the app gives them. Time: ``seconds_elapsed``; the accelerometer's clock
-is ``t``.
+Frames: the phone's axes (x right, y top, z out of the screen) on both platforms. Android reports
+the specific force (flat: +9.81 on z); iOS the opposite sign for acceleration and gravity, so iOS
+values are negated here — unless ``standardisation`` is true, when the app has already converted
+them to Android's signs. Orientation: Android's ``yaw`` is the azimuth of the top edge (y),
+clockwise from magnetic north. iOS's is CoreMotion's ``xTrueNorthZVertical`` attitude: the angle of
+the phone's *x axis* (right edge) from true north, counter-clockwise; the top edge is 90°
+counter-clockwise of it, so ``heading = −yaw − 90°``. With ``standardisation`` the iOS yaw turns
+clockwise like Android's but keeps its x-axis reference: ``heading = yaw − 90°``. (Reading iOS yaw
+as the top edge's heading, ``−yaw``, put the iPhone export 87° from its own magnetometer; with
+``−yaw − 90°`` the median difference is −2.6°.) iOS's north is true north, Android's magnetic:
+the sidecar says which (``heading_north``). ``pitch`` and ``roll`` are kept in degrees as the app
+gives them. Units that the magnitudes contradict (yaw in degrees, a field in gauss) are converted
+and said (:mod:`pdr_lib.importers._common`).
 """
 
 from __future__ import annotations
@@ -25,65 +36,128 @@ from __future__ import annotations
 import numpy as np
 
 from ..recording import RecordingError
-from ._common import Export, Streams, wrap_heading
+from ._common import Export, Streams, check_time_axis, wrap_heading
 from ._table import column, read_table
 
 NAME = "sensor-logger"
+#: Tables holding acceleration, in the order they are preferred.
+ACC_TABLES = ("TotalAcceleration.csv", "Accelerometer.csv", "AccelerometerUncalibrated.csv")
+#: The header of a Sensor Logger table: ``time`` first, then ``seconds_elapsed`` (version 3) or the values.
+GRAVITY_HINT = ("export Gravity.csv too (Sensor Logger adds it back) or TotalAcceleration.csv "
+                "(Android) / AccelerometerUncalibrated.csv")
 
 
 def looks_like(export: Export, first_text: str | None) -> bool:
-    return bool(export.find("Metadata.csv")) and bool(export.find("TotalAcceleration.csv",
-                                                                  "Accelerometer.csv"))
+    return bool(export.find("Metadata.csv")) and bool(export.find(*ACC_TABLES))
+
+
+def is_table_header(line: str) -> bool:
+    """A Sensor Logger table's header: ``time`` first, then ``seconds_elapsed`` (version 3) or, in
+    version 2, the app's own order ``z, y, x`` (a student's ``time,x,y,z`` is a generic CSV)."""
+    names = [c.strip().strip('"') for c in line.strip().split(",")]
+    return len(names) >= 2 and names[0] == "time" and (names[1] == "seconds_elapsed"
+                                                       or names[1:4] == ["z", "y", "x"])
 
 
 def read(export: Export) -> Streams:
     props = _metadata(export)
+    meta_where = export.where(export.find("Metadata.csv"))
     platform = props.get("platform", "").lower()
     if platform not in ("android", "ios"):
-        raise RecordingError(export.where(export.find("Metadata.csv")),
-                             f"platform must be android or ios, got {props.get('platform')!r}",
+        raise RecordingError(meta_where, f"platform must be android or ios, got {props.get('platform')!r}",
                              column="platform")
-    sign = -1.0 if platform == "ios" else 1.0  # iOS reports minus the specific force
+    standardised = _flag(props.get("standardisation", "false"), meta_where)
+    # iOS reports minus the specific force, unless the app standardised it to Android's signs.
+    sign = -1.0 if platform == "ios" and not standardised else 1.0
+    clock = _Clock(export)
+    repairs: list[str] = []
+    sources: dict = {}
     total = export.find("TotalAcceleration.csv")
-    repairs = []
+    user, gravity = export.find("Accelerometer.csv"), export.find("Gravity.csv")
+    raw = export.find("AccelerometerUncalibrated.csv")
     if total:
-        acc = _xyz(export, total)
-        acc = (acc[0], sign * acc[1])
-        source = "TotalAcceleration.csv"
-    else:
-        user, gravity = _xyz(export, export.find("Accelerometer.csv")), export.find("Gravity.csv")
-        if gravity is None:
-            raise RecordingError(export.path, "Accelerometer.csv has gravity removed and there is no "
-                                              "Gravity.csv (or TotalAcceleration.csv) to add it back")
-        t_g, g = _xyz(export, gravity)
-        g_on_acc = np.column_stack([np.interp(user[0], t_g, g[:, i]) for i in range(3)])
-        inside = (user[0] >= t_g[0]) & (user[0] <= t_g[-1])
+        t, values = _xyz(export, total, clock)
+        acc, source = (t, sign * values), "TotalAcceleration.csv"
+    elif user and gravity:
+        t_u, a_u = _xyz(export, user, clock)
+        t_g, g = _xyz(export, gravity, clock)
+        inside = (t_u >= t_g[0]) & (t_u <= t_g[-1])
+        if inside.sum() < 2:
+            raise RecordingError(export.path, "Accelerometer.csv and Gravity.csv do not overlap in time")
         if not inside.all():
-            repairs.append(f"cut {int((~inside).sum())} accelerometer samples without gravity "
-                           "samples around them")
-        acc = (user[0][inside], sign * (user[1] + g_on_acc)[inside])
-        source = "Accelerometer.csv + Gravity.csv"
-    gyr = _xyz(export, export.find("Gyroscope.csv")) if export.find("Gyroscope.csv") else None
-    mag = _xyz(export, export.find("Magnetometer.csv")) if export.find("Magnetometer.csv") else None
-    orientation = None
+            repairs.append(f"cut {int((~inside).sum())} accelerometer samples without gravity samples "
+                           "around them")
+        t_u, a_u = t_u[inside], a_u[inside]
+        g_on_acc = np.column_stack([np.interp(t_u, t_g, g[:, i]) for i in range(3)])
+        acc, source = (t_u, sign * (a_u + g_on_acc)), "Accelerometer.csv + Gravity.csv"
+    elif raw:
+        t, values = _xyz(export, raw, clock)
+        # in g on iOS (standardisation off): converted by its magnitude, and said
+        acc, source = (t, sign * values), "AccelerometerUncalibrated.csv"
+    else:
+        raise RecordingError(export.where(user or export.find("Metadata.csv")),
+                             "Accelerometer.csv has gravity removed and there is no Gravity.csv, "
+                             "TotalAcceleration.csv or AccelerometerUncalibrated.csv to add it back")
+    sources["acc"] = export.where(source.split(" + ")[0])
+    gyr = mag = orientation = None
+    if export.find("Gyroscope.csv"):
+        gyr = _xyz(export, export.find("Gyroscope.csv"), clock)
+        sources["gyr"] = export.where(export.find("Gyroscope.csv"))
+    if export.find("Magnetometer.csv"):
+        mag = _xyz(export, export.find("Magnetometer.csv"), clock)
+        sources["mag"] = export.where(export.find("Magnetometer.csv"))
     name = export.find("Orientation.csv")
+    heading_from = None
     if name:
-        header, rows = read_table(export.read_text(name), export.where(name))
-        t = column(header, rows, export.where(name), "seconds_elapsed")
-        yaw, pitch, roll = (np.degrees(column(header, rows, export.where(name), c))
-                            for c in ("yaw", "pitch", "roll"))
-        heading = wrap_heading(yaw if platform == "android" else -yaw)
-        orientation = (t, np.column_stack([heading, pitch, roll]))
+        orientation, heading_from = _orientation(export, name, clock, platform, standardised, repairs)
     meta = {"source_format": f"Sensor Logger export ({platform})",
             "device": props.get("device name") or None,
             "app_version": f"Sensor Logger {props['appVersion']}" if props.get("appVersion") else None,
+            "sensor_logger_metadata_version": props.get("version") or None,
+            "standardisation": standardised,
             "units": {"acc": "m/s^2", "gyr": "rad/s", "mag": "uT"},
-            "acceleration_from": source,
-            "heading_from": ("Orientation.csv yaw: " + (
-                "clockwise from magnetic north" if platform == "android"
-                else "iOS counter-clockwise from true north, negated")) if orientation else None}
+            "acceleration_from": source, "heading_from": heading_from,
+            "heading_north": ("true north (iOS CoreMotion)" if platform == "ios" else "magnetic north")
+            if orientation else None,
+            "gravity_hint": GRAVITY_HINT}
     return Streams(acc=acc, gyr=gyr, mag=mag, orientation=orientation,
-                   meta={k: v for k, v in meta.items() if v is not None}, repairs=repairs)
+                   meta={k: v for k, v in meta.items() if v is not None}, repairs=repairs, sources=sources)
+
+
+def _orientation(export, name, clock, platform, standardised, repairs):
+    where = export.where(name)
+    header, rows = read_table(export.read_text(name), where)
+    t = clock.times(header, rows, where)
+    angles = np.column_stack([column(header, rows, where, c) for c in ("yaw", "pitch", "roll")])
+    bad = np.flatnonzero(~np.isfinite(angles).all(axis=1))
+    if len(bad):
+        raise RecordingError(where, "empty or non-finite angle", line=int(bad[0]) + 2)
+    largest = float(np.abs(angles).max())
+    if largest > 2 * np.pi + 1e-6:  # the app writes radians; beyond 2π they can only be degrees
+        repairs.append(f"{where}: yaw, pitch, roll read as degrees (largest |angle| {largest:.4g}, beyond "
+                       "2π) instead of the app's radians")
+        yaw, pitch, roll = angles.T
+    else:
+        yaw, pitch, roll = np.degrees(angles).T
+    if platform == "android":
+        heading, rule = yaw, "Orientation.csv yaw: top edge, clockwise from magnetic north"
+    elif standardised:
+        heading, rule = yaw - 90.0, ("Orientation.csv yaw (iOS, standardised: x axis, clockwise from true "
+                                     "north) − 90°")
+    else:
+        heading, rule = -yaw - 90.0, ("Orientation.csv yaw (iOS: x axis, counter-clockwise from true north): "
+                                      "−yaw − 90°")
+    return (t, np.column_stack([wrap_heading(heading), pitch, roll])), rule
+
+
+def _flag(text: str, where) -> bool:
+    value = text.strip().lower()
+    if value in ("true", "1", "yes"):
+        return True
+    if value in ("false", "0", "no", ""):
+        return False
+    raise RecordingError(where, f"standardisation must be true or false, got {text!r}",
+                         column="standardisation")
 
 
 def _metadata(export: Export) -> dict:
@@ -95,10 +169,31 @@ def _metadata(export: Export) -> dict:
     return dict(zip((k.strip() for k in keys), (v.strip() for v in values)))
 
 
-def _xyz(export: Export, name: str) -> tuple[np.ndarray, np.ndarray]:
+class _Clock:
+    """Every table's times in s on one clock: ``seconds_elapsed``, or (version 2) ``time`` [ns] from the
+    first accelerometer sample's ``time``."""
+
+    def __init__(self, export: Export):
+        self.origin_ns = None
+        self.export = export
+
+    def times(self, header, rows, where) -> np.ndarray:
+        lower = [h.lower() for h in header]
+        if "seconds_elapsed" in lower:
+            return check_time_axis(column(header, rows, where, "seconds_elapsed"), where, "seconds_elapsed")
+        ns = column(header, rows, where, "time")
+        bad = np.flatnonzero(~np.isfinite(ns))
+        if len(bad):
+            raise RecordingError(where, "empty or non-numeric time", line=int(bad[0]) + 2, column="time")
+        if self.origin_ns is None:
+            self.origin_ns = float(ns[0])
+        return check_time_axis((ns - self.origin_ns) * 1e-9, where, "time")
+
+
+def _xyz(export: Export, name: str, clock: _Clock) -> tuple[np.ndarray, np.ndarray]:
     where = export.where(name)
     header, rows = read_table(export.read_text(name), where)
-    t = column(header, rows, where, "seconds_elapsed")
+    t = clock.times(header, rows, where)
     values = np.column_stack([column(header, rows, where, axis) for axis in "xyz"])
     if not np.isfinite(values).all():
         i = int(np.flatnonzero(~np.isfinite(values).all(axis=1))[0])
