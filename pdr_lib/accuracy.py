@@ -117,9 +117,12 @@ def track_accuracy(result, recording) -> dict | None:
     checkpoints = truth.get("checkpoints") or []
     if checkpoints:
         first = checkpoints[0]
-        offset = float(np.hypot(result.start[0] - first["x"], result.start[1] - first["y"]))
-        if offset <= START_TOLERANCE_M:
-            table = checkpoint_errors(result.track, checkpoints)
+        track, moved_m, offset = scored_track(result.track, checkpoints)
+        if track is not None:
+            table = checkpoint_errors(track, checkpoints)
+            if moved_m > START_TOLERANCE_M:
+                report["scored_from"] = {"point": 1, "t": _round(first["t"], 3),
+                                         "moved_m": _round(moved_m, 3)}
             report["checkpoints"] = [
                 {"point": int(r.point), "t": _round(r.t, 3),
                  "true": [_round(r.true_x, 3), _round(r.true_y, 3)],
@@ -129,6 +132,26 @@ def track_accuracy(result, recording) -> dict | None:
             report["checkpoints_skipped"] = {"n": len(checkpoints), "first": [first["x"], first["y"]],
                                              "start_offset_m": _round(offset, 3)}
     return report or None
+
+
+def scored_track(track, checkpoints) -> tuple[np.ndarray | None, float, float]:
+    """The track the accuracy report scores, how far it was moved [m], and the start's offset [m].
+
+    Accuracy starts where the truth starts (:func:`pdr_lib.walks.from_the_truth_start`, as ``pdr
+    evaluate``): a first checkpoint passed after the track's start moves the track onto it at its
+    time. A first checkpoint at (or before) the start that lies more than :data:`START_TOLERANCE_M`
+    from the start is not scored (``None``): the start is the user's (``--start``) and it is wrong."""
+    from .walks import from_the_truth_start
+
+    track = np.asarray(track, float)
+    moved, moved_m = from_the_truth_start(track, checkpoints)
+    first = checkpoints[0]
+    offset = float(np.hypot(track[0, 1] - first["x"], track[0, 2] - first["y"]))
+    if moved_m <= START_TOLERANCE_M:
+        return track, 0.0, offset
+    if first["t"] > track[0, 0]:
+        return moved, moved_m, offset
+    return None, moved_m, offset
 
 
 def track_lines(accuracy: dict) -> list[str]:
@@ -143,6 +166,10 @@ def track_lines(accuracy: dict) -> list[str]:
                      f"{b['true_m']:.2f} m ({b['error_m']:+.2f} m, {b['error_pct']:+.1f} %)")
     if "checkpoints" in accuracy:
         lines.append("  checkpoint errors (estimate after the last step completed when the walker passed):")
+        if "scored_from" in accuracy:
+            s = accuracy["scored_from"]
+            lines.append(f"    scored from checkpoint 1, passed at t = {s['t']:.2f} s: the track moved "
+                         f"{s['moved_m']:.2f} m onto it there, as pdr evaluate does")
         for c in accuracy["checkpoints"]:
             share = "" if c["point"] == 1 else f", {c['error_pct']:.1f} % of the distance walked"
             lines.append(f"    {c['point']}: t = {c['t']:7.2f} s  "

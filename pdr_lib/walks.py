@@ -63,6 +63,15 @@ def anchor(track: np.ndarray, point: dict) -> np.ndarray:
     return track
 
 
+def from_the_truth_start(track: np.ndarray, checkpoints: list[dict]) -> tuple[np.ndarray, float]:
+    """The track as every accuracy report scores it (``pdr evaluate``, ``pdr track``, ``--plot``):
+    moved so that its estimate at the first checkpoint's *time* is that checkpoint, since the walker
+    is known to be there then and nowhere before (a GetSensorData walker reaches the first surveyed
+    point a minute into the log). Returns the moved track and how far it moved [m]."""
+    moved = anchor(track, checkpoints[0])
+    return moved, float(np.hypot(*(moved[0, 1:3] - np.asarray(track, float)[0, 1:3])))
+
+
 def walk_table(track: np.ndarray, checkpoints: list[dict], fixes: list[dict] = ()) -> pd.DataFrame:
     """Tables 6.3.1–6.3.3 in one frame: a row per checkpoint with its role (start, fix or scored)."""
     table = checkpoint_errors(track, checkpoints)
@@ -113,7 +122,8 @@ def evaluate_walk(steps: pd.DataFrame, start_t: float, checkpoints: list[dict],
     (:data:`FIX_METHODS`) and the checkpoints that are not fixes are scored.
     """
     if not fixes:
-        track = anchor(steps_track(steps, start_t, heading_offset_deg=heading_offset_deg), checkpoints[0])
+        track, _ = from_the_truth_start(steps_track(steps, start_t, heading_offset_deg=heading_offset_deg),
+                                        checkpoints)
         return WalkEvaluation("dead reckoning", track, walk_table(track, checkpoints), [])
     if method not in FIX_METHODS:
         raise ValueError(f"method must be one of {FIX_METHODS}, got {method!r}")

@@ -172,3 +172,30 @@ def test_no_step_detected_where_the_reference_has_steps_is_said_not_a_traceback(
                        "  F1 0.000: no step detected there (precision undefined, recall 0.000)"]
     accuracy = _json(["steps", str(path), "--method", "band-peaks-bouts"], capsys)[0]["accuracy"]
     assert accuracy["precision"] is None and accuracy["f1"] == 0.0 and accuracy["detected_in_scope"] == 0
+
+
+def test_accuracy_starts_where_the_truth_starts(simulated, tmp_path, capsys):
+    """A GetSensorData walker reaches the first surveyed point a minute into the log: its position
+    before then is unknown. Here the simulated walk's truth starts at checkpoint 2, placed at the
+    origin (the default start, as POSI's first point is): ``pdr track`` once scored the track from the
+    recording's start, ``pdr evaluate`` from the checkpoint; now both start at the checkpoint."""
+    meta = json.loads(simulated.with_suffix(".json").read_text(encoding="utf-8"))
+    later = meta["truth"]["checkpoints"][1:]
+    x0, y0 = later[0]["x"], later[0]["y"]
+    meta["truth"] = {"checkpoints": [dict(c, x=c["x"] - x0, y=c["y"] - y0) for c in later]}
+    meta.pop("start", None)
+    walk = tmp_path / "late.csv"
+    walk.write_bytes(simulated.read_bytes())
+    walk.with_suffix(".json").write_text(json.dumps(meta), encoding="utf-8")
+    track, _ = _json(["track", str(walk)], capsys)
+    scored = track["accuracy"]["checkpoints"]
+    assert track["accuracy"]["scored_from"]["t"] == pytest.approx(later[0]["t"], abs=1e-3)
+    assert track["accuracy"]["scored_from"]["moved_m"] > 5.0  # the walk to checkpoint 2, ≈ 10 m
+    evaluated, _ = _json(["evaluate", str(walk)], capsys)
+    assert scored[0]["error_m"] == 0.0
+    assert [p["error_m"] for p in scored] == pytest.approx([r["error_m"] for r in evaluated["checkpoints"]],
+                                                           abs=1e-3)
+    assert main(["track", str(walk)]) == 0
+    assert "scored from checkpoint 1, passed at t = " in capsys.readouterr().out
+    plot = tmp_path / "late.png"
+    assert main(["track", str(walk), "--plot", str(plot)]) == 0 and plot.stat().st_size > 0

@@ -296,6 +296,14 @@ def plot_track_file(result, recording, args, positions=None) -> None:
     if args.fixes:
         title += f", fused with {len(positions) - len(result.track)} fixes ({args.fix_method})"
     track_rows = result.track if positions is None else positions
-    fig = track_figure(track_rows, title, truth_path, recording.truth.get("checkpoints"))
+    checkpoints = recording.truth.get("checkpoints")
+    if checkpoints and not args.fixes:  # drawn as scored: from where the truth starts
+        from ..accuracy import scored_track
+
+        scored, moved_m, _ = scored_track(track_rows, checkpoints)
+        if scored is not None and moved_m > 0:
+            track_rows = scored
+            title += f"; moved {moved_m:.1f} m onto checkpoint 1 at t = {checkpoints[0]['t']:.1f} s"
+    fig = track_figure(track_rows, title, truth_path, checkpoints)
     command = "pdr track --faithful" if args.faithful else "pdr track"
     write_plot(fig, args.plot, source=f"{command} {recording.path.name}")
