@@ -195,6 +195,12 @@ def check_columns(columns: dict, meta: dict | None = None) -> None:
         magnitude = np.hypot(np.hypot(ax, ay), az)
     median = float(np.median(magnitude))
     low, high = GRAVITY_MEDIAN_RANGE
+    with np.errstate(over="ignore", invalid="ignore"):  # a 1e308 cell is refused below, by its range
+        mean = float(np.hypot(np.hypot(np.mean(ax), np.mean(ay)), np.mean(az))) if median < high else median
+    if mean < 0.3 * median:  # gravity, in any unit, keeps the mean vector near |a|
+        raise ValidationError(f"median |a| is {median:.3g} but the mean vector only {mean:.3g}: gravity-free "
+                              "(linear) acceleration; the format wants specific force including gravity "
+                              "(≈ 9.81 m/s² at rest): export the acceleration with g", "ax")
     if 0.3 < median < 3.0:
         raise ValidationError(f"median |a| is {median:.2f}: the acceleration looks like it is in g, but the "
                               "format wants m/s² (multiply ax, ay, az by 9.80665)", "ax")

@@ -461,3 +461,14 @@ def test_real_iphone_and_android_turn_alike(tmp_path, capsys):
         turns[which] = circular_diff(after, before)
     assert turns["ios"] == pytest.approx(turns["android"], abs=15.0)
     assert -110 < turns["ios"] < -70  # a left turn of about 90°
+
+
+def test_a_recording_of_linear_acceleration_is_named_not_multiplied(tmp_path, capsys):
+    """Its median |a| of about 1.7 m/s² once read as "in g … multiply by 9.80665" (922 m for 741 m)."""
+    t, _, _, user, *_ = walk()
+    path = tmp_path / "linear.csv"
+    rows = ["t,ax,ay,az"] + [",".join(f"{v:.6g}" for v in row) for row in np.column_stack([t, user])]
+    path.write_text("\n".join(rows) + "\n", encoding="utf-8")
+    assert main(["info", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "gravity-free (linear) acceleration" in err and "9.80665" not in err and len(err.splitlines()) == 1
