@@ -60,6 +60,22 @@ def track_placement_warning(meta: dict) -> str | None:
             f"on a foot ({meta['placement']}); its steps and lengths do not mean what they mean at the waist")
 
 
+def phone_step_length_caveat(recording, sizing: dict | None) -> str | None:
+    """One line when an uncalibrated model sized the steps of a phone (hand, pocket, bag…): the
+    models describe the trunk's bounce at the waist (ch. 5), which a hand or a pocket passes on
+    damped or amplified. Measured on the 13 hand-held ms-indoor walks (the only phone walks with
+    a length truth): the default's summed lengths +9.2 % pooled over the straight legs between
+    waypoints, −24…+38 % per walk; a scale fitted on 12 of them changes the 13th's mean |error| only
+    from 16.1 to 14.1 % (DEVIATIONS D-9.6), so no separate phone model is used."""
+    from .tracker_defaults import placement_group
+
+    if sizing is None or placement_group(recording) != "phones":
+        return None
+    return (f"step lengths by {sizing['model']}, a model of the trunk's bounce at the waist, uncalibrated "
+            f"on a phone ({recording.meta.get('placement')}): on 13 hand-held walks it was +9 % (−24…+38 % "
+            "per walk); pdr calibrate steps fits it to this person and phone")
+
+
 def steps_accuracy(times, recording) -> dict | None:
     """Reference count, detected count, count error, precision/recall/F1 and lag; ``None`` without truth."""
     if not recording.truth.get("step_times"):

@@ -41,7 +41,12 @@ import math
 import sys
 
 from .. import step_length as sl
-from ..accuracy import track_accuracy, track_lines, track_placement_warning
+from ..accuracy import (
+    phone_step_length_caveat,
+    track_accuracy,
+    track_lines,
+    track_placement_warning,
+)
 from ..cli import InputError, RoundedRows, check_output_path, print_json, report_repairs
 from ..geomag import GeomagError, check_place, parse_date
 from ..heading_setup import setup_heading
@@ -256,6 +261,10 @@ def run(args) -> int:
                                                         f" ({sizing['height_from']})")
         print(f"pdr: steps by {sizing['detector']} ({sizing['detector_from']}); lengths"
               f" {sizing['model']}{height}", file=sys.stderr)
+        calibrated = args.K is not None or bool(profile.get("step_length"))
+        caveat = None if calibrated else phone_step_length_caveat(recording, sizing)
+        if caveat:
+            print(f"pdr: warning: {recording.path}: {caveat}", file=sys.stderr)
     print_heading(setup)
     if args.json:
         print_json(summary)
