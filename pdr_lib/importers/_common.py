@@ -51,8 +51,11 @@ ACC_UNITS = (("m/s²", (4.0, 20.0), 1.0), ("g", (0.4, 2.0), G), ("mg", (400.0, 2
 #: Gravity-free when the mean vector is below this share of the median magnitude (with gravity the
 #: mean vector of a walk stays near g: 0.97-0.99 of the median |a| on the real exports).
 GRAVITY_FREE_SHARE = 0.3
-#: A 99th percentile of |ω| above this [rad/s] is not a walk in rad/s (570°/s): the rates are deg/s.
-MAX_WALK_RATE = 10.0
+#: A 99th percentile of |ω| above this [rad/s] is not a walk in rad/s (1150°/s): the rates are deg/s.
+#: Measured on data/'s 22 recordings with a gyroscope: 0.93-4.2 rad/s at the waist and on hand-held
+#: phones, 8.9 and 9.9 on gaitmap's feet; in deg/s the same walks give 53-569. (A phone lying still is
+#: not told apart: its rates are small in either unit.)
+MAX_WALK_RATE = 20.0
 #: Median |B| ranges [unit's own numbers] of the Earth's field (25-65 µT, indoors 5-200), per unit.
 MAG_UNITS = (("µT", (5.0, 200.0), 1.0), ("gauss", (0.05, 2.0), 100.0), ("mG", (200.0, 2000.0), 0.1),
              ("nT", (5000.0, 200000.0), 1e-3))
