@@ -205,7 +205,7 @@ def test_ios_and_android_exports_of_one_walk_give_one_track(tmp_path, capsys):
 
 @pytest.mark.parametrize(("change", "message"), [
     ("yaw in degrees", None), ("mag in gauss", "read as gauss"), ("mag in mG", "read as mG"),
-    ("gyro in deg/s", "read as deg/s"), ("acc in g", "read as g")])
+    ("gyro in deg/s", "read as deg/s"), ("acc in g", "read as g"), ("time in ms", "read as ms")])
 def test_sensor_logger_units_are_converted_and_said(tmp_path, capsys, change, message):
     def mutate(name, header, columns):
         axes = [i for i, h in enumerate(header) if h in ("x", "y", "z")]
@@ -213,6 +213,8 @@ def test_sensor_logger_units_are_converted_and_said(tmp_path, capsys, change, me
             for i, h in enumerate(header):
                 if h in ("yaw", "pitch", "roll"):
                     columns[i] = np.degrees(columns[i])
+        if change == "time in ms":
+            columns[header.index("seconds_elapsed")] = columns[header.index("seconds_elapsed")] * 1000.0
         factor = {("mag in gauss", "Magnetometer.csv"): 0.01, ("mag in mG", "Magnetometer.csv"): 10.0,
                   ("gyro in deg/s", "Gyroscope.csv"): 180 / np.pi, ("acc in g", "Accelerometer.csv"): 1 / G,
                   ("acc in g", "Gravity.csv"): 1 / G}.get((change, name))
@@ -223,6 +225,7 @@ def test_sensor_logger_units_are_converted_and_said(tmp_path, capsys, change, me
     _, err, out = imported(export, tmp_path, capsys)
     rec = read_recording(out)
     assert np.median(rec.samples["az"]) == pytest.approx(G, abs=0.05)
+    assert rec.duration == pytest.approx(DURATION - 0.01, abs=0.02)
     assert np.median(np.linalg.norm(rec.samples[["mx", "my", "mz"]], axis=1)) == pytest.approx(50.0, abs=0.5)
     assert np.abs(rec.samples["gz"]).max() < 2.0  # rad/s: the 90° turn in 1 s is 1.57 rad/s
     _, heading, *_ = walk()
@@ -319,6 +322,7 @@ def _phyphox_rows(t, values, header, path, delimiter=","):
 
 @pytest.mark.parametrize(("layout", "name", "header"), [
     ("standard", "Accelerometer.csv", ["Time (s)", "X (m/s^2)", "Y (m/s^2)", "Z (m/s^2)"]),
+    ("in ms", "Accelerometer.csv", ["Time (s)", "X (m/s^2)", "Y (m/s^2)", "Z (m/s^2)"]),
     ("raw", "Raw Data.csv", ["Time (s)", "Acceleration x (m/s^2)", "Acceleration y (m/s^2)",
                              "Acceleration z (m/s^2)"]),
     ("custom", "Acceleration.csv", ["time", "Acceleration x", "Acceleration y", "Acceleration z"]),
@@ -329,9 +333,10 @@ def test_phyphox_layouts_by_content(tmp_path, capsys, layout, name, header):
     t, _, gravity, user, gyro, field = walk()
     export = tmp_path / "phyphox"
     (export / "meta").mkdir(parents=True)
-    _phyphox_rows(t, user + gravity, header, export / name)
-    _phyphox_rows(t, gyro, ["Time (s)", "Gyroscope x (rad/s)", "Gyroscope y (rad/s)", "Gyroscope z (rad/s)"],
-                  export / "Gyroscope.csv")
+    stamps = t * 1000.0 if layout == "in ms" else t
+    _phyphox_rows(stamps, user + gravity, header, export / name)
+    _phyphox_rows(stamps, gyro, ["Time (s)", "Gyroscope x (rad/s)", "Gyroscope y (rad/s)",
+                                 "Gyroscope z (rad/s)"], export / "Gyroscope.csv")
     (export / "meta" / "device.csv").write_text('"property","value"\n"deviceModel","Pixel"\n',
                                                 encoding="utf-8")
     archive = tmp_path / "phyphox.zip"
@@ -339,10 +344,12 @@ def test_phyphox_layouts_by_content(tmp_path, capsys, layout, name, header):
         for f in sorted(export.rglob("*")):
             if f.is_file():
                 z.write(f, str(f.relative_to(export)))
-    summary, _, out = imported(archive, tmp_path, capsys)
+    summary, err, out = imported(archive, tmp_path, capsys)
     assert summary["format"] == "phyphox" and {"gx", "gz"} <= set(summary["columns"])
     rec = read_recording(out)
     assert np.median(rec.samples["az"]) == pytest.approx(G, abs=0.05)
+    assert rec.duration == pytest.approx(DURATION - 0.01, abs=0.02)
+    assert ("read as ms" in err) == (layout == "in ms")
 
 
 def test_phyphox_linear_acceleration_is_named_and_never_multiplied(tmp_path, capsys):

@@ -179,35 +179,37 @@ def check_time_axis(t, where, column: str, lines=None) -> np.ndarray:
     return t
 
 
+def time_unit(t, where, column: str) -> str:
+    """The unit ("s", "ms", "µs", "ns") whose median sample interval lies in :data:`TIME_INTERVAL_S`
+    (a phone at 5 Hz to 2 kHz); "s" when every time is equal (refused later by the time-axis check)."""
+    steps = np.diff(np.asarray(t, float))
+    steps = steps[steps > 0]
+    if not len(steps):
+        return "s"
+    median = float(np.median(steps))
+    low, high = TIME_INTERVAL_S
+    found = [unit for unit, f in TIME_UNITS if low <= median * f <= high]
+    if not found:
+        raise RecordingError(where, f"median interval {median:g} between samples fits no time unit "
+                                    "(s, ms, µs or ns) of a phone sensor at 5 Hz to 2 kHz", column=column)
+    return found[0]
+
+
 def seconds_from(t, where, column: str, stated: str | None = None) -> tuple[np.ndarray, str | None]:
     """Times in seconds and the repair that converted them (``None`` if they were seconds).
 
-    ``stated`` ("s", "ms", "us"/"µs", "ns") is used as given; otherwise the unit is the one whose
-    median interval lies in :data:`TIME_INTERVAL_S` (a phone at 5 Hz to 2 kHz)."""
+    ``stated`` ("s", "ms", "us"/"µs", "ns") is used as given (an export's other tables take the
+    accelerometer's unit: a 1 Hz sensor's spacing alone would read as ms); otherwise
+    :func:`time_unit`."""
     t = np.asarray(t, float)
     bad = np.flatnonzero(~np.isfinite(t))
     if len(bad):
         raise RecordingError(where, "empty or non-numeric time", line=int(bad[0]) + 2, column=column)
-    steps = np.diff(t)
-    steps = steps[steps > 0]
-    if stated is not None:
-        factor = dict(TIME_UNITS)[stated.replace("us", "µs")]
-    elif not len(steps):
-        return t, None  # every time equal: refused by the time-axis check
-    else:
-        median = float(np.median(steps))
-        low, high = TIME_INTERVAL_S
-        found = [(unit, f) for unit, f in TIME_UNITS if low <= median * f <= high]
-        if not found:
-            raise RecordingError(where, f"median interval {median:g} between samples fits no time unit "
-                                        "(s, ms, µs or ns) of a phone sensor at 5 Hz to 2 kHz", column=column)
-        factor = found[0][1]
+    unit = time_unit(t, where, column) if stated is None else stated.replace("us", "µs")
+    factor = dict(TIME_UNITS)[unit]
     if factor == 1.0:
         return t, None
-    unit = next(u for u, f in TIME_UNITS if f == factor)
-    median = float(np.median(steps)) if len(steps) else float("nan")
-    return t * factor, f"{where}: column '{column}' read as {unit} (median interval {median:g} {unit}) and " \
-                       "converted to s"
+    return t * factor, f"{where}: column '{column}' read as {unit} and converted to s"
 
 
 def _median_norm(values: np.ndarray) -> tuple[float, float]:

@@ -33,7 +33,7 @@ import re
 import numpy as np
 
 from ..recording import RecordingError
-from ._common import Export, GravityFreeError, Streams, check_time_axis
+from ._common import Export, GravityFreeError, Streams, check_time_axis, seconds_from, time_unit
 from ._table import read_table
 
 NAME = "phyphox"
@@ -91,8 +91,16 @@ def read(export: Export) -> Streams:
             if kind in streams:
                 continue
             values = np.column_stack([rows[:, header.index(c)] for c in columns])
-            streams[kind] = _finite(t, values, where, time, repairs)
+            streams[kind] = _complete(t, values, where, repairs) + (time,)
             sources[kind] = where
+    # phyphox writes seconds; a spacing that says otherwise, judged on the accelerometer, is converted
+    first = "acc" if "acc" in streams else "linear" if "linear" in streams else None
+    unit = time_unit(streams[first][0], sources[first], streams[first][3]) if first else "s"
+    for kind, (t, values, lines, time) in list(streams.items()):
+        t, note = seconds_from(t, sources[kind], time, stated=unit)
+        if note:
+            repairs.append(note)
+        streams[kind] = (check_time_axis(t, sources[kind], time, lines=lines), values)
     if "acc" not in streams:
         if "linear" in streams:
             raise GravityFreeError(sources["linear"], "phyphox 'Linear Acceleration' has gravity removed, so "
@@ -156,11 +164,11 @@ def _properties(text: str) -> dict:
     return props
 
 
-def _finite(t, values, where, time, repairs) -> tuple[np.ndarray, np.ndarray]:
+def _complete(t, values, where, repairs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The rows with every cell (times, values, their file lines); the dropped ones counted."""
     good = np.isfinite(t) & np.isfinite(values).all(axis=1)
     if good.sum() < 2:
         raise RecordingError(where, "fewer than two complete samples")
     if not good.all():
         repairs.append(f"{where}: dropped {int((~good).sum())} rows with empty cells")
-    t = check_time_axis(t[good], where, time, lines=np.flatnonzero(good) + 2)
-    return t, values[good]
+    return t[good], values[good], np.flatnonzero(good) + 2

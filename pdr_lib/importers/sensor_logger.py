@@ -8,7 +8,7 @@ one table per sensor, values by column name (``x, y, z`` in any order, written `
 
 * time: ``time`` [ns since the epoch] and ``seconds_elapsed`` [s since the start]; Metadata
   ``version`` 2 (2021) writes ``time`` only — then ``t`` is ``time`` in s from the first
-  accelerometer sample;
+  accelerometer sample (a unit the sample spacing contradicts is converted, and said);
 * ``TotalAcceleration.csv`` (Android only) — specific force with gravity [m/s²]; else
   ``Accelerometer.csv`` (gravity removed, m/s²) + ``Gravity.csv`` [m/s²], added sample by sample
   (gravity interpolated onto the accelerometer's times); else ``AccelerometerUncalibrated.csv``
@@ -36,7 +36,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..recording import RecordingError
-from ._common import Export, Streams, check_time_axis, wrap_heading
+from ._common import Export, Streams, check_time_axis, seconds_from, time_unit, wrap_heading
 from ._table import column, read_table
 
 NAME = "sensor-logger"
@@ -69,8 +69,8 @@ def read(export: Export) -> Streams:
     standardised = _flag(props.get("standardisation", "false"), meta_where)
     # iOS reports minus the specific force, unless the app standardised it to Android's signs.
     sign = -1.0 if platform == "ios" and not standardised else 1.0
-    clock = _Clock(export)
     repairs: list[str] = []
+    clock = _Clock(export, repairs)
     sources: dict = {}
     total = export.find("TotalAcceleration.csv")
     user, gravity = export.find("Accelerometer.csv"), export.find("Gravity.csv")
@@ -171,23 +171,32 @@ def _metadata(export: Export) -> dict:
 
 class _Clock:
     """Every table's times in s on one clock: ``seconds_elapsed``, or (version 2) ``time`` [ns] from the
-    first accelerometer sample's ``time``."""
+    first accelerometer sample's ``time``. A unit the sample spacing contradicts (``seconds_elapsed``
+    in ms, ``time`` in ms) is converted and said (:func:`~pdr_lib.importers._common.seconds_from`)."""
 
-    def __init__(self, export: Export):
-        self.origin_ns = None
+    def __init__(self, export: Export, repairs: list[str]):
+        self.origin = None
+        self.unit = None
         self.export = export
+        self.repairs = repairs
 
     def times(self, header, rows, where) -> np.ndarray:
         lower = [h.lower() for h in header]
-        if "seconds_elapsed" in lower:
-            return check_time_axis(column(header, rows, where, "seconds_elapsed"), where, "seconds_elapsed")
-        ns = column(header, rows, where, "time")
-        bad = np.flatnonzero(~np.isfinite(ns))
+        name = "seconds_elapsed" if "seconds_elapsed" in lower else "time"
+        raw = column(header, rows, where, name)
+        bad = np.flatnonzero(~np.isfinite(raw))
         if len(bad):
-            raise RecordingError(where, "empty or non-numeric time", line=int(bad[0]) + 2, column="time")
-        if self.origin_ns is None:
-            self.origin_ns = float(ns[0])
-        return check_time_axis((ns - self.origin_ns) * 1e-9, where, "time")
+            raise RecordingError(where, "empty or non-numeric time", line=int(bad[0]) + 2, column=name)
+        if name == "time":  # version 2: an epoch; from the first accelerometer sample on
+            if self.origin is None:
+                self.origin = float(raw[0])
+            raw = raw - self.origin
+        if self.unit is None:  # the first table read is the accelerometer's: it sets the unit
+            self.unit = time_unit(raw, where, name)
+        t, note = seconds_from(raw, where, name, stated=self.unit)
+        if note:
+            self.repairs.append(note)
+        return check_time_axis(t, where, name)
 
 
 def _xyz(export: Export, name: str, clock: _Clock) -> tuple[np.ndarray, np.ndarray]:
