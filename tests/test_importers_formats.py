@@ -489,3 +489,18 @@ def test_a_phone_walk_says_its_step_lengths_are_a_waist_model(tmp_path, capsys):
     assert len(warnings) == 1 and "model of the trunk's bounce at the waist" in warnings[0]
     assert main(["track", str(out), "--K", "0.5"]) == 0  # calibrated: no caveat
     assert "trunk's bounce" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("make", "extra", "words"), [
+    (lambda p: p.mkdir(), (), "a folder of 0 files"),
+    (lambda p: zipfile.ZipFile(p, "w").close(), (), "a zip archive of 0 files"),
+    (lambda p: p.write_text("time,ax,ay,az\n0,0,0,9.8\n0,0,0,9.8\n0,0,0,9.8\n"), (), "distinct times"),
+    (lambda p: p.write_text("time,ax,ay,az\n0,0,0,9.8\n0.01,0,0,9.8\n"), ("--format", "sensor-logger"),
+     "no Metadata.csv"),
+    (lambda p: p.write_text("time,ax,ay,az\n0,0,0,9.8\n0.01,0,0,9.8\n"), ("--format", "phyphox"),
+     "no accelerometer table"),
+])
+def test_odd_exports_are_one_line(tmp_path, capsys, make, extra, words):
+    path = tmp_path / "odd"
+    make(path)
+    assert words in refused(path, tmp_path, capsys, *extra)

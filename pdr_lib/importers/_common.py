@@ -105,6 +105,9 @@ def to_recording(streams: Streams, path: Path, placement: str = "front") -> Reco
     if not keep.all():
         repairs.append(f"dropped {int((~keep).sum())} accelerometer samples repeating the previous timestamp")
         t_acc, acc = t_acc[keep], acc[keep]
+    if len(t_acc) < 2:
+        raise RecordingError(streams.sources.get("acc", path), "fewer than two accelerometer samples with "
+                                                               "distinct times")
     candidates = (("gyr", streams.gyr), ("mag", streams.mag), ("orientation", streams.orientation))
     others = {name: s for name, s in candidates if s is not None and len(s[0]) >= 2}
     lo = max([t_acc[0]] + [s[0][0] for s in others.values()])

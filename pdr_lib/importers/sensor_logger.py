@@ -161,7 +161,10 @@ def _flag(text: str, where) -> bool:
 
 
 def _metadata(export: Export) -> dict:
-    name = export.find("Metadata.csv")
+    name = None if export.is_single_file else export.find("Metadata.csv")
+    if name is None:
+        raise RecordingError(export.path, "no Metadata.csv: a Sensor Logger export is its zip or folder, "
+                                          "with Metadata.csv")
     lines = [line for line in export.read_text(name).splitlines() if line.strip()]
     if len(lines) < 2:
         raise RecordingError(export.where(name), "expected a header and one row of values", line=2)
