@@ -42,9 +42,9 @@ from ._table import column, read_table
 NAME = "sensor-logger"
 #: Tables holding acceleration, in the order they are preferred.
 ACC_TABLES = ("TotalAcceleration.csv", "Accelerometer.csv", "AccelerometerUncalibrated.csv")
-#: The header of a Sensor Logger table: ``time`` first, then ``seconds_elapsed`` (version 3) or the values.
-GRAVITY_HINT = ("export Gravity.csv too (Sensor Logger adds it back) or TotalAcceleration.csv "
-                "(Android) / AccelerometerUncalibrated.csv")
+#: What to record when an export's acceleration has no gravity (pdr import adds Gravity.csv back).
+GRAVITY_HINT = ("record Gravity in Sensor Logger too (pdr import adds it back), or TotalAcceleration "
+                "(Android) / AccelerometerUncalibrated")
 
 
 def looks_like(export: Export, first_text: str | None) -> bool:
