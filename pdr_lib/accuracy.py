@@ -60,6 +60,22 @@ def track_placement_warning(meta: dict) -> str | None:
             f"on a foot ({meta['placement']}); its steps and lengths do not mean what they mean at the waist")
 
 
+def phone_step_length_caveat(recording, sizing: dict | None) -> str | None:
+    """One line when an uncalibrated model sized the steps of a phone (hand, pocket, bag…): the
+    models describe the trunk's bounce at the waist (ch. 5), which a hand or a pocket passes on
+    damped or amplified. Measured on the 13 hand-held ms-indoor walks (the only phone walks with
+    a length truth): the default's summed lengths +9.2 % pooled over the straight legs between
+    waypoints, −24…+38 % per walk; a scale fitted on 12 of them changes the 13th's mean |error| only
+    from 16.1 to 14.1 % (DEVIATIONS D-9.6), so no separate phone model is used."""
+    from .tracker_defaults import placement_group
+
+    if sizing is None or placement_group(recording) != "phones":
+        return None
+    return (f"step lengths by {sizing['model']}, a model of the trunk's bounce at the waist, uncalibrated "
+            f"on a phone ({recording.meta.get('placement')}): on 13 hand-held walks it was +9 % (−24…+38 % "
+            "per walk); pdr calibrate steps fits it to this person and phone")
+
+
 def steps_accuracy(times, recording) -> dict | None:
     """Reference count, detected count, count error, precision/recall/F1 and lag; ``None`` without truth."""
     if not recording.truth.get("step_times"):
@@ -117,9 +133,12 @@ def track_accuracy(result, recording) -> dict | None:
     checkpoints = truth.get("checkpoints") or []
     if checkpoints:
         first = checkpoints[0]
-        offset = float(np.hypot(result.start[0] - first["x"], result.start[1] - first["y"]))
-        if offset <= START_TOLERANCE_M:
-            table = checkpoint_errors(result.track, checkpoints)
+        track, moved_m, offset = scored_track(result.track, checkpoints)
+        if track is not None:
+            table = checkpoint_errors(track, checkpoints)
+            if moved_m > START_TOLERANCE_M:
+                report["scored_from"] = {"point": 1, "t": _round(first["t"], 3),
+                                         "moved_m": _round(moved_m, 3)}
             report["checkpoints"] = [
                 {"point": int(r.point), "t": _round(r.t, 3),
                  "true": [_round(r.true_x, 3), _round(r.true_y, 3)],
@@ -129,6 +148,26 @@ def track_accuracy(result, recording) -> dict | None:
             report["checkpoints_skipped"] = {"n": len(checkpoints), "first": [first["x"], first["y"]],
                                              "start_offset_m": _round(offset, 3)}
     return report or None
+
+
+def scored_track(track, checkpoints) -> tuple[np.ndarray | None, float, float]:
+    """The track the accuracy report scores, how far it was moved [m], and the start's offset [m].
+
+    Accuracy starts where the truth starts (:func:`pdr_lib.walks.from_the_truth_start`, as ``pdr
+    evaluate``): a first checkpoint passed after the track's start moves the track onto it at its
+    time. A first checkpoint at (or before) the start that lies more than :data:`START_TOLERANCE_M`
+    from the start is not scored (``None``): the start is the user's (``--start``) and it is wrong."""
+    from .walks import from_the_truth_start
+
+    track = np.asarray(track, float)
+    moved, moved_m = from_the_truth_start(track, checkpoints)
+    first = checkpoints[0]
+    offset = float(np.hypot(track[0, 1] - first["x"], track[0, 2] - first["y"]))
+    if moved_m <= START_TOLERANCE_M:
+        return track, 0.0, offset
+    if first["t"] > track[0, 0]:
+        return moved, moved_m, offset
+    return None, moved_m, offset
 
 
 def track_lines(accuracy: dict) -> list[str]:
@@ -143,6 +182,10 @@ def track_lines(accuracy: dict) -> list[str]:
                      f"{b['true_m']:.2f} m ({b['error_m']:+.2f} m, {b['error_pct']:+.1f} %)")
     if "checkpoints" in accuracy:
         lines.append("  checkpoint errors (estimate after the last step completed when the walker passed):")
+        if "scored_from" in accuracy:
+            s = accuracy["scored_from"]
+            lines.append(f"    scored from checkpoint 1, passed at t = {s['t']:.2f} s: the track moved "
+                         f"{s['moved_m']:.2f} m onto it there, as pdr evaluate does")
         for c in accuracy["checkpoints"]:
             share = "" if c["point"] == 1 else f", {c['error_pct']:.1f} % of the distance walked"
             lines.append(f"    {c['point']}: t = {c['t']:7.2f} s  "

@@ -41,7 +41,12 @@ import math
 import sys
 
 from .. import step_length as sl
-from ..accuracy import track_accuracy, track_lines, track_placement_warning
+from ..accuracy import (
+    phone_step_length_caveat,
+    track_accuracy,
+    track_lines,
+    track_placement_warning,
+)
 from ..cli import (
     InputError,
     RoundedRows,
@@ -266,6 +271,10 @@ def run(args) -> int:
                                                         f" ({sizing['height_from']})")
         print(f"pdr: steps by {sizing['detector']} ({sizing['detector_from']}); lengths"
               f" {sizing['model']}{height}", file=sys.stderr)
+        calibrated = args.K is not None or bool(profile.get("step_length"))
+        caveat = None if calibrated else phone_step_length_caveat(recording, sizing)
+        if caveat:
+            print(f"pdr: warning: {recording.path}: {caveat}", file=sys.stderr)
     print_heading(setup)
     if args.json:
         print_json(summary)
@@ -306,6 +315,14 @@ def plot_track_file(result, recording, args, positions=None) -> None:
     if args.fixes:
         title += f", fused with {len(positions) - len(result.track)} fixes ({args.fix_method})"
     track_rows = result.track if positions is None else positions
-    fig = track_figure(track_rows, title, truth_path, recording.truth.get("checkpoints"))
+    checkpoints = recording.truth.get("checkpoints")
+    if checkpoints and not args.fixes:  # drawn as scored: from where the truth starts
+        from ..accuracy import scored_track
+
+        scored, moved_m, _ = scored_track(track_rows, checkpoints)
+        if scored is not None and moved_m > 0:
+            track_rows = scored
+            title += f"; moved {moved_m:.1f} m onto checkpoint 1 at t = {checkpoints[0]['t']:.1f} s"
+    fig = track_figure(track_rows, title, truth_path, checkpoints)
     command = "pdr track --faithful" if args.faithful else "pdr track"
     write_plot(fig, args.plot, source=f"{command} {recording.path.name}")
