@@ -69,6 +69,15 @@ KNOWN_COLUMNS = REQUIRED_COLUMNS + OPTIONAL_COLUMNS
 IRREGULAR_JITTER = 0.05
 #: An interval longer than this many median intervals counts as a gap.
 GAP_FACTOR = 3.0
+#: A regular recording is used as it is, sample i at t[0] + i / (mean rate): when some sample's own
+#: time lies further than this from that, the index misplaces it (a rate change, a burst of dropped
+#: samples) and the recording is resampled instead. 0.2 s is the step-scoring tolerance; the shipped
+#: regular recordings stay within 0.14 s (oxford user1_frontpocket, measured).
+MAX_INDEX_DRIFT_S = 0.2
+#: An interval this far from the median (relative) is off the rate; a stretch where most intervals
+#: of :data:`_STRETCH` in a row are off is where the rate changed or samples were dropped.
+OFF_RATE = 0.25
+_STRETCH = 20
 
 
 class RecordingError(ValueError):
@@ -160,13 +169,62 @@ def _timing_of(t: np.ndarray) -> dict:
     median = float(np.median(dt))
     jitter = float(np.median(np.abs(dt - median)) / median)
     gap_index = np.flatnonzero(dt > GAP_FACTOR * median)
+    drift = index_drift_s(t)
+    spread_ok = jitter <= IRREGULAR_JITTER and len(gap_index) == 0
     return {
         "median_interval_s": median,
         "measured_rate_hz": measured_rate(median),
         "jitter": jitter,
-        "regular": jitter <= IRREGULAR_JITTER and len(gap_index) == 0,
+        "drift_s": drift,
+        # judged on the whole time axis: the intervals' spread (jitter), gaps, and where the samples
+        # lie against their indices (a rate change or a burst keeps most intervals at the median)
+        "regular": spread_ok and drift <= MAX_INDEX_DRIFT_S,
         "gaps": [(float(t[i]), float(dt[i])) for i in gap_index],
+        # said only when it is why the recording counts as irregular (jitter and gaps are said anyway)
+        "anomaly": off_rate_stretches(t, median) if spread_ok and drift > MAX_INDEX_DRIFT_S else None,
     }
+
+
+def index_drift_s(t: np.ndarray, block: int = 1 << 20) -> float:
+    """The largest |t[i] − (t[0] + i·mean interval)| [s]: how far the index misplaces a sample
+    when the recording is used as uniformly sampled. In blocks: no day-sized temporaries."""
+    n = len(t)
+    if n < 3:
+        return 0.0
+    step = (float(t[-1]) - float(t[0])) / (n - 1)
+    worst = 0.0
+    for first in range(0, n, block):
+        part = t[first:first + block] - (float(t[0]) + step * np.arange(first, min(first + block, n)))
+        worst = max(worst, float(np.max(np.abs(part))))
+    return worst
+
+
+def off_rate_stretches(t: np.ndarray, median: float) -> str:
+    """Where a recording's rate departs from its median interval, in words: a rate change (the two
+    rates and the time), a burst of dropped samples (where and about how many), else the drift."""
+    dt = np.diff(t)
+    window = min(_STRETCH, len(dt))
+    off = np.abs(dt - median) > OFF_RATE * median
+    counts = np.concatenate(([0], np.cumsum(off, dtype=np.int64)))
+    dense = (counts[window:] - counts[:-window]) * 2 > window  # window j covers intervals j … j+window−1
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], dense.astype(np.int8), [0]))))
+    stretches = [(int(a), min(int(b) - 1 + window, len(dt))) for a, b in zip(edges[::2], edges[1::2])]
+    if not stretches:
+        return (f"sample times drift up to {index_drift_s(t):.2f} s from a uniform rate "
+                f"({measured_rate(median):g} Hz by the median interval)")
+    first, last = stretches[0]
+    inside = np.flatnonzero(off[first:last])  # the stretch from its first to its last off interval
+    first, last = first + int(inside[0]), first + int(inside[-1]) + 1
+    local = float(np.median(dt[first:last]))
+    more = f" (and {len(stretches) - 1} more such stretches)" if len(stretches) > 1 else ""
+    if last >= len(dt) - 1 or first == 0:  # reaches an end of the file: the rate changed
+        before, after, at = (median, local, t[first]) if first > 0 else (local, median, t[last])
+        return (f"the rate changes from {measured_rate(before):g} Hz to {measured_rate(after):g} Hz "
+                f"at t = {float(at):g} s (sample {first if first > 0 else last}){more}")
+    missing = int(round((float(t[last]) - float(t[first])) / median)) - (last - first)
+    what = f"about {missing} samples missing" if missing > 0 else f"{-missing} samples too many"
+    return (f"a burst of off-rate samples at t = {float(t[first]):g}–{float(t[last]):g} s "
+            f"(samples {first}–{last}): {what}{more}")
 
 
 def sidecar_path(csv_path: Path) -> Path:
@@ -594,8 +652,9 @@ def resample_uniform(recording: Recording, rate_hz: float | None = None) -> Reco
             columns[name] = heading_from_east_north(east, north)
         else:
             columns[name] = np.interp(grid, t, values)
+    why = f"; {timing['anomaly']}" if timing.get("anomaly") else ""
     note = (f"resampled {len(t)} irregular samples (jitter {timing['jitter']:.1%}, "
-            f"{len(timing['gaps'])} gaps) to {len(grid)} at a uniform {rate_hz:g} Hz")
+            f"{len(timing['gaps'])} gaps{why}) to {len(grid)} at a uniform {rate_hz:g} Hz")
     meta = dict(recording.meta, rate_hz=rate_hz)
     return Recording(pd.DataFrame(columns), meta, recording.path, recording.repairs + [note])
 

@@ -27,6 +27,7 @@ def describe(recording) -> dict:
         "measured_rate_hz": round(timing["measured_rate_hz"], 6),
         "jitter": round(timing["jitter"], 6),
         "regular": timing["regular"],
+        "timing_anomaly": timing["anomaly"],
         "gaps": [{"t": round(t, 6), "length_s": round(d, 6)} for t, d in timing["gaps"]],
         "columns": list(recording.samples.columns),
         "truth": sorted(truth),
@@ -48,6 +49,8 @@ def run(args) -> int:
     print(f"  rate      {summary['rate_hz']:.3f} Hz "
           f"(1 / median interval {summary['measured_rate_hz']:.3f} Hz, "
           f"jitter {summary['jitter']:.2%}, {'regular' if summary['regular'] else 'IRREGULAR'})")
+    if summary["timing_anomaly"]:
+        print(f"  timing    {summary['timing_anomaly']}: resampled before use")
     print(f"  columns   {', '.join(summary['columns'])}")
     gaps = summary["gaps"]
     print(f"  gaps      {len(gaps)}" + "".join(f"\n            at {g['t']:.3f} s, {g['length_s']:.3f} s long"
