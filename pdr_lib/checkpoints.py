@@ -21,11 +21,10 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 from pathlib import Path
 
-from .validate import parses_as_number
+from .validate import ValidationError, located, parse_json, parses_as_number
 
 
 class CheckpointError(ValueError):
@@ -57,9 +56,9 @@ def _read_text(path: Path) -> str:
 
 def _load_json(path: Path, text: str):
     try:
-        return json.loads(text)
-    except json.JSONDecodeError as error:
-        raise CheckpointError(f"{path}: line {error.lineno}: not valid JSON ({error.msg})") from None
+        return parse_json(text)
+    except ValidationError as error:
+        raise CheckpointError(located(path, error)) from None
 
 
 def _points_from_rows(rows, path: Path, need_t: bool, first_line: int | None) -> list[dict]:

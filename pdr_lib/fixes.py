@@ -34,7 +34,6 @@ sensors", Sensors 12(7), 2012 (step-scale state).
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -43,6 +42,7 @@ import numpy as np
 import pandas as pd
 
 from .kalman import KalmanFilter
+from .validate import ValidationError, load_json, located
 
 #: χ² with 2 degrees of freedom at 99.9 %: a fix further than this (squared Mahalanobis) is an outlier.
 CHI2_2DOF_999 = 13.82
@@ -56,13 +56,9 @@ def read_fixes(path) -> list[dict]:
     """Fixes from a JSON file: a list of ``{"t": s, "x": m, "y": m}`` in time order (one line errors)."""
     path = Path(path)
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise FixesError(f"{path}: no such file") from None
-    except (UnicodeDecodeError, json.JSONDecodeError) as error:
-        line = getattr(error, "lineno", None)
-        where = f" line {line}" if line else ""
-        raise FixesError(f"{path}{where}: not valid JSON ({getattr(error, 'msg', error)})") from None
+        data = load_json(path)
+    except ValidationError as error:
+        raise FixesError(located(path, error)) from None
     return validate_fixes(data, str(path))
 
 

@@ -19,6 +19,15 @@ import json
 from pathlib import Path
 
 from .files import write_text_atomic
+from .validate import (
+    MAX_SOFT_IRON_CONDITION,
+    MAX_SOFT_IRON_ENTRY,
+    ValidationError,
+    check_parameter,
+    load_json,
+    located,
+    printable,
+)
 
 VERSION = 1
 
@@ -34,15 +43,10 @@ def load_profile(path, must_exist: bool = True) -> dict:
         if must_exist:
             raise ProfileError(f"{path}: no such profile")
         return {"version": VERSION}
-    if path.is_dir():
-        raise ProfileError(f"{path}: is a directory, not a profile file")
     try:
-        profile = json.loads(path.read_text(encoding="utf-8"))
-    except UnicodeDecodeError:
-        raise ProfileError(f"{path}: not a UTF-8 text file") from None
-    except json.JSONDecodeError as error:
-        raise ProfileError(f"{path}: line {error.lineno}, column {error.colno}: not valid JSON"
-                           f" ({error.msg})") from None
+        profile = load_json(path)
+    except ValidationError as error:
+        raise ProfileError(located(path, error)) from None
     if not isinstance(profile, dict):
         raise ProfileError(f"{path}: a profile is a JSON object, got {type(profile).__name__}")
     version = profile.get("version")
@@ -51,7 +55,44 @@ def load_profile(path, must_exist: bool = True) -> dict:
     for name, section in profile.items():
         if name != "version" and not isinstance(section, dict):
             raise ProfileError(f"{path}: field {name!r}: expected an object, got {type(section).__name__}")
+    if profile.get("compass"):  # an empty section is no section (pdr track says so)
+        check_compass_section(profile["compass"], path)
     return profile
+
+
+def check_compass_section(section: dict, path) -> None:
+    """The ``compass`` section's numbers: ``offset_uT`` 2 or 3 numbers each within the magnetometer
+    columns' range, ``soft_iron`` the matching square matrix, finite, not singular or mirrored
+    (:data:`pdr_lib.validate.MAX_SOFT_IRON_CONDITION`); :class:`ProfileError` naming the field."""
+    import numpy as np
+
+    where = f"{path}: field 'compass"
+    offset = section.get("offset_uT")
+    if not isinstance(offset, list) or len(offset) not in (2, 3):
+        raise ProfileError(f"{where}.offset_uT': expected a list of 2 or 3 numbers [µT], got "
+                           f"{printable(repr(offset), 40)}")
+    for i, value in enumerate(offset):
+        try:
+            check_parameter("offset_uT", value, f"compass.offset_uT[{i}]")
+        except ValidationError as error:
+            raise ProfileError(f"{path}: field '{error.field}': {error}") from None
+    n = len(offset)
+    matrix = section.get("soft_iron", np.eye(n).tolist())
+    if not (isinstance(matrix, list) and len(matrix) == n
+            and all(isinstance(row, list) and len(row) == n for row in matrix)
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) for row in matrix for v in row)):
+        raise ProfileError(f"{where}.soft_iron': expected a {n}×{n} list of numbers (one row per "
+                           f"offset component), got {printable(repr(matrix), 40)}")
+    values = np.asarray(matrix, dtype=float)
+    if not np.all(np.isfinite(values)) or np.abs(values).max() > MAX_SOFT_IRON_ENTRY:
+        raise ProfileError(f"{where}.soft_iron': entries must be finite and at most {MAX_SOFT_IRON_ENTRY:g}"
+                           " in size")
+    singular = np.linalg.svd(values, compute_uv=False)
+    if singular[-1] <= 0 or singular[0] / singular[-1] > MAX_SOFT_IRON_CONDITION \
+            or np.linalg.det(values) <= 0:
+        raise ProfileError(f"{where}.soft_iron': the matrix is singular, mirrored or stretches one axis "
+                           f"more than {MAX_SOFT_IRON_CONDITION:g}× another: not a soft-iron correction "
+                           "(run pdr calibrate compass again)")
 
 
 def update_profile(path, section: str, values: dict, person: dict | None = None) -> dict:

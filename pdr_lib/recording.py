@@ -59,6 +59,7 @@ from .validate import (
     check_resample_size,
     check_sidecar,
     measured_rate,
+    parse_json,
     printable,
 )
 
@@ -590,24 +591,14 @@ def _read_sidecar(path: Path) -> dict:
     except OSError as error:
         raise RecordingError(path, f"cannot read the sidecar: {error.strerror}") from None
     try:
-        meta = json.loads(text, parse_constant=_refuse_constant)
-    except json.JSONDecodeError as error:
-        raise RecordingError(path, f"malformed JSON: {error.msg}", line=error.lineno) from None
+        meta = parse_json(text)
     except ValidationError as error:
-        constant = re.search(r"-?\b(NaN|Infinity)\b", text)
-        line = text.count("\n", 0, constant.start()) + 1 if constant else None
-        raise RecordingError(path, str(error), line=line) from None
-    except RecursionError:
-        raise RecordingError(path, "malformed JSON: nested too deeply") from None
+        raise RecordingError(path, str(error), line=error.line, column=error.field) from None
     try:
         check_sidecar(meta)
     except ValidationError as error:
         raise RecordingError(path, str(error), column=error.field) from None
     return meta
-
-
-def _refuse_constant(name):
-    raise ValidationError(f"{name} is not a JSON number (NaN and Infinity are not allowed)")
 
 
 def _check_units(recording: Recording, lines=None) -> None:

@@ -467,10 +467,28 @@ def model_from_params(name: str, params: dict) -> StepLengthModel:
     unknown = set(params) - known
     if unknown:
         raise ValueError(f"model {name!r} has no parameter {sorted(unknown)[0]!r}")
+    from .validate import MAX_TYPICAL_STEP_M, PARAMETER_RANGES, ValidationError, check_parameter
+
     for key, value in params.items():
-        if key != "units" and not (isinstance(value, (int, float)) and np.isfinite(value)):
+        if key != "units" and not (isinstance(value, (int, float)) and not isinstance(value, bool)
+                                   and np.isfinite(value)):
             raise ValueError(f"parameter {key!r} of model {name!r} must be a finite number, got {value!r}")
-    return cls(**params)
+        if key in PARAMETER_RANGES:  # the same range as the option (--K, --height)
+            try:
+                check_parameter(key, value)
+            except ValidationError as error:
+                raise ValueError(f"parameter {key!r} of model {name!r} {error}") from None
+    if "units" in params and params["units"] not in UNITS:
+        raise ValueError(f"parameter 'units' of model {name!r} must be one of {', '.join(UNITS)}, "
+                         f"got {params['units']!r}")
+    model = cls(**params)
+    with np.errstate(all="ignore"):  # a huge coefficient overflows: refused below, not warned about
+        typical = model.basis(_TYPICAL) @ model.theta()
+    if not (np.all(np.isfinite(typical)) and np.all(typical > 0) and np.all(typical <= MAX_TYPICAL_STEP_M)):
+        shown = ", ".join(f"{v:.3g}" for v in typical)
+        raise ValueError(f"model {name!r} with these parameters gives typical walking steps of {shown} m:"
+                         f" a step must be longer than 0 and at most {MAX_TYPICAL_STEP_M:g} m")
+    return model
 
 
 def fit_model(model: StepLengthModel, walks) -> StepLengthModel:

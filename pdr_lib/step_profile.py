@@ -34,6 +34,7 @@ from .profile import ProfileError
 from .recording import Recording
 from .steps import METHODS, TRACKER_METHODS, StepDetector
 from .tracker import TrackerParams, TrackResult, has_heading, track
+from .validate import ValidationError, check_parameter
 
 #: The tracker's own step rules (ch. 6), "auto" (by placement), the five detectors of ch. 2 and
 #: the modern band-peaks (with walking bouts of 8 or 4 steps, or none).
@@ -153,6 +154,9 @@ def from_section(values: dict, path="profile") -> StepConfig:
     if detector not in DETECTOR_NAMES:
         raise ProfileError(f"{where}.detector: expected one of {', '.join(DETECTOR_NAMES)}, got {detector!r}")
     turn = values.get("turn_half_deg", sl.TURN_HALF_DEG)
-    if turn is not None and not (isinstance(turn, (int, float)) and turn > 0):
-        raise ProfileError(f"{where}.turn_half_deg: expected a positive number or null, got {turn!r}")
+    if turn is not None:
+        try:  # the same range as every other turn_half_deg (validate.PARAMETER_RANGES)
+            check_parameter("turn_half_deg", turn)
+        except ValidationError as error:
+            raise ProfileError(f"{where}.turn_half_deg: {error} (or null: no turn shortening)") from None
     return StepConfig(model, detector, None if turn is None else float(turn))

@@ -12,6 +12,7 @@ Units: s, Hz, m/s², rad/s, µT, degrees (headings, declination). Nothing is con
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import re
 from numbers import Real
@@ -46,6 +47,37 @@ RESAMPLE_GROWTH = 4
 RESAMPLE_SLACK = 72_000
 #: Simulated or resampled sample counts above this are refused (a 24 h walk at 100 Hz is 8.6 M).
 MAX_SAMPLES = 20_000_000
+#: A JSON integer with more digits is refused as it is read: past 308 digits no float holds it, and
+#: Python's own int-string limit (4,300 digits) would stop the reader with a traceback.
+MAX_JSON_INT_DIGITS = 300
+#: Earth's field is 25–65 µT; a magnetometer column whose median |m| is below this is not in µT
+#: (gauss reads 0.25–0.65) or holds no field. The shipped data's medians are 19.5–263 µT.
+MIN_FIELD_UT = 2.0
+#: Above this median |m| [µT] the field looks like mG (Earth's 250–650 mG) unless the sidecar states
+#: ``"units": {"mag": "uT"}``: the shipped data reach 263 µT (mobgap MS-001, uncalibrated).
+MAX_FIELD_UT = 300.0
+
+#: One table of ranges for every parameter a user can give, on the command line or in a file: name →
+#: (low, high, low_open, unit). ``--K`` and a profile's ``K`` are checked by the same row.
+PARAMETER_RANGES = {
+    "K": (0.0, 10.0, True, ""),  # Weinberg's constant (the thesis's 0.95 for ΔA in g)
+    "height_m": (0.5, 2.6, False, " m"),  # the walker's height
+    "sensor_height_m": (0.3, 1.56, False, " m"),  # 0.60 × the height range (step_length.py)
+    "length_m": (0.0, 3.0, True, " m"),  # a constant step length
+    "c": (0.0, 10.0, True, ""),  # the inverted pendulum's scale (uncalibrated 1.25)
+    "turn_half_deg": (0.0, 180.0, True, "°"),  # the turn shortening's half angle
+    "heading_offset_deg": (-360.0, 360.0, False, "°"),  # added to every heading
+    "declination_deg": (-180.0, 180.0, False, "°"),  # east positive
+    "offset_uT": (-5000.0, 5000.0, False, " µT"),  # a hard-iron offset: the magnetometer columns' range
+}
+#: A model read from a file must give each typical walking step a length in (0, this] m: linear
+#: coefficients (a, b, A, B, C) have no range of their own, but what they give does (a fit is kept
+#: only when it gives the typical steps positive lengths, step_length.fit_model_from_sums).
+MAX_TYPICAL_STEP_M = 3.0
+#: A soft-iron matrix must be finite, entries at most this large, and no more ill-conditioned than
+#: :data:`MAX_SOFT_IRON_CONDITION` (fitted ones on the shipped turns: condition ≤ 1.3).
+MAX_SOFT_IRON_ENTRY = 100.0
+MAX_SOFT_IRON_CONDITION = 20.0
 
 
 class ValidationError(ValueError):
@@ -128,7 +160,168 @@ def check_sidecar(meta) -> dict:
                                   "truth.checkpoints")
         for i, checkpoint in enumerate(truth["checkpoints"]):
             _point(checkpoint, f"truth.checkpoints[{i}]", ("t", "x", "y"))
+    if "walking_bouts" in truth:
+        _walking_bouts(truth["walking_bouts"])
+    if "geomagnetic_field" in meta:
+        _geomagnetic_field(meta["geomagnetic_field"])
+    if "units" in meta and not isinstance(meta["units"], dict):
+        raise ValidationError(f"must be an object of column → unit, got {_show(meta['units'])}", "units")
     return meta
+
+
+def _walking_bouts(bouts) -> None:
+    """mobgap's reference bouts: objects with finite ``start`` ≤ ``end`` and a list of ``step_times``;
+    ``length_m`` a finite number ≥ 0 and ``stride_lengths`` numbers ≥ 0 or null, when given."""
+    if not isinstance(bouts, list):
+        raise ValidationError(f"must be a list of {{start, end, step_times}}, got {_show(bouts)}",
+                              "truth.walking_bouts")
+    for i, bout in enumerate(bouts):
+        field = f"truth.walking_bouts[{i}]"
+        if not isinstance(bout, dict) or not {"start", "end", "step_times"} <= bout.keys():
+            raise ValidationError(f"must be an object with keys start, end, step_times, got {_show(bout)}",
+                                  field)
+        start = _finite_number(bout["start"], f"{field}.start")
+        end = _finite_number(bout["end"], f"{field}.end")
+        if end < start:
+            raise ValidationError(f"ends ({end:g} s) before it starts ({start:g} s)", f"{field}.end")
+        _number_list(bout["step_times"], f"{field}.step_times")
+        if "length_m" in bout:
+            _finite_number(bout["length_m"], f"{field}.length_m", 0.0)
+        if "stride_lengths" in bout:
+            strides = bout["stride_lengths"]
+            _number_list([0.0 if s is None else s for s in strides] if isinstance(strides, list) else strides,
+                         f"{field}.stride_lengths", low=0.0)
+
+
+def _geomagnetic_field(field) -> None:
+    """The simulator's field: ``inclination_deg`` in −90…90 and ``intensity_uT`` in 1…200 µT
+    (Earth's is 25–65), ``declination_deg`` in −180…180 when given."""
+    if not isinstance(field, dict):
+        raise ValidationError(f"must be an object, got {_show(field)}", "geomagnetic_field")
+    for key, low, high in (("inclination_deg", -90.0, 90.0), ("intensity_uT", 1.0, 200.0)):
+        if key not in field:
+            raise ValidationError("is missing", f"geomagnetic_field.{key}")
+        _finite_number(field[key], f"geomagnetic_field.{key}", low, high)
+    if "declination_deg" in field:
+        _finite_number(field["declination_deg"], "geomagnetic_field.declination_deg", -180.0, 180.0)
+
+
+def check_parameter(name: str, value, field: str | None = None) -> float:
+    """``value`` checked against :data:`PARAMETER_RANGES` ``[name]`` (a file's value; the command line
+    uses :func:`option_in` of the same row); raises :class:`ValidationError` naming ``field``."""
+    low, high, low_open, unit = PARAMETER_RANGES[name]
+    field = field or name
+    if not _is_number(value):
+        raise ValidationError(f"must be a number, got {_show(value)}", field)
+    value = float(value)
+    if not math.isfinite(value) or value < low or value > high or (low_open and value == low):
+        raise ValidationError(f"must be in {'(' if low_open else '['}{low:g}, {high:g}]{unit}, "
+                              f"got {value:g}", field)
+    return value
+
+
+def option_in(name: str):
+    """argparse type for the option whose range is :data:`PARAMETER_RANGES` ``[name]``."""
+    low, high, low_open, unit = PARAMETER_RANGES[name]
+    return float_in(low, high, low_open=low_open, unit=unit)
+
+
+# ---------------------------------------------------------------- JSON files
+
+class _Unheld:
+    """A JSON number no float holds (1e400, an integer of 5,000 digits, NaN), kept until its field is
+    known."""
+
+    def __init__(self, literal: str, message: str):
+        self.literal, self.message = literal, message
+
+
+def parse_json(text: str):
+    """The JSON value of ``text``, or :class:`ValidationError` (with ``line``, and ``field`` when a
+    value is at fault) for every problem: bad syntax, ``NaN``/``Infinity``, a number no float holds,
+    an integer past :data:`MAX_JSON_INT_DIGITS` digits, nesting too deep for the parser. Every JSON
+    file the library reads (sidecar, profile, checkpoints, taps, fixes) goes through here."""
+    def line_of(literal: str):
+        at = text.find(literal)
+        return text.count("\n", 0, at) + 1 if at >= 0 else None
+
+    def integer(literal: str):
+        digits = len(literal.lstrip("-"))
+        if digits > MAX_JSON_INT_DIGITS:
+            return _Unheld(literal[:40], f"must be a finite number, got an integer of {digits} digits")
+        return int(literal)
+
+    def number(literal: str):
+        value = float(literal)
+        if not math.isfinite(value):
+            shown = printable(literal, 30)
+            return _Unheld(literal, f"must be a finite number, got {shown} (beyond ±1.8e308)")
+        return value
+
+    def constant(name: str):
+        return _Unheld(name, f"{name} is not a JSON number (NaN and Infinity are not allowed)")
+
+    try:
+        value = json.loads(text, parse_int=integer, parse_float=number, parse_constant=constant)
+    except json.JSONDecodeError as error:
+        raise ValidationError(f"not valid JSON ({error.msg})", line=error.lineno) from None
+    except RecursionError:
+        raise ValidationError("not valid JSON (nested too deeply)") from None
+    unheld = _first_unheld(value)
+    if unheld is not None:
+        field, bad = unheld
+        raise ValidationError(bad.message, field or None, line=line_of(bad.literal))
+    return value
+
+
+def _first_unheld(value):
+    """(field path, :class:`_Unheld`) of the first number no float holds, or None; without recursion."""
+    stack = [("", value)]
+    while stack:
+        field, item = stack.pop()
+        if isinstance(item, _Unheld):
+            return field, item
+        if isinstance(item, dict):
+            stack.extend((f"{field}.{key}" if field else str(key), v) for key, v in reversed(item.items()))
+        elif isinstance(item, list):
+            stack.extend((f"{field}[{i}]", v) for i, v in reversed(list(enumerate(item))))
+    return None
+
+
+def load_json(path):
+    """:func:`parse_json` of the UTF-8 file ``path``; a file that cannot be read is a
+    :class:`ValidationError` too ("no such file", "is a directory", "not UTF-8 text")."""
+    path = Path(path)
+    try:
+        text = path.read_bytes().decode("utf-8-sig")
+    except FileNotFoundError:
+        raise ValidationError("no such file") from None
+    except IsADirectoryError:
+        raise ValidationError("is a directory, not a JSON file") from None
+    except UnicodeDecodeError as error:
+        raise ValidationError(f"not UTF-8 text ({error.reason})") from None
+    except OSError as error:
+        raise ValidationError(f"cannot read: {error.strerror or error}") from None
+    return parse_json(text)
+
+
+def located(path, error: ValidationError) -> str:
+    """``"PATH: line N: field 'F': message"`` (the parts known) — how a JSON file's problem is said."""
+    where = str(path)
+    if error.line is not None:
+        where += f": line {error.line}"
+    if error.field:
+        where += f": field '{error.field}'"
+    return f"{where}: {error}"
+
+
+def check_structure(value, field: str, kind, what: str):
+    """``value`` must be of ``kind`` (a type or tuple of types), else a :class:`ValidationError`."""
+    if kind is float:
+        return _finite_number(value, field)
+    if not isinstance(value, kind) or isinstance(value, bool):
+        raise ValidationError(f"must be {what}, got {_show(value)}", field)
+    return value
 
 
 # ---------------------------------------------------------------- time and rate
@@ -216,8 +409,29 @@ def check_columns(columns: dict, meta: dict | None = None) -> None:
                 i = int(outside[0])
                 raise ValidationError(f"{values[i]:g} is outside the physical range ±{limit:g} "
                                       f"({len(outside)} cells out of range)", name, line=i)
+    if {"mx", "my", "mz"} <= columns.keys():
+        check_field_unit(columns["mx"], columns["my"], columns["mz"], meta or {})
     if "heading" in columns:
         check_heading(columns["heading"], meta or {})
+
+
+def check_field_unit(mx, my, mz, meta: dict) -> None:
+    """Microtesla, not gauss or milligauss: Earth's field is 25–65 µT, 0.25–0.65 G, 250–650 mG. A
+    median |m| below :data:`MIN_FIELD_UT` is refused (gauss, or no field); above
+    :data:`MAX_FIELD_UT` it is refused as mG unless the sidecar states ``"units": {"mag": "uT"}``."""
+    magnitude = np.hypot(np.hypot(mx, my), mz)
+    median = float(np.median(magnitude))
+    units = meta.get("units") if isinstance(meta.get("units"), dict) else {}
+    stated = str(units.get("mag", "")).strip().lower()
+    if median < MIN_FIELD_UT:
+        likely = (" it looks like gauss (multiply mx, my, mz by 100)" if 0.1 <= median < MIN_FIELD_UT
+                  else " no field was recorded (a magnetometer that is off reads 0)")
+        raise ValidationError(f"median |m| is {median:.3g}, but Earth's field is 25–65 µT and the format "
+                              f"wants µT:{likely}", "mx")
+    if median > MAX_FIELD_UT and not stated.startswith(("ut", "µt", "microtesla")):
+        raise ValidationError(f"median |m| is {median:.0f}, but Earth's field is 25–65 µT: it looks like "
+                              "milligauss (multiply mx, my, mz by 0.1); if it is µT (a large hard-iron "
+                              "offset), state \"units\": {\"mag\": \"uT\"} in the sidecar", "mx")
 
 
 def check_heading(heading: np.ndarray, meta: dict) -> None:

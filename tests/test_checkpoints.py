@@ -63,7 +63,7 @@ def test_route_with_inline_taps(tmp_path):
     ("a.json", '[{"x": 0, "y": 0, "t": 0},\n {"x": 1 "y": 1}]', r"a.json: line 2: not valid JSON"),
     ("a.json", '{"points": []}', r"a.json: expected a list of checkpoints"),
     ("a.json", '[{"x": 0, "y": 0, "t": 0}, {"x": 1, "y": 1, "t": Infinity}]',
-     r"entry 2: field 't' must be finite"),
+     r"a.json: line 1: field '\[1\].t': Infinity is not a JSON number"),
 ])
 def test_bad_checkpoint_files_name_file_line_and_field(tmp_path, name, text, message):
     with pytest.raises(CheckpointError, match=message):

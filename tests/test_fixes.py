@@ -131,7 +131,7 @@ def test_bad_fixes_name_the_entry_and_field(data, message):
 def test_read_fixes_reports_bad_json_with_its_line(tmp_path):
     path = tmp_path / "fixes.json"
     path.write_text('[\n{"t": 0, "x": 1, "y": 2},\n{"t": 1 "x": 2}\n]\n')
-    with pytest.raises(FixesError, match=r"fixes.json line 3: not valid JSON"):
+    with pytest.raises(FixesError, match=r"fixes.json: line 3: not valid JSON"):
         read_fixes(path)
     path.write_text(json.dumps([{"t": 0, "x": 1, "y": 2}]))
     assert read_fixes(path) == [{"t": 0.0, "x": 1.0, "y": 2.0}]

@@ -140,7 +140,7 @@ SIDECARS = {  # sidecar text → words of the one-line message
     "start inf": ('{"start": {"x": 1e999, "y": 0}}', ("start.x", "finite")),
     "truth list": ({"truth": [1, 2]}, ("truth", "object")),
     "bool rate": ({"rate_hz": True}, ("rate_hz",)),
-    "deep": ("[" * 100_000 + "]" * 100_000, ("malformed JSON",)),
+    "deep": ("[" * 100_000 + "]" * 100_000, ("nested too deeply",)),
 }
 
 

@@ -8,11 +8,12 @@ on the code before it: a confident answer from a broken input, or a traceback. T
 from __future__ import annotations
 
 import json
+import threading
 
 import numpy as np
 import pandas as pd
 import pytest
-from test_hostile import sidecar_of, succeeds, variant
+from test_hostile import refused, sidecar_of, succeeds, variant
 
 from pdr_lib.simulate import simulate_walk, write_walk
 
@@ -68,3 +69,110 @@ def test_jitter_without_drift_stays_regular(capsys, tmp_path, walk):
     path = variant(walk, tmp_path, samples=samples, meta=_without_rate(walk))
     out, _ = succeeds(capsys, "info", path, "--json")
     assert json.loads(out)["regular"] is True and json.loads(out)["timing_anomaly"] is None
+
+
+# ------------------------------------------------------------------ JSON files: one loader, one line
+
+HUGE_INT = "1" * 5000  # past Python's 4,300-digit int-string limit (a ValueError deep in json)
+
+
+def _profile(tmp_path, text: str):
+    path = tmp_path / "me.json"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+@pytest.mark.parametrize("case, words", [
+    ("huge int", ("line 2", "'x'", "5000 digits")),
+    ("deep", ("nested too deeply",)),
+    ("1e400", ("'x'", "1e400 (beyond ±1.8e308)")),
+])
+def test_every_json_file_refuses_what_json_cannot_hold(capsys, tmp_path, walk, case, words):
+    text = {"huge int": '{"version": 1,\n "x": ' + HUGE_INT + "}",
+            "deep": "[" * 100_000 + "]" * 100_000, "1e400": '{"version": 1, "x": 1e400}'}[case]
+    sidecar = variant(walk, tmp_path, name="side", sidecar_text=text.replace('"version": 1', '"name": "w"'))
+    line = refused(capsys, "info", sidecar, words=words)
+    assert "side.json" in line
+    profile = _profile(tmp_path, text)
+    line = refused(capsys, "track", walk, "--profile", profile, words=words)
+    assert "me.json" in line
+    checkpoints = tmp_path / "points.json"
+    checkpoints.write_text(text.replace('"version": 1', '"checkpoints": []'), encoding="utf-8")
+    line = refused(capsys, "evaluate", walk, "--checkpoints", checkpoints, words=words)
+    assert "points.json" in line
+    fixes = tmp_path / "fixes.json"
+    fixes.write_text(text.replace('"version": 1', '"fixes": []'), encoding="utf-8")
+    line = refused(capsys, "track", walk, "--fixes", fixes, words=words)
+    assert "fixes.json" in line
+
+
+@pytest.mark.parametrize("change, words", [
+    ({"truth": {"walking_bouts": "all"}}, ("truth.walking_bouts", "list")),
+    ({"truth": {"walking_bouts": [{}]}}, ("truth.walking_bouts[0]", "start, end, step_times")),
+    ({"truth": {"walking_bouts": [{"start": 0, "end": 5, "step_times": [], "length_m": "far"}]}},
+     ("truth.walking_bouts[0].length_m",)),
+    ({"geomagnetic_field": {}}, ("geomagnetic_field.inclination_deg", "missing")),
+    ({"geomagnetic_field": {"inclination_deg": 50, "intensity_uT": 1e308}},
+     ("geomagnetic_field.intensity_uT",)),
+    ({"units": "SI"}, ("units",)),
+])
+def test_sidecar_structures_are_checked_at_reading(capsys, tmp_path, walk, change, words):
+    path = variant(walk, tmp_path, meta={**sidecar_of(walk), **change})
+    for command in ("info", "track", "steps"):
+        assert "rec.json" in refused(capsys, command, path, words=words)
+
+
+@pytest.mark.parametrize("section, words", [
+    ({"step_length": {"model": "zijlstra-hof", "params": {"c": -1.26, "sensor_height_m": 1.02}}},
+     ("'c'", "(0, 10]", "-1.26")),
+    ({"step_length": {"model": "weinberg", "params": {"K": -0.5, "units": "g"}}}, ("'K'", "(0, 10]")),
+    ({"step_length": {"model": "zijlstra-hof", "params": {"c": 1e300, "sensor_height_m": 1.02}}}, ("'c'",)),
+    ({"step_length": {"model": "frequency", "params": {"a": 1e300, "b": 0.4}}}, ("typical walking steps",)),
+    ({"step_length": {"model": "zijlstra-hof", "params": {"c": 1.2, "sensor_height_m": 40}}},
+     ("sensor_height_m",)),
+    ({"step_length": {"model": "weinberg", "params": {"K": 0.9}, "turn_half_deg": 1e9}}, ("turn_half_deg",)),
+    ({"compass": {"offset_uT": [0, 0], "soft_iron": [[0, 0], [0, 0]]}}, ("compass.soft_iron", "singular")),
+    ({"compass": {"offset_uT": [1e308, 0], "soft_iron": [[1, 0], [0, 1]]}}, ("compass.offset_uT[0]",)),
+    ({"compass": {"offset_uT": {"x": 0}}}, ("compass.offset_uT", "list of 2 or 3")),
+    ({"compass": {"offset_uT": [0, 0], "soft_iron": [[1, 0], [0, -1]]}}, ("mirrored",)),
+])
+def test_profile_parameters_are_range_checked_like_their_options(capsys, tmp_path, walk, section, words):
+    profile = _profile(tmp_path, json.dumps({"version": 1, **section}))
+    line = refused(capsys, "track", walk, "--profile", profile, words=words)
+    assert "me.json" in line
+
+
+def test_k_from_a_profile_and_from_the_command_line_share_one_range(capsys, walk, tmp_path):
+    option = refused(capsys, "track", walk, "--K", "-0.5")
+    profile = _profile(tmp_path, json.dumps({"version": 1, "step_length": {
+        "model": "weinberg", "params": {"K": -0.5, "units": "g"}}}))
+    from_file = refused(capsys, "track", walk, "--profile", profile)
+    assert "(0, 10]" in option and "(0, 10]" in from_file
+
+
+def test_the_heading_offset_is_range_checked(capsys, walk):
+    for command in ("track", "evaluate"):
+        refused(capsys, command, walk, "--heading-offset", "1e20", words=("--heading-offset", "[-360, 360]"))
+
+
+def test_record_refuses_a_nan_declination(capsys, tmp_path):
+    refused(capsys, "record", "--accel", tmp_path / "port", "--out", tmp_path / "r.csv",
+            "--declination", "nan", words=("--declination",))
+
+
+def test_record_with_a_garbage_compass_is_an_error_not_zero_rows(capsys, tmp_path):
+    from pdr_lib.devices.emulator import Emulator, parse_fault
+
+    short = simulate_walk(route="straight", length_m=6.0, standing_s=(1.0, 1.0), seed=3).recording
+    emulator = Emulator(short, speed=1.0, faults=tuple(parse_fault("compass.garble:1")))
+    thread = threading.Thread(target=emulator.run, daemon=True)
+    thread.start()
+    try:
+        paths = emulator.paths()
+        line = refused(capsys, "record", "--compass", paths["compass"], "--accel", paths["accel"],
+                       "--out", tmp_path / "r.csv", "--duration", "1.5", "--quiet",
+                       words=("no row recorded", "compass 0 readings"))
+    finally:
+        emulator.stop()
+        thread.join(10)
+    assert "r.csv" in line

@@ -10,13 +10,14 @@ from .. import step_length as sl
 from ..heading import SOURCES
 from ..step_length import UNITS
 from ..step_profile import DETECTOR_NAMES
-from ..validate import finite_float, float_in
+from ..validate import option_in
 
 
 def add_direction_options(parser, offset_help: str) -> None:
     """``--heading-offset`` and ``--declination`` (degrees, finite)."""
-    parser.add_argument("--heading-offset", type=finite_float, default=0.0, metavar="DEG", help=offset_help)
-    parser.add_argument("--declination", type=float_in(-180.0, 180.0), metavar="DEG",
+    parser.add_argument("--heading-offset", type=option_in("heading_offset_deg"), default=0.0, metavar="DEG",
+                        help=f"{offset_help}, in −360 … 360")
+    parser.add_argument("--declination", type=option_in("declination_deg"), metavar="DEG",
                         help="magnetic declination, east positive (default: sidecar declination_deg, else 0)")
 
 
@@ -24,7 +25,7 @@ def add_step_length_options(parser) -> None:
     """``--model``, ``--height``, ``--detector``, ``--no-turn-shortening``, ``--K``, ``--K-units``."""
     parser.add_argument("--model", choices=sl.MODELS,
                         help=f"step-length model, uncalibrated (default: {sl.DEFAULT_MODEL}; --K: weinberg)")
-    parser.add_argument("--height", type=float_in(0.5, 2.6), metavar="M",
+    parser.add_argument("--height", type=option_in("height_m"), metavar="M",
                         help="the walker's height [m], sizing the uncalibrated model (default: the "
                              "sidecar's, else 1.70)")
     parser.add_argument("--detector", choices=DETECTOR_NAMES,
@@ -33,7 +34,7 @@ def add_step_length_options(parser) -> None:
                              "on a foot)")
     parser.add_argument("--no-turn-shortening", action="store_true",
                         help="do not shorten steps by their heading change")
-    parser.add_argument("--K", type=float_in(0.0, 10.0, low_open=True),
+    parser.add_argument("--K", type=option_in("K"),
                         help="Weinberg constant: L = K·ΔA^¼ [m], in (0, 10] (the thesis's: 0.95 for g)")
     parser.add_argument("--K-units", choices=UNITS, default="g",
                         help="unit of ΔA that K belongs to (the thesis's 0.95 is for ΔA in g; in m/s² "

@@ -14,6 +14,7 @@ import signal
 import sys
 
 from ..cli import InputError, check_output_path, print_json
+from ..validate import option_in
 
 NAME = "record"
 HELP = "Record the HMR3300 compass and the H48C accelerometer from serial ports (or emulators) to a file."
@@ -66,10 +67,23 @@ def add_arguments(parser):
                         help="stop when both devices have been silent for S seconds")
     parser.add_argument("--rate", type=float, metavar="HZ",
                         help="thin a faster accelerometer to HZ rows per second (default: every sample)")
-    parser.add_argument("--declination", type=float, metavar="DEG",
+    parser.add_argument("--declination", type=option_in("declination_deg"), metavar="DEG",
                         help="magnetic declination east positive, written to the sidecar for pdr track")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     parser.add_argument("--quiet", action="store_true", help="no messages about devices lost and back")
+
+
+def what_arrived(counts: dict) -> str:
+    """Each device's readings and the lines it dropped, by reason, in words: why no row was made."""
+    parts = []
+    for device, tally in counts.items():
+        if device == "merger":
+            continue
+        dropped = ", ".join(f"{n} {reason.replace('_', ' ')}" for reason, n in tally.items()
+                            if reason != device)
+        parts.append(f"{device} {tally.get(device, 0)} readings"
+                     + (f" (dropped: {dropped})" if dropped else ""))
+    return "; ".join(parts) + " — check the device and its --compass-mode/--compass-order/--accel-axes"
 
 
 def check_seconds(name, value, allow_none=True):
@@ -114,6 +128,9 @@ def run(args) -> int:
     if not result.ok:
         print(f"pdr: error: {result.message}; {args.out} holds {result.rows} rows", file=sys.stderr)
         return 1
+    if result.rows == 0:  # devices that sent only what cannot be read: no recording, whatever stopped it
+        raise InputError(f"{args.out}: no row recorded in {result.duration_s:.1f} s ({result.stop}): "
+                         f"{what_arrived(result.counts)}")
     if args.json:
         print_json(summary)
     else:
