@@ -136,15 +136,17 @@ def track_lines(accuracy: dict) -> list[str]:
     if "distance" in accuracy:
         d = accuracy["distance"]
         lines.append(f"  true distance {d['true_m']:.2f} m: estimated {d['estimated_m']:.2f} m "
-                     f"({d['error_m']:+.2f} m, {d['error_pct']:+.1f} %)")
+                     f"({d['error_m']:+.2f} m, {_pct(d['error_pct'])})")
     if "bouts" in accuracy:
         b = accuracy["bouts"]
         lines.append(f"  inside the {b['n']} reference walking bouts: {b['estimated_m']:.2f} m for "
-                     f"{b['true_m']:.2f} m ({b['error_m']:+.2f} m, {b['error_pct']:+.1f} %)")
+                     f"{b['true_m']:.2f} m ({b['error_m']:+.2f} m, {_pct(b['error_pct'])})")
     if "checkpoints" in accuracy:
         lines.append("  checkpoint errors (estimate after the last step completed when the walker passed):")
         for c in accuracy["checkpoints"]:
-            share = "" if c["point"] == 1 else f", {c['error_pct']:.1f} % of the distance walked"
+            # no share where nothing was walked yet (a point passed again at once): undefined, not 0 / 0
+            share = "" if c["point"] == 1 or c["error_pct"] is None else \
+                f", {c['error_pct']:.1f} % of the distance walked"
             lines.append(f"    {c['point']}: t = {c['t']:7.2f} s  "
                          f"true ({c['true'][0]:.2f}, {c['true'][1]:.2f})"
                          f"  estimate ({c['estimate'][0]:.2f}, {c['estimate'][1]:.2f})  error "

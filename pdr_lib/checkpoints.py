@@ -24,7 +24,15 @@ import io
 import math
 from pathlib import Path
 
-from .validate import ValidationError, located, parse_json, parses_as_number
+from .validate import (
+    MAX_COORDINATE_M,
+    ValidationError,
+    check_passings,
+    check_places,
+    located,
+    parse_json,
+    parses_as_number,
+)
 
 
 class CheckpointError(ValueError):
@@ -74,6 +82,9 @@ def _points_from_rows(rows, path: Path, need_t: bool, first_line: int | None) ->
             if row.get(key) in (None, ""):
                 raise CheckpointError(f"{where}: field '{key}' is missing")
             point[key] = _number(row[key], where, key)
+            if key != "t" and abs(point[key]) > MAX_COORDINATE_M:
+                raise CheckpointError(f"{where}: field '{key}' must be a coordinate within "
+                                      f"±{MAX_COORDINATE_M:g} m, got {row[key]!r}")
         points.append(point)
     return points
 
@@ -88,9 +99,10 @@ def _csv_rows(path: Path, text: str) -> tuple[list[dict], list[str]]:
 
 def _check_order(points: list[dict], path: Path, unit: str, first: int = 1) -> None:
     for i in range(1, len(points)):
-        if points[i]["t"] < points[i - 1]["t"]:
-            raise CheckpointError(f"{path}: {unit} {i + first}: field 't' = {points[i]['t']} is before the"
-                                  f" previous one ({points[i - 1]['t']}): passings must be in time order")
+        if points[i]["t"] <= points[i - 1]["t"]:  # a shared time too: two places at once
+            raise CheckpointError(f"{path}: {unit} {i + first}: field 't' = {points[i]['t']} is not after"
+                                  f" the previous one ({points[i - 1]['t']}): passings must be in time order,"
+                                  " each at its own time")
 
 
 def read_taps(path, route: list[dict]) -> list[dict]:
@@ -186,15 +198,22 @@ def read_checkpoints(path, taps=None) -> list[dict]:
     if len(points) < 2:
         raise CheckpointError(f"{path}: {len(points)} checkpoint(s): need at least 2"
                               " (a start and one to score)")
+    try:
+        check_places(points, "x, y")
+    except ValidationError as error:
+        raise CheckpointError(f"{path}: fields 'x', 'y': {error}") from None
     return points
 
 
 def check_within(points: list[dict], t_start: float, t_end: float, where: str, slack_s: float = 1.0) -> None:
-    """Every passing must fall within the recording (± ``slack_s``), else it cannot be scored."""
-    for i, p in enumerate(points, start=1):
-        if not (t_start - slack_s <= p["t"] <= t_end + slack_s):
-            raise CheckpointError(f"{where}: checkpoint {i} ({p['name']}): field 't' = {p['t']} s is outside"
-                                  f" the recording ({t_start:.2f}–{t_end:.2f} s)")
+    """Every passing within the recording (± ``slack_s``) and in time order,
+    each at its own time — the check the sidecar's ``truth.checkpoints`` get at reading
+    (:func:`pdr_lib.validate.check_passings`); else it cannot be scored."""
+    try:
+        check_passings([p["t"] for p in points], t_start, t_end, "checkpoints", slack_s=slack_s)
+    except ValidationError as error:
+        name = points[error.line - 1]["name"]
+        raise CheckpointError(f"{where}: checkpoint {error.line} ({name}): field 't': {error}") from None
 
 
 def from_sidecar(truth: dict) -> list[dict]:

@@ -42,7 +42,7 @@ import numpy as np
 import pandas as pd
 
 from .kalman import KalmanFilter
-from .validate import ValidationError, load_json, located
+from .validate import MAX_COORDINATE_M, ValidationError, load_json, located
 
 #: χ² with 2 degrees of freedom at 99.9 %: a fix further than this (squared Mahalanobis) is an outlier.
 CHI2_2DOF_999 = 13.82
@@ -75,6 +75,9 @@ def validate_fixes(data, where: str = "<fixes>") -> list[dict]:
             value = entry.get(key)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise FixesError(f"{where}: fix {i}: field '{key}' must be a finite number, got {value!r}")
+            if key != "t" and abs(value) > MAX_COORDINATE_M:  # 1e308 overflowed the filter
+                raise FixesError(f"{where}: fix {i}: field '{key}' must be a coordinate within "
+                                 f"±{MAX_COORDINATE_M:g} m, got {value!r}")
             fix[key] = float(value)
         if fix["t"] < last_t:
             raise FixesError(f"{where}: fix {i}: field 't' = {fix['t']} is before the previous fix's"

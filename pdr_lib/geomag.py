@@ -70,6 +70,9 @@ def check_place(lat: float, lon: float) -> tuple[float, float]:
     lat, lon = float(lat), float(lon)
     if not (math.isfinite(lat) and -90.0 <= lat <= 90.0):
         raise GeomagError(f"latitude: expected a number of degrees in [-90, 90], got {lat}")
+    if abs(lat) == 90.0:  # no north or east there (IGRF: NaN at 90°, an arbitrary angle at −90°)
+        raise GeomagError(f"latitude: {lat:g} is a geographic pole, where the declination is undefined "
+                          "(give a latitude inside (-90, 90))")
     if not (math.isfinite(lon) and -180.0 <= lon <= 360.0):
         raise GeomagError(f"longitude: expected a number of degrees in [-180, 360], got {lon}")
     return lat, lon
@@ -86,6 +89,8 @@ def field_at(lat: float, lon: float, date) -> Field:
         east, north, up = (float(np.ravel(v)[0]) for v in
                            ppigrf.igrf(lon, lat, 0.0, dt.datetime(when.year, when.month, when.day)))
     east, north, up = east / 1000.0, north / 1000.0, up / 1000.0  # nT → µT
+    if not all(math.isfinite(v) for v in (east, north, up)):  # never a NaN declination downstream
+        raise GeomagError(f"the model gives no field at latitude {lat:g}, longitude {lon:g} on {when}")
     horizontal = math.hypot(east, north)
     return Field(declination_deg=math.degrees(math.atan2(east, north)),
                  inclination_deg=math.degrees(math.atan2(-up, horizontal)),

@@ -58,6 +58,7 @@ from .validate import (
     check_rate,
     check_resample_size,
     check_sidecar,
+    check_truth_times,
     measured_rate,
     parse_json,
     printable,
@@ -239,6 +240,10 @@ def read_recording(path, *, repair: bool = False) -> Recording:
     samples = _read_samples(path, repair)
     recording = Recording(samples=samples.frame, meta=meta, path=path, repairs=samples.repairs)
     _check_units(recording, samples.lines)
+    try:  # truth that does not fit the samples would be scored as if it did
+        check_truth_times(meta, float(recording.t[0]), float(recording.t[-1]))
+    except ValidationError as error:
+        raise RecordingError(sidecar_path(path), str(error), column=error.field) from None
     return recording
 
 

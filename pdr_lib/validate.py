@@ -57,6 +57,10 @@ MIN_FIELD_UT = 2.0
 #: ``"units": {"mag": "uT"}``: the shipped data reach 263 µT (mobgap MS-001, uncalibrated).
 MAX_FIELD_UT = 300.0
 
+#: Map coordinates [m] (start, checkpoints, fixes) must lie within this of the origin: 10,000 km
+#: holds any floor plan or local frame, and sums of such numbers stay finite (1e308 overflowed).
+MAX_COORDINATE_M = 1e7
+
 #: One table of ranges for every parameter a user can give, on the command line or in a file: name →
 #: (low, high, low_open, unit). ``--K`` and a profile's ``K`` are checked by the same row.
 PARAMETER_RANGES = {
@@ -128,7 +132,15 @@ def _point(value, field, keys):
     if not isinstance(value, dict) or not set(keys) <= value.keys():
         raise ValidationError(f"must be an object with keys {', '.join(keys)}, got {_show(value)}", field)
     for key in keys:
-        _finite_number(value[key], f"{field}.{key}")
+        if key in ("x", "y"):
+            check_coordinate(value[key], f"{field}.{key}")
+        else:
+            _finite_number(value[key], f"{field}.{key}")
+
+
+def check_coordinate(value, field) -> float:
+    """A map coordinate [m]: finite and within ±:data:`MAX_COORDINATE_M`."""
+    return _finite_number(value, field, -MAX_COORDINATE_M, MAX_COORDINATE_M, "a coordinate in m")
 
 
 def check_sidecar(meta) -> dict:
@@ -153,13 +165,16 @@ def check_sidecar(meta) -> dict:
         if key in truth:
             _number_list(truth[key], f"truth.{key}", low=0.0)
     if "distance_m" in truth:
-        _finite_number(truth["distance_m"], "truth.distance_m", 0.0)
+        if _finite_number(truth["distance_m"], "truth.distance_m", 0.0) == 0:
+            raise ValidationError("must be a distance walked > 0 m (an error in % of 0 m is no score)",
+                                  "truth.distance_m")
     if "checkpoints" in truth:
         if not isinstance(truth["checkpoints"], list):
             raise ValidationError(f"must be a list of {{t, x, y}}, got {_show(truth['checkpoints'])}",
                                   "truth.checkpoints")
         for i, checkpoint in enumerate(truth["checkpoints"]):
             _point(checkpoint, f"truth.checkpoints[{i}]", ("t", "x", "y"))
+        check_places(truth["checkpoints"], "truth.checkpoints")
     if "walking_bouts" in truth:
         _walking_bouts(truth["walking_bouts"])
     if "geomagnetic_field" in meta:
@@ -167,6 +182,15 @@ def check_sidecar(meta) -> dict:
     if "units" in meta and not isinstance(meta["units"], dict):
         raise ValidationError(f"must be an object of column → unit, got {_show(meta['units'])}", "units")
     return meta
+
+
+def check_places(points, field: str) -> None:
+    """Checkpoints must mark at least two places: all at one point, no distance is walked between
+    them and no error can be said as a share of it."""
+    if len(points) >= 2 and len({(float(p["x"]), float(p["y"])) for p in points}) == 1:
+        x, y = float(points[0]["x"]), float(points[0]["y"])
+        raise ValidationError(f"all {len(points)} checkpoints are at one point ({x:g}, {y:g}): a walk is "
+                              "scored between at least two places", field)
 
 
 def _walking_bouts(bouts) -> None:
@@ -322,6 +346,47 @@ def check_structure(value, field: str, kind, what: str):
     if not isinstance(value, kind) or isinstance(value, bool):
         raise ValidationError(f"must be {what}, got {_show(value)}", field)
     return value
+
+
+# ---------------------------------------------------------------- times against the recording
+
+#: A checkpoint, fix or reference step may lie this far outside the recording's first and last
+#: sample [s] (a tap just before the start; the shipped checkpoints lie up to 0.14 s before it).
+SPAN_SLACK_S = 1.0
+
+
+def check_passings(times, t_start: float, t_end: float, field: str, what: str = "checkpoint",
+                   ordered: bool = True, slack_s: float = SPAN_SLACK_S) -> None:
+    """Times of passings (checkpoints, taps, fixes, reference steps) against a recording: each within
+    its span ± ``slack_s`` and, when ``ordered``, each after the one before (a time shared
+    by two passings is refused too). The one check every command uses; raises :class:`ValidationError`
+    with ``field`` ``FIELD[i]`` (0-based, as in the sidecar) and ``line`` = i + 1 (1-based)."""
+    previous = -math.inf
+    for i, t in enumerate(times):
+        t = float(t)
+        if not t_start - slack_s <= t <= t_end + slack_s:
+            raise ValidationError(f"{what} {i + 1} at t = {t:g} s is outside the recording "
+                                  f"({t_start:.2f}–{t_end:.2f} s): it cannot be scored", f"{field}[{i}]",
+                                  line=i + 1)
+        if ordered and t <= previous:
+            raise ValidationError(f"{what} {i + 1} at t = {t:g} s is not after {what} {i} ({previous:g} s): "
+                                  "passings must be in time order, each at its own time", f"{field}[{i}]",
+                                  line=i + 1)
+        previous = t
+
+
+def check_truth_times(meta: dict, t_start: float, t_end: float) -> None:
+    """A sidecar's truth against its recording: checkpoints in order within the span, reference steps
+    and walking bouts within it (reference steps may be listed bout by bout, so not in order)."""
+    truth = meta.get("truth") or {}
+    if truth.get("checkpoints"):
+        check_passings([c["t"] for c in truth["checkpoints"]], t_start, t_end, "truth.checkpoints")
+    if truth.get("step_times"):
+        check_passings(truth["step_times"], t_start, t_end, "truth.step_times", "reference step",
+                       ordered=False)
+    for i, bout in enumerate(truth.get("walking_bouts") or []):
+        check_passings([bout["start"], bout["end"]], t_start, t_end, f"truth.walking_bouts[{i}]",
+                       "bout edge", ordered=False)
 
 
 # ---------------------------------------------------------------- time and rate

@@ -176,3 +176,79 @@ def test_record_with_a_garbage_compass_is_an_error_not_zero_rows(capsys, tmp_pat
         emulator.stop()
         thread.join(10)
     assert "r.csv" in line
+
+
+# ------------------------------------------------------------------ checkpoints and reference steps
+
+def _truth_changed(walk, tmp_path, change, name="rec"):
+    meta = sidecar_of(walk)
+    change(meta["truth"])
+    return variant(walk, tmp_path, name=name, meta=meta)
+
+
+def _swap_two(truth):
+    truth["checkpoints"][1]["t"], truth["checkpoints"][2]["t"] = \
+        truth["checkpoints"][2]["t"], truth["checkpoints"][1]["t"]
+
+
+def _share_a_time(truth):
+    truth["checkpoints"][2]["t"] = truth["checkpoints"][1]["t"]
+
+
+@pytest.mark.parametrize("change, words", [
+    (_swap_two, ("truth.checkpoints[2]", "not after checkpoint 2", "time order")),
+    (_share_a_time, ("truth.checkpoints[2]", "each at its own time")),
+    (lambda truth: truth["checkpoints"][0].update(t=-30.0), ("truth.checkpoints[0]", "outside")),
+    (lambda truth: truth["checkpoints"][4].update(t=500.0), ("truth.checkpoints[4]", "outside")),
+    (lambda truth: truth.update(step_times=[t + 1000 for t in truth["step_times"]]),
+     ("truth.step_times[0]", "reference step 1", "outside the recording")),
+    (lambda truth: truth.update(distance_m=0), ("truth.distance_m", "> 0 m")),
+    (lambda truth: [c.update(x=1.0, y=2.0) for c in truth["checkpoints"]], ("checkpoints", "one point")),
+])
+def test_sidecar_truth_is_checked_against_the_recording_in_every_command(capsys, tmp_path, walk, change,
+                                                                         words):
+    path = _truth_changed(walk, tmp_path, change)
+    for argv in (("track",), ("track", "--json"), ("evaluate",), ("steps",), ("info",)):
+        assert "rec.json" in refused(capsys, *argv, path, words=words)
+
+
+@pytest.mark.parametrize("rows, words", [
+    ("door,49.09,21.14,0.5\nlift,49.09,46.51,30\nhall,71.85,46.51,30\n", ("line 4", "each at its own time")),
+    ("door,1,1,0.5\nlift,1,1,30\n", ("'x', 'y'", "one point")),
+    ("door,1e308,1,0.5\nlift,1,1,30\n", ("line 2", "'x'", "coordinate")),
+])
+def test_a_checkpoint_file_is_checked_the_same_way(capsys, tmp_path, walk, rows, words):
+    """(Out of order and outside the recording were refused already: tests/test_checkpoints.py.)"""
+    points = tmp_path / "points.csv"
+    points.write_text("name,x,y,t\n" + rows, encoding="utf-8")
+    assert "points.csv" in refused(capsys, "evaluate", walk, "--checkpoints", points, words=words)
+
+
+def test_a_fix_at_1e308_is_refused_not_a_traceback(capsys, tmp_path, walk):
+    fixes = tmp_path / "fixes.json"
+    fixes.write_text(json.dumps([{"t": 10, "x": 1e308, "y": 0}, {"t": 30, "x": 5, "y": 5}]), encoding="utf-8")
+    for argv in (("track",), ("track", "--json"), ("evaluate",)):
+        refused(capsys, *argv, walk, "--fixes", fixes, words=("fixes.json", "fix 1", "'x'", "coordinate"))
+
+
+def test_a_checkpoint_passed_twice_at_once_says_undefined_not_a_traceback(capsys, tmp_path, walk):
+    def back_at_the_start(truth):  # checkpoint 2 at checkpoint 1's place: nothing walked between them
+        truth["checkpoints"][1].update(x=truth["checkpoints"][0]["x"], y=truth["checkpoints"][0]["y"])
+    path = _truth_changed(walk, tmp_path, back_at_the_start)
+    out, _ = succeeds(capsys, "track", path)
+    second = next(line for line in out.splitlines() if line.strip().startswith("2: t ="))
+    assert "% of the distance walked" not in second and "error" in second
+
+
+# ------------------------------------------------------------------ non-finite results
+
+@pytest.mark.parametrize("latitude", ["90", "-90"])
+def test_the_declination_at_a_pole_is_refused(capsys, walk, latitude):
+    refused(capsys, "declination", latitude, "0", "2020", words=("pole", "undefined"))
+    for argv in (("track",), ("track", "--json"), ("evaluate", "--json")):
+        refused(capsys, *argv, walk, "--lat", latitude, "--lon", "0", "--date", "2020", words=("pole",))
+
+
+def test_a_pole_in_the_sidecar_is_refused(capsys, tmp_path, walk):
+    path = variant(walk, tmp_path, meta={**sidecar_of(walk), "place": {"lat": 90, "lon": 0, "date": "2020"}})
+    refused(capsys, "track", path, "--json", words=("pole",))

@@ -112,7 +112,7 @@ def run(args) -> int:
     declination = args.declination if args.declination is not None else float(
         recording.meta.get("declination_deg", 0.0))
     from ..profile import load_profile
-    from .track import heading_place, print_heading, step_config, track_with_heading
+    from .track import check_finite_track, heading_place, print_heading, step_config, track_with_heading
 
     # The same steps, lengths and heading as `pdr track` with the same options.
     profile = load_profile(args.profile) if args.profile else {}
@@ -127,6 +127,7 @@ def run(args) -> int:
     if len(steps) == 0:
         raise InputError(f"{recording.path}: no steps detected: nothing to score")
     evaluation = evaluate_walk(steps, result.start_t, checkpoints, fixes, args.method)
+    check_finite_track(evaluation.track, recording.path)
     compare = {}
     if fixes:
         compare["dead reckoning"] = evaluate_walk(steps, result.start_t, checkpoints).summary

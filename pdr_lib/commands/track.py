@@ -51,7 +51,7 @@ from ..step_profile import StepConfig, from_section
 from ..thesis import ThesisOptions, run_port
 from ..tracker import TrackerParams, has_heading
 from ..tracker_defaults import height_of, placement_group
-from ..validate import rates_match
+from ..validate import MAX_COORDINATE_M, rates_match
 from ..walks import FIX_METHODS
 from ._options import add_direction_options, add_heading_options, add_step_length_options
 
@@ -90,8 +90,8 @@ def parse_start(text, meta) -> tuple[float, float]:
         x, y = (float(v) for v in text.split(","))
     except ValueError:
         raise InputError(f"--start: expected X,Y in metres (e.g. 49.09,21.14), got {text!r}") from None
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise InputError(f"--start: coordinates must be finite, got {text!r}")
+    if not (math.isfinite(x) and math.isfinite(y)) or max(abs(x), abs(y)) > MAX_COORDINATE_M:
+        raise InputError(f"--start: coordinates must be finite, within ±{MAX_COORDINATE_M:g} m, got {text!r}")
     return x, y
 
 
@@ -237,6 +237,7 @@ def run(args) -> int:
         positions = track_with_fixes(result, args.fixes, args.fix_method,
                                      span=(float(recording.t[0]), float(recording.t[-1])))
         steps = steps_on_track(result.steps, positions)
+    check_finite_track(positions, recording.path)
     rows = RoundedRows(positions, 4)  # written a block at a time (--json)
     summary = {"n_steps": len(result.steps), "distance_m": round(result.distance_m, 4), "track": rows}
     if setup is not None:
@@ -247,6 +248,8 @@ def run(args) -> int:
     accuracy = None if args.fixes else track_accuracy(result, recording)
     if accuracy is not None:
         summary["accuracy"] = accuracy
+    # Every line of the report made before anything is written or printed: a failure is the only line.
+    report = None if args.json else report_lines(args, recording, summary, rows, accuracy, x0, y0)
     if args.csv:
         write_steps_csv(steps, args.csv)
     if args.plot:
@@ -260,19 +263,33 @@ def run(args) -> int:
     if args.json:
         print_json(summary)
         return 0
-    print(f"{recording.path}: {summary['n_steps']} steps, {summary['distance_m']:.2f} m"
-          f" ({'faithful port' if args.faithful else 'corrected tracker'})")
+    print("\n".join(report))
+    return 0
+
+
+def report_lines(args, recording, summary, rows, accuracy, x0: float, y0: float) -> list[str]:
+    """The text answer of ``pdr track``, line by line."""
+    lines = [f"{recording.path}: {summary['n_steps']} steps, {summary['distance_m']:.2f} m"
+             f" ({'faithful port' if args.faithful else 'corrected tracker'})"]
     t, x, y = rows[-1]
     if args.fixes:
         x0, y0 = rows[0][1], rows[0][2]
-        print(f"  fused with the fixes of {args.fixes} ({args.fix_method}); track in their frame")
-    print(f"  start ({x0:.2f}, {y0:.2f}) m, end ({x:.2f}, {y:.2f}) m at t = {t:.2f} s")
-    for line in track_lines(accuracy) if accuracy is not None else []:
-        print(line)
-    for option, path in (("csv", args.csv), ("plot", args.plot)):
-        if path:
-            print(f"  {option}: {path}")
-    return 0
+        lines.append(f"  fused with the fixes of {args.fixes} ({args.fix_method}); track in their frame")
+    lines.append(f"  start ({x0:.2f}, {y0:.2f}) m, end ({x:.2f}, {y:.2f}) m at t = {t:.2f} s")
+    lines += track_lines(accuracy) if accuracy is not None else []
+    lines += [f"  {option}: {path}" for option, path in (("csv", args.csv), ("plot", args.plot)) if path]
+    return lines
+
+
+def check_finite_track(positions, path) -> None:
+    """A position that is not a finite number is refused where it arises, never printed as nan."""
+    import numpy as np
+
+    bad = np.flatnonzero(~np.isfinite(np.asarray(positions, dtype=float)).all(axis=1))
+    if len(bad):
+        t = float(positions[bad[0]][0])
+        raise InputError(f"{path}: the track is not finite from t = {t:g} s ({len(bad)} of {len(positions)}"
+                         " positions): a non-finite heading, declination or fix reached it")
 
 
 def write_steps_csv(steps, path) -> None:
