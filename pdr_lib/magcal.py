@@ -305,21 +305,28 @@ def coverage_deg(points_2d, centre=None) -> float:
     return float(360.0 - max(widest, angles[0] + 360.0 - angles[-1]))
 
 
+#: A 2-D calibration needs the levelled field to go at least this far round (0, 0) [deg].
+MIN_TURN_DEG = 150.0
+
+
 def fit_robust(points, method: str = "auto", rounds: int = 3, cut: float = 3.0) -> Calibration:
     """Fit ``method`` and refit without the points whose corrected radius is off by more than
     ``cut`` robust standard deviations (local magnetic disturbances); ``auto`` picks the ellipse
     when the points go most of the way round (≥ 300° of a 2-D turn) and the circle otherwise; a 2-D
-    turn of less than 150° round (0, 0) is refused (the fit would be a guess)."""
+    turn of less than :data:`MIN_TURN_DEG` round (0, 0) is refused whatever the method (the fit would
+    be a guess)."""
     p = _check(points, np.atleast_2d(np.asarray(points)).shape[1], 10)
+    if p.shape[1] == 2:
+        # How far the sensor turned, judged round (0, 0) — a circle fitted to a short arc can put
+        # its centre anywhere, and round that centre even a straight walk would seem to go round.
+        # Every 2-D method, not only auto: each fits a guess to a constant field or a short arc.
+        turned = coverage_deg(p, (0.0, 0.0))
+        if turned < MIN_TURN_DEG:
+            raise CalibrationError(f"the points go only {turned:.0f}° round: need at least {MIN_TURN_DEG:g}°")
     if method == "auto":
         if p.shape[1] == 3:
             method = "ellipsoid"
         else:
-            # How far the sensor turned, judged round (0, 0) — a circle fitted to a short arc can put
-            # its centre anywhere, and round that centre even a straight walk would seem to go round.
-            turned = coverage_deg(p, (0.0, 0.0))
-            if turned < 150.0:
-                raise CalibrationError(f"the points go only {turned:.0f}° round: need at least 150°")
             first = CircleFit().fit(p)
             method = "ellipse" if coverage_deg(p, first.offset) >= 300.0 and turned >= 300.0 else "circle"
     fitter = METHODS[method]()

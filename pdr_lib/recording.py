@@ -58,6 +58,7 @@ from .validate import (
     check_rate,
     check_resample_size,
     check_sidecar,
+    check_time_by_cadence,
     check_truth_times,
     measured_rate,
     parse_json,
@@ -616,6 +617,7 @@ def _check_units(recording: Recording, lines=None) -> None:
     columns = {name: recording.samples[name].to_numpy() for name in recording.samples.columns}
     try:
         check_columns(columns, recording.meta)
+        check_time_by_cadence(recording.t, columns, recording.meta)
     except ValidationError as error:
         line = lines(error.line) if (error.line is not None and lines is not None) else None
         raise RecordingError(recording.path, str(error), line=line, column=error.field) from None

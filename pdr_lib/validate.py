@@ -424,6 +424,42 @@ def check_rate(median_interval_s: float, nominal=None) -> float:
     return rate
 
 
+#: Time in minutes makes a walk look 60× faster: a 20 Hz walk reads as 1200 Hz and its steps as
+#: ~110 Hz. Checked when the rate is at least this (5 Hz × 60) and the file shorter than
+#: :data:`MINUTES_MAX_SPAN` "seconds" (2 h in minutes), and no sidecar ``rate_hz`` confirms seconds.
+MINUTES_MIN_RATE_HZ = 300.0
+MINUTES_MAX_SPAN = 120.0
+#: No one steps faster than this [Hz] (sprinting ≈ 4.5); a stronger rhythm of |a| above it, which in
+#: minutes would be a step rhythm (0.5–4 Hz), says the clock runs 60× fast.
+MAX_STEP_HZ = 6.0
+
+
+def check_time_by_cadence(t, columns: dict, meta: dict) -> None:
+    """Refuse time in minutes: the acceleration's strongest rhythm is a step rhythm only once t is
+    multiplied by 60 (``field`` ``t``). A true 300 Hz+ recording of a walk keeps its 1.5–2.5 Hz steps."""
+    n = len(t)
+    span = float(t[-1] - t[0]) if n > 1 else 0.0
+    if meta.get("rate_hz") is not None or n < 64 or not 0 < span < MINUTES_MAX_SPAN:
+        return
+    rate = (n - 1) / span
+    if rate < MINUTES_MIN_RATE_HZ:
+        return
+    magnitude = np.hypot(np.hypot(columns["ax"], columns["ay"]), columns["az"])
+    power = np.abs(np.fft.rfft(magnitude - magnitude.mean())) ** 2
+    frequency = np.fft.rfftfreq(n, 1.0 / rate)
+    band = frequency >= 0.3
+    if not band.any():
+        return
+    peak = int(np.argmax(np.where(band, power, -1.0)))
+    strong = power[peak] > 20.0 * float(np.median(power[band]))
+    if strong and frequency[peak] > MAX_STEP_HZ and 0.5 <= frequency[peak] / 60.0 <= 4.0:
+        raise ValidationError(f"the acceleration's strongest rhythm is {frequency[peak]:.0f} Hz over "
+                              f"{span:g} s at {rate:.0f} Hz — too fast for steps: t looks like it is in "
+                              f"minutes ({frequency[peak] / 60:.2f} Hz steps over {span * 60:g} s at "
+                              f"{rate / 60:g} Hz if so), the format wants seconds (multiply t by 60; if t "
+                              "is in seconds, state rate_hz in the sidecar)", "t")
+
+
 def rates_match(a: float, b: float, tolerance: float = RATE_TOLERANCE) -> bool:
     """Two rates in Hz equal within a relative ``tolerance`` — never compare rates with ``==``."""
     return abs(a - b) <= tolerance * max(abs(a), abs(b))

@@ -252,3 +252,76 @@ def test_the_declination_at_a_pole_is_refused(capsys, walk, latitude):
 def test_a_pole_in_the_sidecar_is_refused(capsys, tmp_path, walk):
     path = variant(walk, tmp_path, meta={**sidecar_of(walk), "place": {"lat": 90, "lon": 0, "date": "2020"}})
     refused(capsys, "track", path, "--json", words=("pole",))
+
+
+# ------------------------------------------------------------------ units the numbers do not say
+
+def _field_scaled(walk, tmp_path, factor, stated=None):
+    samples = pd.read_csv(walk)
+    samples[["mx", "my", "mz"]] *= factor
+    meta = sidecar_of(walk)
+    meta["units"] = {k: v for k, v in meta["units"].items() if k != "mag"}
+    if stated:
+        meta["units"]["mag"] = stated
+    return variant(walk, tmp_path, samples=samples, meta=meta)
+
+
+@pytest.mark.parametrize("factor, words", [(0.01, ("gauss", "multiply mx, my, mz by 100")),
+                                           (10.0, ("milligauss", "by 0.1", "units"))])
+def test_a_magnetometer_in_gauss_or_milligauss_is_refused_naming_the_unit(capsys, tmp_path, walk, factor,
+                                                                          words):
+    path = _field_scaled(walk, tmp_path, factor)
+    profile = tmp_path / "me.json"
+    for argv in (("info", path), ("track", path), ("calibrate", "compass", path, "--profile", profile)):
+        assert "column 'mx'" in refused(capsys, *argv, words=words)
+    assert not profile.exists()  # no gauss offset written as µT
+
+
+def test_a_large_field_stated_as_microtesla_is_read(capsys, tmp_path, walk):
+    out, _ = succeeds(capsys, "info", _field_scaled(walk, tmp_path, 10.0, stated="uT"), "--json")
+    assert json.loads(out)["samples"] == 1672
+
+
+def _turn(tmp_path, degrees: float, name="turn"):
+    """A level turn in place at 20 Hz through ``degrees``, field 25 µT horizontal, 40 µT down."""
+    t = np.arange(600) / 20.0
+    heading = np.deg2rad(np.linspace(0.0, degrees, len(t)))
+    frame = pd.DataFrame({"t": t, "ax": 0.0, "ay": 0.0, "az": 9.81, "mx": 25 * np.cos(heading) + 7.0,
+                          "my": -25 * np.sin(heading) - 3.0, "mz": -40.0})
+    path = tmp_path / f"{name}.csv"
+    frame.to_csv(path, index=False)
+    return path
+
+
+@pytest.mark.parametrize("method", ["circle", "ellipse", "printed", "percentile"])
+@pytest.mark.parametrize("degrees", [0.0, 19.0])
+def test_every_compass_method_refuses_what_auto_refuses(capsys, tmp_path, method, degrees):
+    path, profile = _turn(tmp_path, degrees), tmp_path / "me.json"
+    refused(capsys, "calibrate", "compass", path, "--profile", profile, "--method", method,
+            words=("turn.csv", "round: need at least 150°"))
+    assert not profile.exists()
+
+
+def test_a_full_turn_still_calibrates_with_every_method(capsys, tmp_path):
+    path = _turn(tmp_path, 400.0)
+    for method in ("auto", "circle", "ellipse", "percentile"):
+        succeeds(capsys, "calibrate", "compass", path, "--profile", tmp_path / f"{method}.json",
+                 "--method", method)
+
+
+def test_time_in_minutes_is_refused_naming_the_unit(capsys, tmp_path, walk):
+    samples = pd.read_csv(walk)
+    samples["t"] /= 60.0
+    path = variant(walk, tmp_path, samples=samples, meta=_without_rate(walk))
+    for command in ("info", "steps", "track"):
+        refused(capsys, command, path, words=("column 't'", "minutes", "multiply t by 60"))
+
+
+def test_a_fast_recording_in_seconds_is_not_taken_for_minutes(capsys, tmp_path, walk):
+    from pdr_lib.recording import read_recording, resample_uniform, write_recording
+
+    recording = read_recording(walk)
+    fast = resample_uniform(recording, 400.0)
+    fast.meta.pop("rate_hz")
+    out, _ = succeeds(capsys, "track", write_recording(fast, tmp_path / "fast.csv"), "--json")
+    assert abs(json.loads(out)["n_steps"] - 144) <= 3
