@@ -99,10 +99,12 @@ def _csv_rows(path: Path, text: str) -> tuple[list[dict], list[str]]:
 
 def _check_order(points: list[dict], path: Path, unit: str, first: int = 1) -> None:
     for i in range(1, len(points)):
-        if points[i]["t"] <= points[i - 1]["t"]:  # a shared time too: two places at once
-            raise CheckpointError(f"{path}: {unit} {i + first}: field 't' = {points[i]['t']} is not after"
-                                  f" the previous one ({points[i - 1]['t']}): passings must be in time order,"
-                                  " each at its own time")
+        if points[i]["t"] < points[i - 1]["t"]:
+            raise CheckpointError(f"{path}: {unit} {i + first}: field 't' = {points[i]['t']} is before the"
+                                  f" previous one ({points[i - 1]['t']}): passings must be in time order")
+        if points[i]["t"] == points[i - 1]["t"]:  # two places at once
+            raise CheckpointError(f"{path}: {unit} {i + first}: field 't' = {points[i]['t']} is the previous"
+                                  " one's time: passings must be in time order, each at its own time")
 
 
 def read_taps(path, route: list[dict]) -> list[dict]:
@@ -212,8 +214,9 @@ def check_within(points: list[dict], t_start: float, t_end: float, where: str, s
     try:
         check_passings([p["t"] for p in points], t_start, t_end, "checkpoints", slack_s=slack_s)
     except ValidationError as error:
-        name = points[error.line - 1]["name"]
-        raise CheckpointError(f"{where}: checkpoint {error.line} ({name}): field 't': {error}") from None
+        point = points[error.line - 1]
+        raise CheckpointError(f"{where}: checkpoint {error.line} ({point['name']}): field 't' ="
+                              f" {point['t']} s {error.reason}") from None
 
 
 def from_sidecar(truth: dict) -> list[dict]:

@@ -364,14 +364,16 @@ def check_passings(times, t_start: float, t_end: float, field: str, what: str = 
     previous = -math.inf
     for i, t in enumerate(times):
         t = float(t)
+        reason = None
         if not t_start - slack_s <= t <= t_end + slack_s:
-            raise ValidationError(f"{what} {i + 1} at t = {t:g} s is outside the recording "
-                                  f"({t_start:.2f}–{t_end:.2f} s): it cannot be scored", f"{field}[{i}]",
-                                  line=i + 1)
-        if ordered and t <= previous:
-            raise ValidationError(f"{what} {i + 1} at t = {t:g} s is not after {what} {i} ({previous:g} s): "
-                                  "passings must be in time order, each at its own time", f"{field}[{i}]",
-                                  line=i + 1)
+            reason = f"is outside the recording ({t_start:.2f}–{t_end:.2f} s): it cannot be scored"
+        elif ordered and t <= previous:
+            reason = (f"is not after {what} {i} ({previous:g} s): passings must be in time order, each "
+                      "at its own time")
+        if reason:
+            error = ValidationError(f"{what} {i + 1} at t = {t:g} s {reason}", f"{field}[{i}]", line=i + 1)
+            error.reason = reason  # for a caller that names the passing its own way
+            raise error
         previous = t
 
 

@@ -26,7 +26,7 @@ BAD = {
     "empty.csv": (1, None, "the file is empty"),
     "header_only.csv": (2, None, "no samples"),
     "heading_not_degrees.csv": (5, "heading", "not in degrees"),
-    "bad_sidecar.csv": (3, None, "malformed JSON"),
+    "bad_sidecar.csv": (3, None, "not valid JSON"),
     "bad_truth.csv": (None, "truth.step_times", "list of numbers"),
 }
 
