@@ -79,7 +79,8 @@ PARAMETER_RANGES = {
 #: only when it gives the typical steps positive lengths, step_length.fit_model_from_sums).
 MAX_TYPICAL_STEP_M = 3.0
 #: A soft-iron matrix must be finite, entries at most this large, and no more ill-conditioned than
-#: :data:`MAX_SOFT_IRON_CONDITION` (fitted ones on the shipped turns: condition ≤ 1.3).
+#: :data:`MAX_SOFT_IRON_CONDITION` (measured on 86 fits — every method on the data/magcal turns, the
+#: self-calibration of every shipped walk with a magnetometer: condition ≤ 2.46, entries ≤ 2.27).
 MAX_SOFT_IRON_ENTRY = 100.0
 MAX_SOFT_IRON_CONDITION = 20.0
 
