@@ -55,6 +55,11 @@ def load_profile(path, must_exist: bool = True) -> dict:
     for name, section in profile.items():
         if name != "version" and not isinstance(section, dict):
             raise ProfileError(f"{path}: field {name!r}: expected an object, got {type(section).__name__}")
+    if "height_m" in (profile.get("person") or {}):  # the range of --height
+        try:
+            check_parameter("height_m", profile["person"]["height_m"], "person.height_m")
+        except ValidationError as error:
+            raise ProfileError(f"{path}: field '{error.field}': {error}") from None
     if profile.get("compass"):  # an empty section is no section (pdr track says so)
         check_compass_section(profile["compass"], path)
     return profile

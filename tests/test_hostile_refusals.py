@@ -325,3 +325,21 @@ def test_a_fast_recording_in_seconds_is_not_taken_for_minutes(capsys, tmp_path, 
     fast.meta.pop("rate_hz")
     out, _ = succeeds(capsys, "track", write_recording(fast, tmp_path / "fast.csv"), "--json")
     assert abs(json.loads(out)["n_steps"] - 144) <= 3
+
+
+@pytest.mark.parametrize("argv, words", [
+    (("live", "--declination", "nan"), ("--declination", "finite")),
+    (("live", "--K", "-0.5"), ("--K", "(0, 10]")),
+    (("calibrate", "steps", "REC", "--distance", "99", "--profile", "PROFILE", "--height", "1e9"),
+     ("--height", "[0.5, 2.6] m")),
+])
+def test_the_other_commands_share_the_option_ranges(capsys, tmp_path, walk, argv, words):
+    argv = [{"REC": walk, "PROFILE": tmp_path / "me.json"}.get(a, a) for a in argv]
+    refused(capsys, *argv, words=words)
+    assert not (tmp_path / "me.json").exists()
+
+
+def test_a_profile_height_is_range_checked_like_the_option(capsys, tmp_path, walk):
+    profile = _profile(tmp_path, json.dumps({"version": 1, "person": {"height_m": 170},
+                                             "step_length": {"model": "weinberg", "params": {"K": 0.9}}}))
+    refused(capsys, "track", walk, "--profile", profile, words=("me.json", "person.height_m", "[0.5, 2.6] m"))

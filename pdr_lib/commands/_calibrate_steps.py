@@ -24,6 +24,7 @@ from .. import step_profile, tracker_defaults
 from ..cli import InputError, report_repairs
 from ..profile import load_profile, update_profile
 from ..recording import read_recording
+from ..validate import option_in
 
 HELP = "Fit a person's step-length model from walks of known length (ch. 5.4)."
 
@@ -37,7 +38,7 @@ def add_arguments(parser):
     parser.add_argument("--profile", required=True, help="profile JSON to write or update")
     parser.add_argument("--model", choices=sl.MODELS, default=sl.DEFAULT_MODEL,
                         help=f"step-length model to fit (default {sl.DEFAULT_MODEL})")
-    parser.add_argument("--height", type=float, metavar="M",
+    parser.add_argument("--height", type=option_in("height_m"), metavar="M",
                         help="the person's height [m] (default: the profile's, else 1.70)")
     parser.add_argument("--detector", choices=step_profile.DETECTOR_NAMES, default="auto",
                         help="step detector (default auto: pdr track's for the walk's placement — "

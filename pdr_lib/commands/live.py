@@ -18,6 +18,7 @@ import threading
 from .. import step_length as sl
 from ..cli import InputError, check_output_path
 from ..recording import read_recording
+from ..validate import option_in
 from .record import check_seconds, device_specs, interrupt_on_sigterm
 
 NAME = "live"
@@ -38,7 +39,7 @@ def add_arguments(parser):
                         help="seconds of data between frames")
     parser.add_argument("--rate", type=float, default=20.0, metavar="HZ",
                         help="with devices: the accelerometer's rate the tracker is set for")
-    parser.add_argument("--declination", type=float, metavar="DEG",
+    parser.add_argument("--declination", type=option_in("declination_deg"), metavar="DEG",
                         help="magnetic declination, east positive (default: the replay's sidecar, else 0)")
     parser.add_argument("--idle", type=float, default=2.0, metavar="S",
                         help="with devices: stop when both have been silent for S seconds")
@@ -47,9 +48,9 @@ def add_arguments(parser):
     parser.add_argument("--profile", help="a person's profile (pdr calibrate): their step-length model")
     parser.add_argument("--model", choices=sl.MODELS,
                         help=f"step-length model, uncalibrated (default: {sl.DEFAULT_MODEL}, as pdr track)")
-    parser.add_argument("--height", type=float, metavar="M",
+    parser.add_argument("--height", type=option_in("height_m"), metavar="M",
                         help="the walker's height [m], sizing the uncalibrated model (default 1.70)")
-    parser.add_argument("--K", type=float, default=None, help="Weinberg's K instead of a model")
+    parser.add_argument("--K", type=option_in("K"), default=None, help="Weinberg's K instead of a model")
     parser.add_argument("--K-units", choices=sl.UNITS, default="g", help="unit of ΔA that K belongs to")
     # As pdr track without options: its detector and turn shortening; the devices' formats are
     # pdr record's defaults (record with pdr record to change them).
