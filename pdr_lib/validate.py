@@ -523,8 +523,10 @@ def check_field_unit(mx, my, mz, meta: dict) -> None:
     """Microtesla, not gauss or milligauss: Earth's field is 25–65 µT, 0.25–0.65 G, 250–650 mG. A
     median |m| below :data:`MIN_FIELD_UT` is refused (gauss, or no field); above
     :data:`MAX_FIELD_UT` it is refused as mG unless the sidecar states ``"units": {"mag": "uT"}``."""
-    magnitude = np.hypot(np.hypot(mx, my), mz)
-    median = float(np.median(magnitude))
+    magnitude = mx * mx  # in place: one temporary (the columns are within ±5000 µT by now)
+    magnitude += my * my
+    magnitude += mz * mz
+    median = math.sqrt(float(np.median(magnitude, overwrite_input=True)))
     units = meta.get("units") if isinstance(meta.get("units"), dict) else {}
     stated = str(units.get("mag", "")).strip().lower()
     if median < MIN_FIELD_UT:
