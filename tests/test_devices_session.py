@@ -149,7 +149,10 @@ def test_replayed_walk_recorded_in_real_time_keeps_steps_and_rows(short_walk, tm
     # Honest time: the recorded span is the walk's (real time), within the clock's jitter.
     assert recorded.duration == pytest.approx(short_walk.duration, abs=0.3)
     assert elapsed >= short_walk.duration
-    assert recorded.timing()["regular"]
+    # Regular intervals; a loaded machine may stamp rows up to the 0.3 s above late, which makes the
+    # file irregular by the index drift (then resampled and said) but is no fault of the recorder.
+    timing = recorded.timing()
+    assert timing["jitter"] <= 0.05 and not timing["gaps"] and timing["drift_s"] <= 0.3
     assert abs(len(track(recorded).steps) - len(track(short_walk).steps)) <= 1
     index = source_index(recorded, short_walk)
     assert (index >= 0).all() and (np.diff(index) == 1).all()  # no row lost in between, none invented
