@@ -12,6 +12,7 @@ Units: s, Hz, m/s², rad/s, µT, degrees (headings, declination). Nothing is con
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import re
 from numbers import Real
@@ -46,6 +47,42 @@ RESAMPLE_GROWTH = 4
 RESAMPLE_SLACK = 72_000
 #: Simulated or resampled sample counts above this are refused (a 24 h walk at 100 Hz is 8.6 M).
 MAX_SAMPLES = 20_000_000
+#: A JSON integer with more digits is refused as it is read: past 308 digits no float holds it, and
+#: Python's own int-string limit (4,300 digits) would stop the reader with a traceback.
+MAX_JSON_INT_DIGITS = 300
+#: Earth's field is 25–65 µT; a magnetometer column whose median |m| is below this is not in µT
+#: (gauss reads 0.25–0.65) or holds no field. The shipped data's medians are 19.5–263 µT.
+MIN_FIELD_UT = 2.0
+#: Above this median |m| [µT] the field looks like mG (Earth's 250–650 mG) unless the sidecar states
+#: ``"units": {"mag": "uT"}``: the shipped data reach 263 µT (mobgap MS-001, uncalibrated).
+MAX_FIELD_UT = 300.0
+
+#: Map coordinates [m] (start, checkpoints, fixes) must lie within this of the origin: 10,000 km
+#: holds any floor plan or local frame, and sums of such numbers stay finite (1e308 overflowed).
+MAX_COORDINATE_M = 1e7
+
+#: One table of ranges for every parameter a user can give, on the command line or in a file: name →
+#: (low, high, low_open, unit). ``--K`` and a profile's ``K`` are checked by the same row.
+PARAMETER_RANGES = {
+    "K": (0.0, 10.0, True, ""),  # Weinberg's constant (the thesis's 0.95 for ΔA in g)
+    "height_m": (0.5, 2.6, False, " m"),  # the walker's height
+    "sensor_height_m": (0.3, 1.56, False, " m"),  # 0.60 × the height range (step_length.py)
+    "length_m": (0.0, 3.0, True, " m"),  # a constant step length
+    "c": (0.0, 10.0, True, ""),  # the inverted pendulum's scale (uncalibrated 1.25)
+    "turn_half_deg": (0.0, 180.0, True, "°"),  # the turn shortening's half angle
+    "heading_offset_deg": (-360.0, 360.0, False, "°"),  # added to every heading
+    "declination_deg": (-180.0, 180.0, False, "°"),  # east positive
+    "offset_uT": (-5000.0, 5000.0, False, " µT"),  # a hard-iron offset: the magnetometer columns' range
+}
+#: A model read from a file must give each typical walking step a length in (0, this] m: linear
+#: coefficients (a, b, A, B, C) have no range of their own, but what they give does (a fit is kept
+#: only when it gives the typical steps positive lengths, step_length.fit_model_from_sums).
+MAX_TYPICAL_STEP_M = 3.0
+#: A soft-iron matrix must be finite, entries at most this large, and no more ill-conditioned than
+#: :data:`MAX_SOFT_IRON_CONDITION` (measured on 86 fits — every method on the data/magcal turns, the
+#: self-calibration of every shipped walk with a magnetometer: condition ≤ 2.46, entries ≤ 2.27).
+MAX_SOFT_IRON_ENTRY = 100.0
+MAX_SOFT_IRON_CONDITION = 20.0
 
 
 class ValidationError(ValueError):
@@ -96,7 +133,15 @@ def _point(value, field, keys):
     if not isinstance(value, dict) or not set(keys) <= value.keys():
         raise ValidationError(f"must be an object with keys {', '.join(keys)}, got {_show(value)}", field)
     for key in keys:
-        _finite_number(value[key], f"{field}.{key}")
+        if key in ("x", "y"):
+            check_coordinate(value[key], f"{field}.{key}")
+        else:
+            _finite_number(value[key], f"{field}.{key}")
+
+
+def check_coordinate(value, field) -> float:
+    """A map coordinate [m]: finite and within ±:data:`MAX_COORDINATE_M`."""
+    return _finite_number(value, field, -MAX_COORDINATE_M, MAX_COORDINATE_M, "a coordinate in m")
 
 
 def check_sidecar(meta) -> dict:
@@ -121,14 +166,230 @@ def check_sidecar(meta) -> dict:
         if key in truth:
             _number_list(truth[key], f"truth.{key}", low=0.0)
     if "distance_m" in truth:
-        _finite_number(truth["distance_m"], "truth.distance_m", 0.0)
+        if _finite_number(truth["distance_m"], "truth.distance_m", 0.0) == 0:
+            raise ValidationError("must be a distance walked > 0 m (an error in % of 0 m is no score)",
+                                  "truth.distance_m")
     if "checkpoints" in truth:
         if not isinstance(truth["checkpoints"], list):
             raise ValidationError(f"must be a list of {{t, x, y}}, got {_show(truth['checkpoints'])}",
                                   "truth.checkpoints")
         for i, checkpoint in enumerate(truth["checkpoints"]):
             _point(checkpoint, f"truth.checkpoints[{i}]", ("t", "x", "y"))
+        check_places(truth["checkpoints"], "truth.checkpoints")
+    if "walking_bouts" in truth:
+        _walking_bouts(truth["walking_bouts"])
+    if "geomagnetic_field" in meta:
+        _geomagnetic_field(meta["geomagnetic_field"])
+    if "units" in meta and not isinstance(meta["units"], dict):
+        raise ValidationError(f"must be an object of column → unit, got {_show(meta['units'])}", "units")
     return meta
+
+
+def check_places(points, field: str) -> None:
+    """Checkpoints must mark at least two places: all at one point, no distance is walked between
+    them and no error can be said as a share of it."""
+    if len(points) >= 2 and len({(float(p["x"]), float(p["y"])) for p in points}) == 1:
+        x, y = float(points[0]["x"]), float(points[0]["y"])
+        raise ValidationError(f"all {len(points)} checkpoints are at one point ({x:g}, {y:g}): a walk is "
+                              "scored between at least two places", field)
+
+
+def _walking_bouts(bouts) -> None:
+    """mobgap's reference bouts: objects with finite ``start`` ≤ ``end`` and a list of ``step_times``;
+    ``length_m`` a finite number ≥ 0 and ``stride_lengths`` numbers ≥ 0 or null, when given."""
+    if not isinstance(bouts, list):
+        raise ValidationError(f"must be a list of {{start, end, step_times}}, got {_show(bouts)}",
+                              "truth.walking_bouts")
+    for i, bout in enumerate(bouts):
+        field = f"truth.walking_bouts[{i}]"
+        if not isinstance(bout, dict) or not {"start", "end", "step_times"} <= bout.keys():
+            raise ValidationError(f"must be an object with keys start, end, step_times, got {_show(bout)}",
+                                  field)
+        start = _finite_number(bout["start"], f"{field}.start")
+        end = _finite_number(bout["end"], f"{field}.end")
+        if end < start:
+            raise ValidationError(f"ends ({end:g} s) before it starts ({start:g} s)", f"{field}.end")
+        _number_list(bout["step_times"], f"{field}.step_times")
+        if "length_m" in bout:
+            _finite_number(bout["length_m"], f"{field}.length_m", 0.0)
+        if "stride_lengths" in bout:
+            strides = bout["stride_lengths"]
+            _number_list([0.0 if s is None else s for s in strides] if isinstance(strides, list) else strides,
+                         f"{field}.stride_lengths", low=0.0)
+
+
+def _geomagnetic_field(field) -> None:
+    """The simulator's field: ``inclination_deg`` in −90…90 and ``intensity_uT`` in 1…200 µT
+    (Earth's is 25–65), ``declination_deg`` in −180…180 when given."""
+    if not isinstance(field, dict):
+        raise ValidationError(f"must be an object, got {_show(field)}", "geomagnetic_field")
+    for key, low, high in (("inclination_deg", -90.0, 90.0), ("intensity_uT", 1.0, 200.0)):
+        if key not in field:
+            raise ValidationError("is missing", f"geomagnetic_field.{key}")
+        _finite_number(field[key], f"geomagnetic_field.{key}", low, high)
+    if "declination_deg" in field:
+        _finite_number(field["declination_deg"], "geomagnetic_field.declination_deg", -180.0, 180.0)
+
+
+def check_parameter(name: str, value, field: str | None = None) -> float:
+    """``value`` checked against :data:`PARAMETER_RANGES` ``[name]`` (a file's value; the command line
+    uses :func:`option_in` of the same row); raises :class:`ValidationError` naming ``field``."""
+    low, high, low_open, unit = PARAMETER_RANGES[name]
+    field = field or name
+    if not _is_number(value):
+        raise ValidationError(f"must be a number, got {_show(value)}", field)
+    value = float(value)
+    if not math.isfinite(value) or value < low or value > high or (low_open and value == low):
+        raise ValidationError(f"must be in {'(' if low_open else '['}{low:g}, {high:g}]{unit}, "
+                              f"got {value:g}", field)
+    return value
+
+
+def option_in(name: str):
+    """argparse type for the option whose range is :data:`PARAMETER_RANGES` ``[name]``."""
+    low, high, low_open, unit = PARAMETER_RANGES[name]
+    return float_in(low, high, low_open=low_open, unit=unit)
+
+
+# ---------------------------------------------------------------- JSON files
+
+class _Unheld:
+    """A JSON number no float holds (1e400, an integer of 5,000 digits, NaN), kept until its field is
+    known."""
+
+    def __init__(self, literal: str, message: str):
+        self.literal, self.message = literal, message
+
+
+def parse_json(text: str):
+    """The JSON value of ``text``, or :class:`ValidationError` (with ``line``, and ``field`` when a
+    value is at fault) for every problem: bad syntax, ``NaN``/``Infinity``, a number no float holds,
+    an integer past :data:`MAX_JSON_INT_DIGITS` digits, nesting too deep for the parser. Every JSON
+    file the library reads (sidecar, profile, checkpoints, taps, fixes) goes through here."""
+    def line_of(literal: str):
+        at = text.find(literal)
+        return text.count("\n", 0, at) + 1 if at >= 0 else None
+
+    def integer(literal: str):
+        digits = len(literal.lstrip("-"))
+        if digits > MAX_JSON_INT_DIGITS:
+            return _Unheld(literal[:40], f"must be a finite number, got an integer of {digits} digits")
+        return int(literal)
+
+    def number(literal: str):
+        value = float(literal)
+        if not math.isfinite(value):
+            shown = printable(literal, 30)
+            return _Unheld(literal, f"must be a finite number, got {shown} (beyond ±1.8e308)")
+        return value
+
+    def constant(name: str):
+        return _Unheld(name, f"{name} is not a JSON number (NaN and Infinity are not allowed)")
+
+    try:
+        value = json.loads(text, parse_int=integer, parse_float=number, parse_constant=constant)
+    except json.JSONDecodeError as error:
+        raise ValidationError(f"not valid JSON ({error.msg})", line=error.lineno) from None
+    except RecursionError:
+        raise ValidationError("not valid JSON (nested too deeply)") from None
+    unheld = _first_unheld(value)
+    if unheld is not None:
+        field, bad = unheld
+        raise ValidationError(bad.message, field or None, line=line_of(bad.literal))
+    return value
+
+
+def _first_unheld(value):
+    """(field path, :class:`_Unheld`) of the first number no float holds, or None; without recursion."""
+    stack = [("", value)]
+    while stack:
+        field, item = stack.pop()
+        if isinstance(item, _Unheld):
+            return field, item
+        if isinstance(item, dict):
+            stack.extend((f"{field}.{key}" if field else str(key), v) for key, v in reversed(item.items()))
+        elif isinstance(item, list):
+            stack.extend((f"{field}[{i}]", v) for i, v in reversed(list(enumerate(item))))
+    return None
+
+
+def load_json(path):
+    """:func:`parse_json` of the UTF-8 file ``path``; a file that cannot be read is a
+    :class:`ValidationError` too ("no such file", "is a directory", "not UTF-8 text")."""
+    path = Path(path)
+    try:
+        text = path.read_bytes().decode("utf-8-sig")
+    except FileNotFoundError:
+        raise ValidationError("no such file") from None
+    except IsADirectoryError:
+        raise ValidationError("is a directory, not a JSON file") from None
+    except UnicodeDecodeError as error:
+        raise ValidationError(f"not UTF-8 text ({error.reason})") from None
+    except OSError as error:
+        raise ValidationError(f"cannot read: {error.strerror or error}") from None
+    return parse_json(text)
+
+
+def located(path, error: ValidationError) -> str:
+    """``"PATH: line N: field 'F': message"`` (the parts known) — how a JSON file's problem is said."""
+    where = str(path)
+    if error.line is not None:
+        where += f": line {error.line}"
+    if error.field:
+        where += f": field '{error.field}'"
+    return f"{where}: {error}"
+
+
+def check_structure(value, field: str, kind, what: str):
+    """``value`` must be of ``kind`` (a type or tuple of types), else a :class:`ValidationError`."""
+    if kind is float:
+        return _finite_number(value, field)
+    if not isinstance(value, kind) or isinstance(value, bool):
+        raise ValidationError(f"must be {what}, got {_show(value)}", field)
+    return value
+
+
+# ---------------------------------------------------------------- times against the recording
+
+#: A checkpoint, fix or reference step may lie this far outside the recording's first and last
+#: sample [s] (a tap just before the start; the shipped checkpoints lie up to 0.14 s before it).
+SPAN_SLACK_S = 1.0
+
+
+def check_passings(times, t_start: float, t_end: float, field: str, what: str = "checkpoint",
+                   ordered: bool = True, slack_s: float = SPAN_SLACK_S) -> None:
+    """Times of passings (checkpoints, taps, fixes, reference steps) against a recording: each within
+    its span ± ``slack_s`` and, when ``ordered``, each after the one before (a time shared
+    by two passings is refused too). The one check every command uses; raises :class:`ValidationError`
+    with ``field`` ``FIELD[i]`` (0-based, as in the sidecar) and ``line`` = i + 1 (1-based)."""
+    previous = -math.inf
+    for i, t in enumerate(times):
+        t = float(t)
+        reason = None
+        if not t_start - slack_s <= t <= t_end + slack_s:
+            reason = f"is outside the recording ({t_start:.2f}–{t_end:.2f} s): it cannot be scored"
+        elif ordered and t <= previous:
+            reason = (f"is not after {what} {i} ({previous:g} s): passings must be in time order, each "
+                      "at its own time")
+        if reason:
+            error = ValidationError(f"{what} {i + 1} at t = {t:g} s {reason}", f"{field}[{i}]", line=i + 1)
+            error.reason = reason  # for a caller that names the passing its own way
+            raise error
+        previous = t
+
+
+def check_truth_times(meta: dict, t_start: float, t_end: float) -> None:
+    """A sidecar's truth against its recording: checkpoints in order within the span, reference steps
+    and walking bouts within it (reference steps may be listed bout by bout, so not in order)."""
+    truth = meta.get("truth") or {}
+    if truth.get("checkpoints"):
+        check_passings([c["t"] for c in truth["checkpoints"]], t_start, t_end, "truth.checkpoints")
+    if truth.get("step_times"):
+        check_passings(truth["step_times"], t_start, t_end, "truth.step_times", "reference step",
+                       ordered=False)
+    for i, bout in enumerate(truth.get("walking_bouts") or []):
+        check_passings([bout["start"], bout["end"]], t_start, t_end, f"truth.walking_bouts[{i}]",
+                       "bout edge", ordered=False)
 
 
 # ---------------------------------------------------------------- time and rate
@@ -164,6 +425,42 @@ def check_rate(median_interval_s: float, nominal=None) -> float:
                               f"{rate:g} Hz (median interval {median_interval_s:g} s): correct rate_hz "
                               "or remove it", "rate_hz")
     return rate
+
+
+#: Time in minutes makes a walk look 60× faster: a 20 Hz walk reads as 1200 Hz and its steps as
+#: ~110 Hz. Checked when the rate is at least this (5 Hz × 60) and the file shorter than
+#: :data:`MINUTES_MAX_SPAN` "seconds" (2 h in minutes), and no sidecar ``rate_hz`` confirms seconds.
+MINUTES_MIN_RATE_HZ = 300.0
+MINUTES_MAX_SPAN = 120.0
+#: No one steps faster than this [Hz] (sprinting ≈ 4.5); a stronger rhythm of |a| above it, which in
+#: minutes would be a step rhythm (0.5–4 Hz), says the clock runs 60× fast.
+MAX_STEP_HZ = 6.0
+
+
+def check_time_by_cadence(t, columns: dict, meta: dict) -> None:
+    """Refuse time in minutes: the acceleration's strongest rhythm is a step rhythm only once t is
+    multiplied by 60 (``field`` ``t``). A true 300 Hz+ recording of a walk keeps its 1.5–2.5 Hz steps."""
+    n = len(t)
+    span = float(t[-1] - t[0]) if n > 1 else 0.0
+    if meta.get("rate_hz") is not None or n < 64 or not 0 < span < MINUTES_MAX_SPAN:
+        return
+    rate = (n - 1) / span
+    if rate < MINUTES_MIN_RATE_HZ:
+        return
+    magnitude = np.hypot(np.hypot(columns["ax"], columns["ay"]), columns["az"])
+    power = np.abs(np.fft.rfft(magnitude - magnitude.mean())) ** 2
+    frequency = np.fft.rfftfreq(n, 1.0 / rate)
+    band = frequency >= 0.3
+    if not band.any():
+        return
+    peak = int(np.argmax(np.where(band, power, -1.0)))
+    strong = power[peak] > 20.0 * float(np.median(power[band]))
+    if strong and frequency[peak] > MAX_STEP_HZ and 0.5 <= frequency[peak] / 60.0 <= 4.0:
+        raise ValidationError(f"the acceleration's strongest rhythm is {frequency[peak]:.0f} Hz over "
+                              f"{span:g} s at {rate:.0f} Hz — too fast for steps: t looks like it is in "
+                              f"minutes ({frequency[peak] / 60:.2f} Hz steps over {span * 60:g} s at "
+                              f"{rate / 60:g} Hz if so), the format wants seconds (multiply t by 60; if t "
+                              "is in seconds, state rate_hz in the sidecar)", "t")
 
 
 def rates_match(a: float, b: float, tolerance: float = RATE_TOLERANCE) -> bool:
@@ -222,8 +519,31 @@ def check_columns(columns: dict, meta: dict | None = None) -> None:
                 i = int(outside[0])
                 raise ValidationError(f"{values[i]:g} is outside the physical range ±{limit:g} "
                                       f"({len(outside)} cells out of range)", name, line=i)
+    if {"mx", "my", "mz"} <= columns.keys():
+        check_field_unit(columns["mx"], columns["my"], columns["mz"], meta or {})
     if "heading" in columns:
         check_heading(columns["heading"], meta or {})
+
+
+def check_field_unit(mx, my, mz, meta: dict) -> None:
+    """Microtesla, not gauss or milligauss: Earth's field is 25–65 µT, 0.25–0.65 G, 250–650 mG. A
+    median |m| below :data:`MIN_FIELD_UT` is refused (gauss, or no field); above
+    :data:`MAX_FIELD_UT` it is refused as mG unless the sidecar states ``"units": {"mag": "uT"}``."""
+    magnitude = mx * mx  # in place: one temporary (the columns are within ±5000 µT by now)
+    magnitude += my * my
+    magnitude += mz * mz
+    median = math.sqrt(float(np.median(magnitude, overwrite_input=True)))
+    units = meta.get("units") if isinstance(meta.get("units"), dict) else {}
+    stated = str(units.get("mag", "")).strip().lower()
+    if median < MIN_FIELD_UT:
+        likely = (" it looks like gauss (multiply mx, my, mz by 100)" if 0.1 <= median < MIN_FIELD_UT
+                  else " no field was recorded (a magnetometer that is off reads 0)")
+        raise ValidationError(f"median |m| is {median:.3g}, but Earth's field is 25–65 µT and the format "
+                              f"wants µT:{likely}", "mx")
+    if median > MAX_FIELD_UT and not stated.startswith(("ut", "µt", "microtesla")):
+        raise ValidationError(f"median |m| is {median:.0f}, but Earth's field is 25–65 µT: it looks like "
+                              "milligauss (multiply mx, my, mz by 0.1); if it is µT (a large hard-iron "
+                              "offset), state \"units\": {\"mag\": \"uT\"} in the sidecar", "mx")
 
 
 def check_heading(heading: np.ndarray, meta: dict) -> None:
