@@ -343,7 +343,8 @@ def test_two_updates_of_one_profile_at_once_keep_both_sections(tmp_path, monkeyp
 
         def update(section, path=path, start=start):
             start.wait()
-            profile.update_profile(path, section, {"fitted_on": [section]})
+            values = {"fitted_on": [section]} | ({"offset_uT": [1.0, 2.0]} if section == "compass" else {})
+            profile.update_profile(path, section, values)  # a compass section must be one (D-0.7)
 
         threads = [threading.Thread(target=update, args=(s,)) for s in ("step_length", "compass")]
         for thread in threads:
