@@ -264,6 +264,40 @@ def pd_ffill(values: np.ndarray) -> np.ndarray:
     return values[index]
 
 
+class HistogramMedian:
+    """Streaming median of values on a fixed grid of bins (``low``..``high`` by ``width``; values
+    outside go to the end bins): bounded state, the same answer for any chunking, and each
+    :meth:`add` moves the median's bin by a few bins at most (no sort of the history)."""
+
+    def __init__(self, low: float, high: float, width: float):
+        self.low, self.width = float(low), float(width)
+        self.counts = np.zeros(int(round((high - low) / width)), dtype=np.int64)
+        self.count = 0
+        self._bin, self._below = 0, 0  # the median's bin and how many values lie below it
+
+    def add(self, value: float) -> None:
+        k = min(max(int((value - self.low) // self.width), 0), len(self.counts) - 1) if value == value else 0
+        self.counts[k] += 1
+        self.count += 1
+        if self.count == 1:
+            self._bin, self._below = k, 0
+            return
+        if k < self._bin:
+            self._below += 1
+        half = self.count / 2.0
+        counts = self.counts
+        while self._below + counts[self._bin] < half:  # the median moved up
+            self._below += int(counts[self._bin])
+            self._bin += 1
+        while self._below >= half:  # or down
+            self._bin -= 1
+            self._below -= int(counts[self._bin])
+
+    def median(self) -> float:
+        """The centre of the median's bin (to within half a bin)."""
+        return self.low + (self._bin + 0.5) * self.width
+
+
 class HeadingKalman:
     """The two-state filter of :class:`FusedHeading` (heading, gyro bias [rad, rad/s]) written out
     for scalars: the equations of :class:`pdr_lib.kalman.KalmanFilter` with ``F = [[1, −T], [0, 1]]``,
@@ -322,7 +356,7 @@ class FusedHeading:
                  field=None, update_s: float = 0.2, gravity_window_s: float = 1.0,
                  sigma_mag_deg: float = 24.0, gyro_noise_deg_s: float = 0.3, bias_walk_deg_s2: float = 0.01,
                  sigma_intensity_uT: float = 8.0, sigma_dip_deg: float = 8.0, gate: float = 3.0,
-                 resync_s: float = 10.0):
+                 resync_s: float = 10.0, realign_s: float | None = 4.0, learn_s: float = 10.0):
         self.rate_hz = float(rate_hz)
         self.dt = 1.0 / self.rate_hz
         self.declination_deg = float(declination_deg)
@@ -336,6 +370,9 @@ class FusedHeading:
         self.sigma_F, self.sigma_I = float(sigma_intensity_uT), float(sigma_dip_deg)
         self.gate2 = float(gate) ** 2
         self.resync_blocks = max(1, int(round(resync_s / self.block_s)))
+        # None: the filter of D-4.5 as it was (no re-alignment, the reference a running mean).
+        self.realign_blocks = None if realign_s is None else max(2, int(round(realign_s / self.block_s)))
+        self.learn_blocks = max(1, int(round(learn_s / self.block_s)))
         self._gravity = MovingSum(samples_for(gravity_window_s, rate_hz), width=3)
         self.reset()
 
@@ -345,10 +382,14 @@ class FusedHeading:
         self._pending = np.empty((0, 5))  # rate, sin, cos, intensity, dip of the unfinished block
         field = self.field
         self._reference = None if field is None else (field.intensity_uT, field.inclination_deg)
+        self._intensities = HistogramMedian(0.0, 256.0, 0.25)  # every block's field, µT
+        self._dips = HistogramMedian(-90.0, 90.0, 0.25)  # and its dip, degrees
+        self._disagree = []  # innovations [rad] of the clean blocks gated one after another
         self._skipped = 0
         self.blocks = 0
         self.blocks_disturbed = 0
         self.blocks_gated = 0
+        self.realignments = 0
 
     def _per_sample(self, chunk):
         """Per sample: yaw rate [rad/s], sin and cos of the magnetometer heading, intensity, dip.
@@ -373,22 +414,38 @@ class FusedHeading:
         dip = np.degrees(np.arcsin(np.clip(-vertical / intensity, -1.0, 1.0)))
         return np.column_stack((rate, np.sin(heading), np.cos(heading), intensity, dip))
 
+    def _reference_field(self, intensity, dip):
+        """The field (intensity µT, dip deg) a clean block should have, learned from the walk: the
+        median of every block so far (robust to a disturbed start, unlike the first block or a mean
+        of accepted ones); the field model (or the first block) until ``learn_s`` of blocks are in."""
+        self._intensities.add(intensity)
+        self._dips.add(dip)
+        if self.realign_blocks is None:  # D-4.5's rule: the model, else a running mean of accepted blocks
+            if self._reference is None:
+                self._reference = (intensity, dip)
+            return self._reference
+        if self._intensities.count < self.learn_blocks:
+            if self._reference is None:
+                self._reference = (intensity, dip)
+            return self._reference
+        return self._intensities.median(), self._dips.median()
+
     def _measurement(self, sin_sum, cos_sum, intensity, dip):
-        """(heading rad, variance) of one block, or None when the block is disturbed."""
+        """(heading rad, variance, clean) of one block, or None when the block is disturbed."""
         z = math.atan2(sin_sum, cos_sum)
-        if self._reference is None:
-            self._reference = (intensity, dip)
-        dF = (intensity - self._reference[0]) / self.sigma_F
-        dI = (dip - self._reference[1]) / self.sigma_I
+        reference = self._reference_field(intensity, dip)
+        dF = (intensity - reference[0]) / self.sigma_F
+        dI = (dip - reference[1]) / self.sigma_I
         disturbed = abs(dF) > 3 or abs(dI) > 3
         if disturbed and self._skipped < self.resync_blocks:
             self.blocks_disturbed += 1
+            self._disagree.clear()  # a disturbance breaks a run of clean disagreement
             return None
-        if self.field is None and not disturbed:  # learn the building's field slowly
-            a = 0.05
+        if self.realign_blocks is None and self.field is None and not disturbed:
+            a = 0.05  # D-4.5's rule: learn the building's field slowly
             F0, I0 = self._reference
             self._reference = ((1 - a) * F0 + a * intensity, (1 - a) * I0 + a * dip)
-        return z, self.sigma_mag ** 2 * (1.0 + dF * dF + dI * dI)
+        return z, self.sigma_mag ** 2 * (1.0 + dF * dF + dI * dI), not disturbed
 
     def _close_block(self, turned, sin_sum, cos_sum, intensity, dip):
         self._kf.predict(turned * self.dt, self.block_s, self.q[0, 0], self.q[1, 1])
@@ -396,18 +453,48 @@ class FusedHeading:
         self._correct(sin_sum, cos_sum, intensity, dip)
 
     def _correct(self, sin_sum, cos_sum, intensity, dip):
-        """The magnetometer update of one closed block (or the reason it is skipped)."""
+        """The magnetometer update of one closed block (or the reason it is skipped).
+
+        A clean block (its field as the walk's) that the χ² gate rejects is kept in a run; when
+        ``realign_s`` of clean blocks in a row have all been rejected, and they agree with each
+        other (the gyroscope carried the heading between them, so a wrong filter sees one steady
+        offset), the filter re-aligns: its heading moves by their mean innovation and its variance
+        goes back to σ_mag². A disturbance lasts less than that, or changes the field; a filter
+        that went wrong (a handled start, a disturbed first reading) can no longer lock itself out."""
         kf = self._kf
         measured = self._measurement(sin_sum, cos_sum, intensity, dip)
         if measured is None:
             self._skipped += 1
             return
-        z, variance = measured
-        if kf.innovation(z) ** 2 / (kf.p00 + variance) > self.gate2 and self._skipped < self.resync_blocks:
+        z, variance, clean = measured
+        innovation = kf.innovation(z)
+        if innovation ** 2 / (kf.p00 + variance) > self.gate2 and self._skipped < self.resync_blocks:
             self.blocks_gated += 1  # χ² gate: KalmanFilter.mahalanobis2 for one angle
             self._skipped += 1
+            if self.realign_blocks is not None and clean:
+                self._disagree.append(innovation)
+                if len(self._disagree) >= self.realign_blocks:
+                    self._realign()
+            elif not clean:
+                self._disagree.clear()
             return
+        self._disagree.clear()
         kf.update(z, variance)
+        self._skipped = 0
+
+    def _realign(self) -> None:
+        """Move the heading by the run's mean innovation when the run agrees (resultant length
+        ≥ 0.9, a circular spread of about 26°); else drop its oldest block and keep watching."""
+        run = np.asarray(self._disagree)
+        s, c = float(np.sin(run).sum()), float(np.cos(run).sum())
+        if math.hypot(s, c) < 0.9 * len(run):
+            self._disagree.pop(0)
+            return
+        kf = self._kf
+        kf.h += math.atan2(s, c)
+        kf.p00, kf.p01 = max(kf.p00, self.sigma_mag ** 2), 0.0
+        self.realignments += 1
+        self._disagree.clear()
         self._skipped = 0
 
     def _initial_filter(self, rows) -> HeadingKalman:
