@@ -125,10 +125,13 @@ def route_run(user="B", pace="normal", seed=1, K_by_user=None, rate_hz=20.0, wal
     results = {
         IMPLEMENTATIONS[0]: run_port(recording, ThesisOptions(start_x=x0, start_y=y0,
                                                               heading_offset_deg=declination)),
-        IMPLEMENTATIONS[1]: track(recording, TrackerParams(start_x=x0, start_y=y0)),
+        # The thesis's system on its own compass, as the port (the library's default heading is
+        # pdr track's choice, D-4.9): the comparison of implementations keeps one heading.
+        IMPLEMENTATIONS[1]: track(recording, TrackerParams(start_x=x0, start_y=y0), heading="compass"),
     }
     if K_cal is not None:
-        results[IMPLEMENTATIONS[2]] = track(recording, TrackerParams(K=K_cal, start_x=x0, start_y=y0))
+        results[IMPLEMENTATIONS[2]] = track(recording, TrackerParams(K=K_cal, start_x=x0, start_y=y0),
+                                            heading="compass")
     checkpoints = recording.truth["checkpoints"]
     tables = {name: checkpoint_errors(r.track, checkpoints) for name, r in results.items()}
     return {"walk": walk, "results": results, "tables": tables}

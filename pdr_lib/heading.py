@@ -21,9 +21,11 @@ Sources (one class each, streaming but one; :data:`SOURCES` names them for ``pdr
   accelerometer (4.2), optionally hard/soft-iron calibrated (4.3, :mod:`pdr_lib.magcal`);
 * :class:`FusedHeading` — the gyroscope's rate about the vertical carries the turns, the calibrated
   magnetometer the long term, in the Kalman filter of ch. 3.2 (:mod:`pdr_lib.kalman`), with blocks
-  whose field magnitude or dip strays from the local model (:mod:`pdr_lib.geomag`) down-weighted;
+  whose field magnitude or dip strays from the walk's own (the median of its blocks) down-weighted,
+  and a re-alignment when a clean, steady magnetometer has been gated out for 4 s (issue 21, D-4.9);
 * :class:`SmoothedFusedHeading` — the same filter forward and a Rauch–Tung–Striebel pass backward
-  over a finished recording (batch only: the one source that is not streaming).
+  over a finished recording (batch only: the one source that is not streaming);
+* :class:`GyroHeading` — the gyroscope alone, relative to the start (when the magnetometer is dead).
 
 Tilt compensation (4.2), three equal forms, pinned by ``tests/test_heading.py``:
 :func:`tilt_printed` is the thesis's weights ``w = ā/|ā|``, ``Hz = w·m̄``, ``Hy = wy·Z̄ − wz·Ȳ``,
@@ -647,39 +649,93 @@ class SmoothedFusedHeading:
         return out
 
 
+class GyroHeading:
+    """The gyroscope alone: the rate about the sensed vertical (gravity from the accelerometer
+    averaged over ``gravity_window_s``), integrated from ``start_deg`` — a heading *relative to the
+    start* (the direction faced at the first sample is ``start_deg``), which drifts with the gyro's
+    bias (0.5°/s is 30° a minute). The fallback when the magnetometer cannot be used (dead, constant,
+    saturated: :func:`pdr_lib.heading_setup.magnetometer_fault`); streaming, any chunking the same."""
+
+    name = "gyro"
+
+    def __init__(self, rate_hz: float, start_deg: float = 0.0, gravity_window_s: float = 1.0):
+        self.dt = 1.0 / float(rate_hz)
+        self.start_deg = float(start_deg)
+        self._gravity = MovingSum(samples_for(gravity_window_s, rate_hz), width=3)
+        self.reset()
+
+    def reset(self) -> None:
+        self._gravity.reset()
+        self._turned = 0.0  # rad, clockwise from above, up to the last sample given
+
+    def update(self, chunk: Mapping[str, np.ndarray]) -> np.ndarray:
+        gravity, _ = self._gravity.update(_columns(chunk, ("ax", "ay", "az")))
+        up = gravity / np.sqrt(np.einsum("ij,ij->i", gravity, gravity))[:, None]
+        rate = -np.einsum("ij,ij->i", _columns(chunk, ("gx", "gy", "gz")), up)  # clockwise seen from above
+        turned = self._turned + np.cumsum(rate) * self.dt - rate * self.dt  # the first sample is the start
+        if len(rate):
+            self._turned = float(turned[-1] + rate[-1] * self.dt)
+        return wrap_degrees(self.start_deg + np.rad2deg(turned))
+
+
 #: The heading sources by name (``pdr track --heading NAME``), and the columns each needs.
 SOURCES = {"compass": ("heading",), "fused": ("gx", "gy", "gz", "mx", "my", "mz"),
-           "fused-smoothed": ("gx", "gy", "gz", "mx", "my", "mz"), "magnetometer": ("mx", "my", "mz")}
+           "fused-smoothed": ("gx", "gy", "gz", "mx", "my", "mz"), "magnetometer": ("mx", "my", "mz"),
+           "gyro": ("ax", "ay", "az", "gx", "gy", "gz")}
 #: Sources that need the whole recording at once (``samples`` of :func:`source_for`): not for live input.
 BATCH_ONLY = ("fused-smoothed",)
+#: The one order of the automatic choice when there is nothing to weigh (a live stream's columns):
+#: the device's own heading column, else gyro + magnetometer, else the magnetometer, else the
+#: gyroscope alone. :func:`pdr_lib.heading_setup.setup_heading` starts from the same order and lets a
+#: finished recording's evidence move a source down (a heading column that disagrees with the
+#: gyroscope, a fused heading far from its magnetometer) or up (a calibration that passed its test);
+#: DEVIATIONS.md D-4.6, D-4.9.
+AUTO_ORDER = ("compass", "fused", "magnetometer", "gyro")
+
+
+def missing_columns(name: str, columns) -> list[str]:
+    """The columns heading source ``name`` needs that ``columns`` lacks (ValueError: no such source)."""
+    if name not in SOURCES:
+        raise ValueError(f"heading source must be one of auto, {', '.join(SOURCES)}; got {name!r}")
+    return [c for c in SOURCES[name] if c not in set(columns)]
+
+
+def check_source_columns(name: str, columns) -> None:
+    """ValueError naming the missing columns when source ``name`` cannot run on ``columns``."""
+    missing = missing_columns(name, columns)
+    if missing:
+        best_source_name(columns)  # "no heading" when the recording has none at all
+        raise ValueError(f"--heading {name} needs the column(s) {', '.join(missing)}, "
+                         "which the recording lacks")
 
 
 def best_source_name(columns) -> str:
-    """The source for a recording's columns alone (no calibration known): the compass column, else
-    gyro + magnetometer, else the magnetometer. ``pdr track`` refines this with what calibration is
-    available (:func:`pdr_lib.heading_setup.setup_heading`, DEVIATIONS.md D-4.6)."""
+    """The first source of :data:`AUTO_ORDER` that the columns allow (no evidence weighed: a live
+    stream). A finished recording goes through :func:`pdr_lib.heading_setup.setup_heading`."""
     columns = set(columns)
-    for name in ("compass", "fused", "magnetometer"):
-        if set(SOURCES[name]) <= columns:
+    for name in AUTO_ORDER:
+        if name != "gyro" and set(SOURCES[name]) <= columns:
             return name
     raise ValueError("no heading: the recording has neither a 'heading' column nor 'mx, my, mz'")
 
 
 def source_for(columns, rate_hz: float, declination_deg: float = 0.0, prefer: str = "auto",
                window_s: float = THESIS_WINDOW_S, calibration: Calibration | None = None,
-               field=None, samples: Mapping[str, np.ndarray] | None = None) -> HeadingSource:
+               field=None, samples: Mapping[str, np.ndarray] | None = None,
+               start_deg: float = 0.0) -> HeadingSource:
     """The heading source ``prefer`` (a name of :data:`SOURCES`, or ``auto``: :func:`best_source_name`)
     for a recording's columns; a source whose columns are missing is an error, never a fallback.
-    A batch-only source (:data:`BATCH_ONLY`) is fitted on ``samples``, the whole recording's columns."""
+    A batch-only source (:data:`BATCH_ONLY`) is fitted on ``samples``, the whole recording's columns;
+    ``start_deg`` is the gyroscope-only source's heading at the first sample."""
     columns = set(columns)
     name = best_source_name(columns) if prefer == "auto" else prefer  # also: no source at all is an error
-    if name not in SOURCES:
-        raise ValueError(f"heading source must be one of auto, {', '.join(SOURCES)}; got {prefer!r}")
-    missing = [c for c in SOURCES[name] if c not in columns]
-    if missing:
-        best_source_name(columns)  # "no heading" when the recording has none at all
-        raise ValueError(f"--heading {name} needs the column(s) {', '.join(missing)}, "
-                         "which the recording lacks")
+    if name == "gyro":
+        missing = missing_columns(name, columns)
+        if missing:
+            raise ValueError(f"--heading gyro needs the column(s) {', '.join(missing)}, "
+                             "which the recording lacks")
+        return GyroHeading(rate_hz, start_deg)
+    check_source_columns(name, columns)
     if name == "compass":
         return CompassHeading(rate_hz, window_s, declination_deg)
     if name == "fused":

@@ -630,16 +630,26 @@ def has_heading(recording: Recording) -> bool:
 
 def make_tracker(recording: Recording, params: TrackerParams | None = None,
                  heading_source: HeadingSource | None = None, declination_deg: float | None = None,
-                 heading: str = "compass", detector: StepDetector | None = None,
+                 heading: str = "auto", detector: StepDetector | None = None,
                  model: StepLengthModel | None = None, **heading_options) -> Tracker:
     """A tracker set up for a recording's rate, with the heading source ``heading`` for its columns.
 
-    ``compass`` falls back to the magnetometer when there is no compass column; ``auto`` and the
-    other names are :func:`pdr_lib.heading.source_for`'s (which takes ``heading_options``).
-    ``heading="none"`` tracks without a heading (:class:`FixedHeading` along the sidecar's start
-    heading, else north): the distance and step count hold, the direction does not.
+    ``auto`` (the default) is ``pdr track``'s choice, the one rule of
+    :func:`pdr_lib.heading_setup.setup_heading` (evidence, calibration test, declination from the
+    sidecar's place or ``declination_deg``); ``compass`` falls back to the magnetometer when there is
+    no compass column (the thesis's system); the other names are :func:`pdr_lib.heading.source_for`'s
+    (which takes ``heading_options``). ``heading="none"`` tracks without a heading
+    (:class:`FixedHeading` along the sidecar's start heading, else north): the distance and step
+    count hold, the direction does not.
     """
     params = (params or TrackerParams()).with_rate(recording.rate_hz)
+    if heading_source is None and heading == "auto" and not heading_options and recording.has("t"):
+        from .heading_setup import setup_heading  # it imports this module's neighbours, not this one
+
+        if has_heading(recording) or recording.has("gx", "gy", "gz"):
+            setup = setup_heading(recording, declination_deg=declination_deg)
+            return Tracker(params, setup.source(recording), detector, model)
+        heading = "none"
     if declination_deg is None:
         declination_deg = float(recording.meta.get("declination_deg", 0.0))
     if heading_source is None and heading == "none":
@@ -657,7 +667,7 @@ def make_tracker(recording: Recording, params: TrackerParams | None = None,
 
 def track(recording: Recording, params: TrackerParams | None = None,
           heading_source: HeadingSource | None = None, declination_deg: float | None = None,
-          heading: str = "compass", detector: StepDetector | None = None,
+          heading: str = "auto", detector: StepDetector | None = None,
           model: StepLengthModel | None = None, **heading_options) -> TrackResult:
     """Batch tracking of a whole recording (made uniform first if its sampling is irregular)."""
     recording = ensure_uniform(recording)

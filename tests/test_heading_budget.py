@@ -88,7 +88,9 @@ def test_the_real_walks_budget():
     headings = {n: setup_heading(r).source(r).update(columns_of(r)) for n, r in recordings.items()}
     table, n = hb.error_budget(recordings, headings)
     assert len(table) == 7 and n["first_segments"] == 9
-    assert n["median"] == pytest.approx(7.95, abs=0.3)  # at the recordings' mean rate (D-6.20)
+    # At the recordings' mean rate (D-6.20), the fused filter's field learned as the walk's median
+    # (D-4.9; 7.95 before).
+    assert n["median"] == pytest.approx(8.33, abs=0.3)
     assert n["long6_median"] < n["median"] and n["first_median"] > n["other_median"]
     assert n["walking_median"] > 2 * n["median"]  # the acceleration's walking direction is worse
 

@@ -118,15 +118,20 @@ def test_blocked_normal_equations_agree_with_svd_least_squares(monkeypatch):
 #: Re-pinned deliberately when a regular recording without a sidecar rate took its mean rate instead
 #: of 1 / median interval (D-6.20): oxford/user1_bag (100.02 → 100.14 Hz; before: 225.52245397990913,
 #: end y 225.52245397990916) and ms-indoor/5dd3a325 (50 → 50.34 Hz; before: 77.42734438123075,
-#: end 44.648877949094064, −10.686213348493453); the step counts did not change.
+#: end 44.648877949094064, −10.686213348493453); the step counts did not change. Re-pinned when the
+#: fused heading learned the walk's field as the median of its blocks (issue 21, D-4.9): the three
+#: gyroscope recordings' distances (turn shortening reads the heading) and ends moved, by at most
+#: 0.84 m (before: mobgap/HA-001 6.713063018000287, 4.465587312497426, −5.001232651035961;
+#: ms-indoor/5dd3a325 76.9754762195635, 44.70531765819057, −10.785148261595166; mobgap/MS-001
+#: 42.93677903362892, 12.97650751498386, −12.168860171082367).
 PINNED = [
-    ("mobgap/HA-001-Test5-Trial1.csv", [], 12, 6.713063018000287, 4.465587312497426, -5.001232651035961),
+    ("mobgap/HA-001-Test5-Trial1.csv", [], 12, 6.7133209202207045, 4.4242749498660965, -5.038248031792128),
     ("oxford/user1_bag.csv", [], 382, 225.25514526463928, 0.0, 225.25514526463914),
-    ("ms-indoor/5dd3a32544333f00067aa5ab.csv", [], 105, 76.9754762195635, 44.70531765819057,
-     -10.785148261595166),
+    ("ms-indoor/5dd3a32544333f00067aa5ab.csv", [], 105, 76.99882398471446, 44.19112923625822,
+     -11.454217914633647),
     ("gaitmap/left_foot.csv", ["--detector", "zero-crossing"], 60, 65.55451585323813, 0.0, 65.55451585323813),
-    ("mobgap/MS-001-Test11-Trial1.csv", ["--model", "ladetto"], 121, 42.93677903362892, 12.97650751498386,
-     -12.168860171082367),
+    ("mobgap/MS-001-Test11-Trial1.csv", ["--model", "ladetto"], 121, 42.95236503985816, 12.942407432210077,
+     -12.541981089775655),
     ("oxford/user2_hand.csv", ["--K", "0.95"], 342, 334.3461376445873, 0.0, 334.34613764458743),
 ]
 

@@ -305,9 +305,14 @@ def test_pdr_track_on_a_written_simulated_walk_needs_no_options(tmp_path, capsys
     # The same track as the library with the sidecar's start and declination (CSV rounding aside).
     from pdr_lib.evaluate_track import IMPLEMENTATIONS, route_run
 
-    expected = route_run(walk=walk)["results"][IMPLEMENTATIONS[1]].track[-1]
-    # The default heading is the self-calibrated magnetometer (ch. 4); the library's is the compass.
+    expected = route_run(walk=walk)["results"][IMPLEMENTATIONS[1]].track[-1]  # on the compass column
+    # The default heading is the self-calibrated magnetometer (ch. 4), the library's default too
+    # (one rule, heading_setup.setup_heading); the chapter-6 comparison runs on the compass column.
     assert out["heading"]["source"] == "magnetometer" and out["heading"]["calibration"].startswith("self")
+    cps = walk.recording.truth["checkpoints"]
+    library = track(walk.recording, TrackerParams(K=0.95, turn_half_deg=None, start_x=cps[0]["x"],
+                                                  start_y=cps[0]["y"])).track[-1]
+    assert out["track"][-1] == pytest.approx(library.tolist(), abs=0.05)
     end = walk.recording.truth["checkpoints"][-1]
     auto_error = np.hypot(out["track"][-1][1] - end["x"], out["track"][-1][2] - end["y"])
     assert main(["track", str(path), "--json", "--heading", "compass", *thesis]) == 0

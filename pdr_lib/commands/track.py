@@ -23,10 +23,14 @@ on a foot). Stderr says which detector, model
 and height were used (``step_length`` in ``--json``). A recording without a heading source is
 tracked along one direction (the distance and step count hold; stderr says so).
 
-Heading (ch. 4, :mod:`pdr_lib.heading_setup`): ``--heading auto`` (default) takes the best source
-the recording allows — gyro + magnetometer (``fused-smoothed``: the filter run forward and back over
-the file; ``fused`` is the causal one), else the calibrated magnetometer, else the compass
-column — and says on stderr (and under ``heading`` in ``--json``) which source, calibration and
+Heading (ch. 4, :mod:`pdr_lib.heading_setup`, the rule the library's ``track()`` uses too):
+``--heading auto`` (default) weighs the recording's evidence — the recording's own heading column
+when it agrees with the gyroscope's turns at least as well as the magnetometer, else gyro +
+magnetometer (``fused-smoothed``: the filter run forward and back over the file; ``fused`` is the
+causal one), else the calibrated magnetometer, else the compass column; a dead, constant or
+saturated magnetometer is left out (the gyroscope alone, relative to the start, when nothing else is
+left) — and says on stderr in one line (and under ``heading`` in ``--json``) which source and why,
+which calibration (a self-calibration is kept only when it passes its test on the walk) and
 declination it used. The profile's ``compass`` section (``pdr calibrate compass``) is applied when
 present; a profile may hold either section or both.
 
@@ -115,7 +119,7 @@ def print_heading(setup) -> None:
     """The heading source, calibration and declination used, one line on stderr."""
     if setup is not None:
         h = setup.summary()
-        print(f"pdr: heading {h['source']}; calibration {h['calibration']}; declination "
+        print(f"pdr: heading {h['source']} ({h['reason']}); calibration {h['calibration']}; declination "
               f"{h['declination_deg']:+.2f}° ({h['declination_from']})", file=sys.stderr)
 
 
