@@ -15,12 +15,13 @@ the command line can report it (one stderr line, and ``--json``):
   gyroscope's turns; otherwise it is refused and the reason is reported;
 * **source** (``heading="auto"``): :data:`pdr_lib.heading.AUTO_ORDER`, moved by the evidence in the
   recording (:func:`choose_source`, DEVIATIONS.md D-4.6, D-4.9): with a gyroscope and a magnetometer,
-  the recording's own heading column when it agrees with the gyroscope's turns at least as well as the
-  magnetometer and lies within 30° of it over the walk, else gyro + magnetometer smoothed forward and
-  backward (``fused-smoothed``: a recording is a finished walk) when it lies within 30° of the
-  magnetometer over the walk, else the magnetometer; without a gyroscope the calibrated magnetometer,
-  else the compass column, else the uncalibrated magnetometer; with no usable magnetometer the compass
-  column, else the gyroscope alone relative to the start (``gyro``);
+  the recording's own heading column when the magnetometer's heading changes disagree with the
+  gyroscope's turns more than twice as much as the column's (the magnetometer is suspect: an
+  uncorrected hard iron), else gyro + magnetometer smoothed forward and backward (``fused-smoothed``:
+  a recording is a finished walk) when it lies within 30° of the magnetometer over the walk, else the
+  magnetometer; without a gyroscope the calibrated magnetometer, else the compass column, else the
+  uncalibrated magnetometer; with no usable magnetometer the compass column, else the gyroscope alone
+  relative to the start (``gyro``);
 * **declination**: an explicit value, else IGRF at ``lat, lon, date`` (options or the sidecar's
   ``place``), else the sidecar's ``declination_deg``, else 0;
 * **field** (for the fused source's disturbance test before it has learned the walk's): IGRF at the
@@ -56,8 +57,13 @@ from .recording import Recording, ensure_uniform
 MAX_OFFSET_DEG = 30.0
 #: Heading changes are compared with the gyroscope's turns over windows of this length [s].
 TURN_WINDOW_S = 5.0
-#: A self-calibration must shrink the levelled field's magnitude spread (std/mean) by this fraction.
-MIN_SPREAD_GAIN = 0.10
+#: The magnetometer is suspect (an uncorrected hard iron, a disturbed walk) when its heading changes
+#: disagree with the gyroscope's turns more than this many times as much as the heading column's.
+SUSPECT_FACTOR = 2.0
+#: A self-calibration must shrink the levelled field's magnitude spread (std/mean) by this fraction:
+#: any shrinking (on the simulated walks the spread is mostly disturbances, and a calibration that
+#: helps the heading by 2.5° shrinks it by 2-4 %, D-4.9).
+MIN_SPREAD_GAIN = 0.0
 
 
 @dataclass
@@ -174,9 +180,9 @@ def calibration_test(recording: Recording, calibration: Calibration, columns=Non
         return True, "", {}
     before, after = _spread(points), _spread(corrected)
     evidence = {"spread_before_pct": 100 * before, "spread_after_pct": 100 * after}
-    if after > (1.0 - MIN_SPREAD_GAIN) * before:
+    if not after < (1.0 - MIN_SPREAD_GAIN) * before:
         return False, (f"refused: the field's magnitude spread {100 * before:.1f} % -> {100 * after:.1f} % "
-                       f"does not shrink by {100 * MIN_SPREAD_GAIN:.0f} %"), evidence
+                       "does not shrink"), evidence
     if turns is not None:
         plain = turn_disagreement(heading_of(points), turns, recording.rate_hz)
         calibrated = turn_disagreement(heading_of(corrected), turns, recording.rate_hz)
@@ -251,6 +257,7 @@ def setup_heading(recording: Recording, heading: str = "auto", calibration: str 
                     setup.calibration_from = f"self ({fitted.method} fit of the walk{note})"
                 else:
                     setup.calibration_from = f"none (self-calibration {why})"
+                    setup.evidence["calibration_refused"] = why
         elif calibration == "auto":
             setup.calibration_from = "none (sidecar: magnetometer already calibrated)"
     if heading != "auto":
@@ -260,8 +267,11 @@ def setup_heading(recording: Recording, heading: str = "auto", calibration: str 
     else:
         choose_source(setup, uniform, cols, turns, columns, fault)
     if setup.name in ("compass", "gyro"):  # neither reads the magnetometer: nothing to calibrate
+        refused = setup.evidence.get("calibration_refused")
         setup.calibration = None
         setup.calibration_from = "none (compass column)" if setup.name == "compass" else "none (gyroscope)"
+        if refused:
+            setup.calibration_from = setup.calibration_from[:-1] + f"; self-calibration {refused})"
     if setup.name == "gyro":
         setup.start_deg = float((meta.get("start") or {}).get("heading_deg", 0.0))
     return setup
@@ -301,13 +311,12 @@ def choose_source(setup: HeadingSetup, uniform, cols, turns, columns, fault) -> 
         compass = CompassHeading(rate, window, declination).update(cols)
         evidence["compass_turns_deg"] = turn_disagreement(compass, turns, rate)
         evidence["compass_offset_deg"] = offset_deg(compass, magnetometer)
-        if (evidence["compass_offset_deg"] <= MAX_OFFSET_DEG
-                and evidence["compass_turns_deg"] <= evidence["magnetometer_turns_deg"]):
+        if evidence["magnetometer_turns_deg"] > SUSPECT_FACTOR * evidence["compass_turns_deg"]:
             setup.name = "compass"
-            setup.reason = (f"the recording's heading column agrees with the gyroscope's turns "
-                            f"({evidence['compass_turns_deg']:.1f}° per {TURN_WINDOW_S:g} s, the "
-                            f"magnetometer {evidence['magnetometer_turns_deg']:.1f}°) and lies "
-                            f"{evidence['compass_offset_deg']:.0f}° from the magnetometer")
+            setup.reason = (f"the magnetometer's heading changes disagree with the gyroscope's turns "
+                            f"{evidence['magnetometer_turns_deg']:.1f}° per {TURN_WINDOW_S:g} s, more than "
+                            f"{SUSPECT_FACTOR:g} × the recording's heading column's "
+                            f"{evidence['compass_turns_deg']:.1f}°: the heading column")
             return
     fused = SmoothedFusedHeading(rate, declination, calibration=setup.calibration, field=setup.field)
     fused.fit(cols)
@@ -317,10 +326,9 @@ def choose_source(setup: HeadingSetup, uniform, cols, turns, columns, fault) -> 
         setup.reason = (f"gyroscope + magnetometer, smoothed; {evidence['fused_offset_deg']:.0f}° from the "
                         "magnetometer over the walk")
         if has_compass:
-            setup.reason += (f"; the heading column was passed over (turns "
-                             f"{evidence['compass_turns_deg']:.1f}° "
-                             f"against {evidence['magnetometer_turns_deg']:.1f}°, "
-                             f"{evidence['compass_offset_deg']:.0f}° from the magnetometer)")
+            setup.reason += (f"; the heading column passed over (its turns off by "
+                             f"{evidence['compass_turns_deg']:.1f}° per {TURN_WINDOW_S:g} s, the "
+                             f"magnetometer's {evidence['magnetometer_turns_deg']:.1f}°)")
         return
     setup.name = "magnetometer"
     setup.reason = (f"the fused heading lies {evidence['fused_offset_deg']:.0f}° from the magnetometer "

@@ -25,7 +25,7 @@ tracked along one direction (the distance and step count hold; stderr says so).
 
 Heading (ch. 4, :mod:`pdr_lib.heading_setup`, the rule the library's ``track()`` uses too):
 ``--heading auto`` (default) weighs the recording's evidence — the recording's own heading column
-when it agrees with the gyroscope's turns at least as well as the magnetometer, else gyro +
+when the magnetometer's turns disagree with the gyroscope's twice as much as its own, else gyro +
 magnetometer (``fused-smoothed``: the filter run forward and back over the file; ``fused`` is the
 causal one), else the calibrated magnetometer, else the compass column; a dead, constant or
 saturated magnetometer is left out (the gyroscope alone, relative to the start, when nothing else is
