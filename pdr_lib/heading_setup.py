@@ -248,6 +248,7 @@ def setup_heading(recording: Recording, heading: str = "auto", calibration: str 
                 fitted = self_calibration(uniform)
             except CalibrationError as error:
                 setup.calibration_from = f"none (self-calibration: {error})"
+                setup.evidence["calibration_refused"] = f"self-calibration: {error}"
             else:
                 kept, why, evidence = calibration_test(uniform, fitted, cols, turns)
                 setup.evidence.update(evidence)
@@ -257,7 +258,7 @@ def setup_heading(recording: Recording, heading: str = "auto", calibration: str 
                     setup.calibration_from = f"self ({fitted.method} fit of the walk{note})"
                 else:
                     setup.calibration_from = f"none (self-calibration {why})"
-                    setup.evidence["calibration_refused"] = why
+                    setup.evidence["calibration_refused"] = f"self-calibration {why}"
         elif calibration == "auto":
             setup.calibration_from = "none (sidecar: magnetometer already calibrated)"
     if heading != "auto":
@@ -271,7 +272,7 @@ def setup_heading(recording: Recording, heading: str = "auto", calibration: str 
         setup.calibration = None
         setup.calibration_from = "none (compass column)" if setup.name == "compass" else "none (gyroscope)"
         if refused:
-            setup.calibration_from = setup.calibration_from[:-1] + f"; self-calibration {refused})"
+            setup.calibration_from = setup.calibration_from[:-1] + f"; {refused})"
     if setup.name == "gyro":
         setup.start_deg = float((meta.get("start") or {}).get("heading_deg", 0.0))
     return setup

@@ -1,0 +1,146 @@
+"""The one automatic heading rule (heading_setup.setup_heading, issue 21): a bad magnetometer is left
+out with one stderr line, a self-calibration is kept only when it passes its test on the walk, the
+recording's heading column is taken when the magnetometer is suspect, and the library's track()
+follows the same rule as pdr track."""
+
+import json
+
+import numpy as np
+import pytest
+
+from pdr_lib import heading_setup
+from pdr_lib.cli import main
+from pdr_lib.conventions import wrap_degrees_signed
+from pdr_lib.heading_setup import calibration_test, magnetometer_fault, setup_heading
+from pdr_lib.magcal import Calibration
+from pdr_lib.recording import Recording, ensure_uniform, write_recording
+from pdr_lib.studies_heading_defaults import stress_walk, walk_errors
+from pdr_lib.tracker import columns_of, track
+
+
+def _calm_walk(seed=5):
+    recording, truth = stress_walk(seed, burst_rad_s=0.0, handled_field_uT=0.0, extra_disturbances=0)
+    return ensure_uniform(recording), truth
+
+
+def _with(recording, **columns):
+    samples = recording.samples.copy()
+    for name, values in columns.items():
+        samples[name] = values
+    return Recording(samples, recording.meta)
+
+
+def _faulty(recording, kind):
+    n = len(recording.samples)
+    mag = recording.samples[["mx", "my", "mz"]].to_numpy(float)
+    if kind == "dead":
+        mag = np.zeros((n, 3))
+    elif kind == "constant":
+        mag = np.tile(mag[0], (n, 1))
+    else:  # saturated: mx clipped at ±20 µT for most of the walk
+        mag[:, 0] = np.clip(mag[:, 0] * 4.0, -20.0, 20.0)
+    return _with(recording, mx=mag[:, 0], my=mag[:, 1], mz=mag[:, 2])
+
+
+def test_magnetometer_faults_are_named_and_a_healthy_one_passes():
+    recording, _ = _calm_walk()
+    assert magnetometer_fault(recording.samples) is None
+    assert magnetometer_fault(_faulty(recording, "dead").samples).startswith("dead")
+    assert magnetometer_fault(_faulty(recording, "constant").samples).startswith("constant")
+    assert magnetometer_fault(_faulty(recording, "saturated").samples).startswith("saturated (mx")
+    nan = _with(recording, mx=np.full(len(recording.samples), np.nan))
+    assert magnetometer_fault(nan.samples).startswith("dead")
+
+
+@pytest.mark.parametrize("kind", ["dead", "constant", "saturated"])
+def test_a_bad_magnetometer_gives_one_line_and_the_gyroscope_relative_to_the_start(tmp_path, capsys, kind):
+    recording, truth = _calm_walk()
+    path = write_recording(_faulty(recording, kind), tmp_path / "walk.csv")
+    assert main(["track", str(path), "--json"]) == 0
+    captured = capsys.readouterr()
+    heading = json.loads(captured.out)["heading"]
+    assert heading["source"] == "gyro" and heading["reason"].startswith(f"the magnetometer is {kind}")
+    lines = [line for line in captured.err.splitlines() if "magnetometer is" in line]
+    assert len(lines) == 1 and "relative to the start" in lines[0] and "Traceback" not in captured.err
+    # Relative to the start: the sidecar's start heading at the first sample, then the gyro's turns.
+    setup = setup_heading(_faulty(recording, kind))
+    gyro = setup.source(recording).update(columns_of(recording))
+    assert gyro[0] == pytest.approx(recording.meta["start"]["heading_deg"], abs=1e-9)
+    start_offset = float(truth["heading_deg"].iloc[0]) - gyro[0]
+    drift = walk_errors(recording, truth, gyro + start_offset)
+    assert np.median(drift) < 30  # a 0.5°/s bias over 90 s, not a silent north
+
+
+def test_the_fused_heading_on_a_dead_magnetometer_is_refused_unless_asked_for():
+    recording, _ = _calm_walk()
+    dead = _faulty(recording, "dead")
+    assert setup_heading(dead).name == "gyro"
+    asked = setup_heading(dead, "fused-smoothed")
+    assert asked.name == "fused-smoothed" and "dead" in asked.reason
+
+
+def test_a_self_calibration_is_kept_only_when_it_passes_its_test(monkeypatch):
+    recording, _ = _calm_walk()
+    cols = columns_of(recording)
+    turns = heading_setup.gyro_turns(cols, recording.rate_hz)
+    kept, why, evidence = calibration_test(recording, Calibration.identity(2), cols, turns)
+    assert not kept and "does not shrink" in why  # the identity shrinks nothing
+    wrong = Calibration(np.array([25.0, -10.0]), np.eye(2), "circle")  # a hard iron that is not there
+    kept, why, evidence = calibration_test(recording, wrong, cols, turns)
+    assert not kept and evidence["spread_after_pct"] > evidence["spread_before_pct"]
+    # Wired into the choice: a fit that fails its test is refused, and the reason says why.
+    monkeypatch.setattr(heading_setup, "self_calibration", lambda recording: wrong)
+    setup = setup_heading(recording)
+    assert setup.calibration is None and setup.calibration_from.startswith("none (self-calibration refused")
+    assert setup_heading(recording, calibration="self").calibration is wrong  # asked for: kept
+
+
+def test_a_real_hard_iron_is_calibrated_and_kept():
+    recording, truth = _calm_walk()
+    mag = recording.samples[["mx", "my", "mz"]].to_numpy(float) + np.array([12.0, -8.0, 5.0])
+    iron = _with(recording, mx=mag[:, 0], my=mag[:, 1], mz=mag[:, 2])
+    setup = setup_heading(iron)
+    assert setup.calibration is not None and setup.calibration_from.startswith("self")
+    assert setup.evidence["spread_after_pct"] < 0.5 * setup.evidence["spread_before_pct"]
+
+
+def test_the_heading_column_is_taken_when_the_magnetometer_is_suspect():
+    recording, truth = _calm_walk()
+    truth_deg = np.interp(recording.t, truth["t"], np.rad2deg(np.unwrap(np.deg2rad(truth["heading_deg"]))))
+    declination = recording.meta["declination_deg"]
+    column = (truth_deg - declination) % 360.0  # a phone's own heading: magnetic, cw from north
+    good = _with(recording, heading=column)
+    setup = setup_heading(good)
+    assert setup.name == "fused-smoothed" and "heading column passed over" in setup.reason
+    # A hard iron larger than the horizontal field: the walk cannot be self-calibrated (its field
+    # does not go round (0, 0)) and the magnetometer's turns are bent; the walk turns every 4 m.
+    legs = [(0.0, 0.0), (4.0, 0.0), (4.0, 4.0), (8.0, 4.0), (8.0, 0.0), (12.0, 0.0), (12.0, 4.0), (16.0, 4.0),
+            (16.0, 0.0), (20.0, 0.0), (20.0, 4.0), (24.0, 4.0)]
+    zigzag, zigzag_truth = stress_walk(5, burst_rad_s=0.0, handled_field_uT=0.0, extra_disturbances=0,
+                                       route=legs)
+    zigzag = ensure_uniform(zigzag)
+    mag = zigzag.samples[["mx", "my", "mz"]].to_numpy(float) + np.array([30.0, -20.0, 5.0])
+    z_truth = np.interp(zigzag.t, zigzag_truth["t"],
+                        np.rad2deg(np.unwrap(np.deg2rad(zigzag_truth["heading_deg"]))))
+    rng = np.random.default_rng(3)
+    bent = _with(zigzag, mx=mag[:, 0], my=mag[:, 1], mz=mag[:, 2],
+                 heading=(z_truth - declination + rng.normal(0, 1.0, len(z_truth))) % 360.0)
+    setup = setup_heading(bent)
+    assert setup.calibration is None and "round" in setup.calibration_from
+    assert setup.name == "compass" and "more than 2 ×" in setup.reason
+    error = np.abs(wrap_degrees_signed(setup.source(bent).update(columns_of(bent)) - z_truth))
+    assert np.median(error) < 3
+
+
+def test_the_library_track_uses_pdr_tracks_heading(tmp_path, capsys):
+    recording, _ = _calm_walk()
+    path = write_recording(recording, tmp_path / "walk.csv")
+    assert main(["track", str(path), "--json", "--no-turn-shortening"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["heading"]["source"] == setup_heading(recording).name == "fused-smoothed"
+    from pdr_lib.commands import track as track_command
+
+    library = track(recording, heading="auto").steps["heading_deg"].to_numpy()
+    by_setup = track(recording, heading_source=setup_heading(recording).source(recording))
+    assert np.allclose(library, by_setup.steps["heading_deg"].to_numpy())
+    assert track_command is not None
