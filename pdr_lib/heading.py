@@ -269,31 +269,35 @@ def pd_ffill(values: np.ndarray) -> np.ndarray:
 class HistogramMedian:
     """Streaming median of values on a fixed grid of bins (``low``..``high`` by ``width``; values
     outside go to the end bins): bounded state, the same answer for any chunking, and each
-    :meth:`add` moves the median's bin by a few bins at most (no sort of the history)."""
+    :meth:`add` moves the median's bin by a few bins at most (no sort of the history). Plain Python
+    lists and ints: one add costs about a microsecond (numpy's scalar indexing would cost ten)."""
 
     def __init__(self, low: float, high: float, width: float):
         self.low, self.width = float(low), float(width)
-        self.counts = np.zeros(int(round((high - low) / width)), dtype=np.int64)
+        self.counts = [0] * int(round((high - low) / width))
         self.count = 0
         self._bin, self._below = 0, 0  # the median's bin and how many values lie below it
 
     def add(self, value: float) -> None:
-        k = min(max(int((value - self.low) // self.width), 0), len(self.counts) - 1) if value == value else 0
-        self.counts[k] += 1
+        last = len(self.counts) - 1
+        k = min(max(int((value - self.low) // self.width), 0), last) if value == value else 0
+        counts = self.counts
+        counts[k] += 1
         self.count += 1
         if self.count == 1:
             self._bin, self._below = k, 0
             return
-        if k < self._bin:
-            self._below += 1
+        m, below = self._bin, self._below
+        if k < m:
+            below += 1
         half = self.count / 2.0
-        counts = self.counts
-        while self._below + counts[self._bin] < half:  # the median moved up
-            self._below += int(counts[self._bin])
-            self._bin += 1
-        while self._below >= half:  # or down
-            self._bin -= 1
-            self._below -= int(counts[self._bin])
+        while below + counts[m] < half:  # the median moved up
+            below += counts[m]
+            m += 1
+        while below >= half:  # or down
+            m -= 1
+            below -= counts[m]
+        self._bin, self._below = m, below
 
     def median(self) -> float:
         """The centre of the median's bin (to within half a bin)."""
