@@ -91,3 +91,15 @@ def test_histogram_median_streams_the_median_of_everything_so_far():
             middle = np.sort(values[:k])[max(0, k // 2 - 1):k // 2 + 1]  # the one or two middle values
             assert abs(median.median() - np.median(values[:k])) <= 0.25 + np.ptp(middle)
     assert median.count == 450 and abs(median.median() - 48) < 1
+
+
+def test_the_study_table_ranks_the_new_default_above_the_old_and_the_magnetometer_on_stress_walks():
+    from pdr_lib.studies_heading_defaults import heading_table, rotation_vector_heading, stress_set_errors
+
+    theta = np.deg2rad(np.array([0.0, 30.0, -100.0]))  # the phone turned counter-clockwise by θ
+    quaternion = np.column_stack([np.zeros(3), np.zeros(3), np.sin(theta / 2)])  # w from the unit norm
+    assert np.allclose(wrap_degrees_signed(rotation_vector_heading(quaternion)), [0.0, -30.0, 100.0])
+    table = heading_table({"stress": stress_set_errors(seeds=[0, 3])}).set_index("source")
+    assert table.loc["old default", "walks_off_45"] == 2 and table.loc["default", "walks_off_45"] == 0
+    assert table.loc["default", "median_deg"] < table.loc["magnetometer, uncalibrated", "median_deg"]
+    assert set(table.index) == {"default", "old default", "magnetometer, uncalibrated", "gyro only"}
