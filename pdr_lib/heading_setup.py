@@ -49,7 +49,7 @@ from .heading import (
     check_source_columns,
     source_for,
 )
-from .magcal import Calibration, CalibrationError, heading_of, self_calibration, walk_points
+from .magcal import Calibration, CalibrationError, heading_of, self_calibration, subsample_stride, walk_points
 from .recording import Recording, ensure_uniform
 
 #: A candidate is refused when it lies farther than this from the magnetometer over the walk [deg]
@@ -173,8 +173,10 @@ def calibration_test(recording: Recording, calibration: Calibration, columns=Non
 
     The levelled field's magnitude spread (std/mean) must shrink by :data:`MIN_SPREAD_GAIN`, and with
     a gyroscope (``turns``, :func:`gyro_turns`) the calibrated heading's changes must agree better
-    with the gyroscope's turns than the uncalibrated heading's (:func:`turn_disagreement`)."""
-    points = walk_points(recording)
+    with the gyroscope's turns than the uncalibrated heading's (:func:`turn_disagreement`). A long
+    walk is judged on the evenly spaced samples its self-calibration was fitted on (D-6.19)."""
+    stride = subsample_stride(len(recording.samples))
+    points = walk_points(recording, stride=stride)
     corrected = calibration.apply(points) if calibration.dims == 2 else None
     if corrected is None:
         return True, "", {}
@@ -184,10 +186,11 @@ def calibration_test(recording: Recording, calibration: Calibration, columns=Non
         return False, (f"refused: the field's magnitude spread {100 * before:.1f} % -> {100 * after:.1f} % "
                        "does not shrink"), evidence
     if turns is not None:
-        plain = turn_disagreement(heading_of(points), turns, recording.rate_hz)
-        calibrated = turn_disagreement(heading_of(corrected), turns, recording.rate_hz)
+        turns, rate = np.asarray(turns)[::stride], recording.rate_hz / stride
+        plain = turn_disagreement(heading_of(points), turns, rate)
+        calibrated = turn_disagreement(heading_of(corrected), turns, rate)
         evidence.update(turns_before_deg=plain, turns_after_deg=calibrated)
-        if not calibrated < plain:
+        if calibrated >= plain:  # NaN (a walk shorter than two windows): no turns to judge by
             return False, (f"refused: its heading changes agree worse with the gyroscope's turns "
                            f"({plain:.1f}° -> {calibrated:.1f}° per {TURN_WINDOW_S:g} s)"), evidence
     return True, f"spread {100 * before:.1f} % -> {100 * after:.1f} %", evidence
@@ -295,8 +298,6 @@ def choose_source(setup: HeadingSetup, uniform, cols, turns, columns, fault) -> 
         return
     rate, declination = uniform.rate_hz, setup.declination_deg
     window = THESIS_WINDOW_S
-    magnetometer = MagnetometerHeading(rate, window, declination_deg=declination,
-                                       calibration=setup.calibration).update(cols)
     if turns is None:  # no gyroscope to judge by: D-4.6's order
         if setup.calibration is not None:
             setup.name, setup.reason = "magnetometer", "no gyroscope: the calibrated magnetometer"
@@ -306,6 +307,8 @@ def choose_source(setup: HeadingSetup, uniform, cols, turns, columns, fault) -> 
         else:
             setup.name, setup.reason = "magnetometer", "no gyroscope and no heading column"
         return
+    magnetometer = MagnetometerHeading(rate, window, declination_deg=declination,
+                                       calibration=setup.calibration).update(cols)
     evidence = setup.evidence
     evidence["magnetometer_turns_deg"] = turn_disagreement(magnetometer, turns, rate)
     if has_compass:
