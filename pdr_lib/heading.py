@@ -708,7 +708,8 @@ def check_source_columns(name: str, columns) -> None:
     """ValueError naming the missing columns when source ``name`` cannot run on ``columns``."""
     missing = missing_columns(name, columns)
     if missing:
-        best_source_name(columns)  # "no heading" when the recording has none at all
+        if name != "gyro":
+            best_source_name(columns)  # "no heading" when the recording has none at all
         raise ValueError(f"--heading {name} needs the column(s) {', '.join(missing)}, "
                          "which the recording lacks")
 
@@ -733,13 +734,9 @@ def source_for(columns, rate_hz: float, declination_deg: float = 0.0, prefer: st
     ``start_deg`` is the gyroscope-only source's heading at the first sample."""
     columns = set(columns)
     name = best_source_name(columns) if prefer == "auto" else prefer  # also: no source at all is an error
-    if name == "gyro":
-        missing = missing_columns(name, columns)
-        if missing:
-            raise ValueError(f"--heading gyro needs the column(s) {', '.join(missing)}, "
-                             "which the recording lacks")
-        return GyroHeading(rate_hz, start_deg)
     check_source_columns(name, columns)
+    if name == "gyro":
+        return GyroHeading(rate_hz, start_deg)
     if name == "compass":
         return CompassHeading(rate_hz, window_s, declination_deg)
     if name == "fused":

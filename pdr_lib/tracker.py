@@ -646,7 +646,7 @@ def make_tracker(recording: Recording, params: TrackerParams | None = None,
     if heading_source is None and heading == "auto" and not heading_options and recording.has("t"):
         from .heading_setup import setup_heading  # it imports this module's neighbours, not this one
 
-        if has_heading(recording) or recording.has("gx", "gy", "gz"):
+        if has_heading(recording):  # as pdr track: else along one direction (heading "none")
             setup = setup_heading(recording, declination_deg=declination_deg)
             return Tracker(params, setup.source(recording), detector, model)
         heading = "none"

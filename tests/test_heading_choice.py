@@ -71,6 +71,18 @@ def test_a_bad_magnetometer_gives_one_line_and_the_gyroscope_relative_to_the_sta
     assert np.median(drift) < 30  # a 0.5°/s bias over 90 s, not a silent north
 
 
+def test_the_gyro_source_by_name_and_its_missing_columns(tmp_path, capsys):
+    recording, _ = _calm_walk()
+    path = write_recording(recording, tmp_path / "walk.csv")
+    assert main(["track", str(path), "--json", "--heading", "gyro"]) == 0
+    assert json.loads(capsys.readouterr().out)["heading"]["source"] == "gyro"
+    plain = tmp_path / "plain.csv"
+    plain.write_text("t,ax,ay,az,heading\n0,0,0,9.8,10\n0.05,0,0,9.8,10\n0.1,0,0,9.8,10\n")
+    assert main(["track", str(plain), "--heading", "gyro"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--heading gyro needs the column(s) gx, gy, gz" in err[0]
+
+
 def test_the_fused_heading_on_a_dead_magnetometer_is_refused_unless_asked_for():
     recording, _ = _calm_walk()
     dead = _faulty(recording, "dead")
