@@ -13,6 +13,16 @@ The stress sets:
   handled (bursts of rotation about the vertical up to ``burst_rad_s``, a body-fixed field that takes
   ``|B|`` over 100 µT) and strong indoor disturbances (``extra_disturbances`` anomalies of 15-40 µT)
   lie along the route. Truth: the sensor's true heading per sample.
+* **ms-indoor's own streams** (:func:`ms_indoor_streams`): the shipped walks with the trace's
+  ``TYPE_ROTATION_VECTOR`` azimuth as their heading column (the phone's own heading), and with
+  ``TYPE_MAGNETIC_FIELD_UNCALIBRATED`` (the raw field, hard iron in) as their magnetometer, read from
+  the originals in ``../shared/data`` (MIT) in place. Truth: the surveyed waypoints' bearings.
+
+Beside them, the sets as shipped: the simulator's thesis walks (belt, compass column, no gyroscope)
+and ``data/ms-indoor``. :func:`heading_sets` builds every set available here,
+:func:`candidate_headings` runs the candidates on one recording — the default (``pdr track``'s
+``--heading auto``), the old default (:func:`old_default`), ``--heading magnetometer --calibration
+none``, ``--heading gyro`` and ``--heading compass`` (the heading column).
 
 The table (:func:`heading_table`) gives, per set and source, the median and 90th percentile of the
 |heading error| and the number of walks off by more than 45° as a whole (their median |error|).
