@@ -21,9 +21,11 @@ Sources (one class each, streaming but one; :data:`SOURCES` names them for ``pdr
   accelerometer (4.2), optionally hard/soft-iron calibrated (4.3, :mod:`pdr_lib.magcal`);
 * :class:`FusedHeading` — the gyroscope's rate about the vertical carries the turns, the calibrated
   magnetometer the long term, in the Kalman filter of ch. 3.2 (:mod:`pdr_lib.kalman`), with blocks
-  whose field magnitude or dip strays from the local model (:mod:`pdr_lib.geomag`) down-weighted;
+  whose field magnitude or dip strays from the walk's own (the median of its blocks) down-weighted,
+  and a re-alignment when a clean, steady magnetometer has been gated out for 4 s (issue 21, D-4.9);
 * :class:`SmoothedFusedHeading` — the same filter forward and a Rauch–Tung–Striebel pass backward
-  over a finished recording (batch only: the one source that is not streaming).
+  over a finished recording (batch only: the one source that is not streaming);
+* :class:`GyroHeading` — the gyroscope alone, relative to the start (when the magnetometer is dead).
 
 Tilt compensation (4.2), three equal forms, pinned by ``tests/test_heading.py``:
 :func:`tilt_printed` is the thesis's weights ``w = ā/|ā|``, ``Hz = w·m̄``, ``Hy = wy·Z̄ − wz·Ȳ``,
@@ -264,6 +266,44 @@ def pd_ffill(values: np.ndarray) -> np.ndarray:
     return values[index]
 
 
+class HistogramMedian:
+    """Streaming median of values on a fixed grid of bins (``low``..``high`` by ``width``; values
+    outside go to the end bins): bounded state, the same answer for any chunking, and each
+    :meth:`add` moves the median's bin by a few bins at most (no sort of the history). Plain Python
+    lists and ints: one add costs about a microsecond (numpy's scalar indexing would cost ten)."""
+
+    def __init__(self, low: float, high: float, width: float):
+        self.low, self.width = float(low), float(width)
+        self.counts = [0] * int(round((high - low) / width))
+        self.count = 0
+        self._bin, self._below = 0, 0  # the median's bin and how many values lie below it
+
+    def add(self, value: float) -> None:
+        last = len(self.counts) - 1
+        k = min(max(int((value - self.low) // self.width), 0), last) if value == value else 0
+        counts = self.counts
+        counts[k] += 1
+        self.count += 1
+        if self.count == 1:
+            self._bin, self._below = k, 0
+            return
+        m, below = self._bin, self._below
+        if k < m:
+            below += 1
+        half = self.count / 2.0
+        while below + counts[m] < half:  # the median moved up
+            below += counts[m]
+            m += 1
+        while below >= half:  # or down
+            m -= 1
+            below -= counts[m]
+        self._bin, self._below = m, below
+
+    def median(self) -> float:
+        """The centre of the median's bin (to within half a bin)."""
+        return self.low + (self._bin + 0.5) * self.width
+
+
 class HeadingKalman:
     """The two-state filter of :class:`FusedHeading` (heading, gyro bias [rad, rad/s]) written out
     for scalars: the equations of :class:`pdr_lib.kalman.KalmanFilter` with ``F = [[1, −T], [0, 1]]``,
@@ -322,7 +362,7 @@ class FusedHeading:
                  field=None, update_s: float = 0.2, gravity_window_s: float = 1.0,
                  sigma_mag_deg: float = 24.0, gyro_noise_deg_s: float = 0.3, bias_walk_deg_s2: float = 0.01,
                  sigma_intensity_uT: float = 8.0, sigma_dip_deg: float = 8.0, gate: float = 3.0,
-                 resync_s: float = 10.0):
+                 resync_s: float = 10.0, realign_s: float | None = 4.0, learn_s: float = 10.0):
         self.rate_hz = float(rate_hz)
         self.dt = 1.0 / self.rate_hz
         self.declination_deg = float(declination_deg)
@@ -336,6 +376,9 @@ class FusedHeading:
         self.sigma_F, self.sigma_I = float(sigma_intensity_uT), float(sigma_dip_deg)
         self.gate2 = float(gate) ** 2
         self.resync_blocks = max(1, int(round(resync_s / self.block_s)))
+        # None: the filter of D-4.5 as it was (no re-alignment, the reference a running mean).
+        self.realign_blocks = None if realign_s is None else max(2, int(round(realign_s / self.block_s)))
+        self.learn_blocks = max(1, int(round(learn_s / self.block_s)))
         self._gravity = MovingSum(samples_for(gravity_window_s, rate_hz), width=3)
         self.reset()
 
@@ -345,10 +388,14 @@ class FusedHeading:
         self._pending = np.empty((0, 5))  # rate, sin, cos, intensity, dip of the unfinished block
         field = self.field
         self._reference = None if field is None else (field.intensity_uT, field.inclination_deg)
+        self._intensities = HistogramMedian(0.0, 256.0, 0.25)  # every block's field, µT
+        self._dips = HistogramMedian(-90.0, 90.0, 0.25)  # and its dip, degrees
+        self._disagree = []  # innovations [rad] of the clean blocks gated one after another
         self._skipped = 0
         self.blocks = 0
         self.blocks_disturbed = 0
         self.blocks_gated = 0
+        self.realignments = 0
 
     def _per_sample(self, chunk):
         """Per sample: yaw rate [rad/s], sin and cos of the magnetometer heading, intensity, dip.
@@ -373,22 +420,38 @@ class FusedHeading:
         dip = np.degrees(np.arcsin(np.clip(-vertical / intensity, -1.0, 1.0)))
         return np.column_stack((rate, np.sin(heading), np.cos(heading), intensity, dip))
 
+    def _reference_field(self, intensity, dip):
+        """The field (intensity µT, dip deg) a clean block should have, learned from the walk: the
+        median of every block so far (robust to a disturbed start, unlike the first block or a mean
+        of accepted ones); the field model (or the first block) until ``learn_s`` of blocks are in."""
+        self._intensities.add(intensity)
+        self._dips.add(dip)
+        if self.realign_blocks is None:  # D-4.5's rule: the model, else a running mean of accepted blocks
+            if self._reference is None:
+                self._reference = (intensity, dip)
+            return self._reference
+        if self._intensities.count < self.learn_blocks:
+            if self._reference is None:
+                self._reference = (intensity, dip)
+            return self._reference
+        return self._intensities.median(), self._dips.median()
+
     def _measurement(self, sin_sum, cos_sum, intensity, dip):
-        """(heading rad, variance) of one block, or None when the block is disturbed."""
+        """(heading rad, variance, clean) of one block, or None when the block is disturbed."""
         z = math.atan2(sin_sum, cos_sum)
-        if self._reference is None:
-            self._reference = (intensity, dip)
-        dF = (intensity - self._reference[0]) / self.sigma_F
-        dI = (dip - self._reference[1]) / self.sigma_I
+        reference = self._reference_field(intensity, dip)
+        dF = (intensity - reference[0]) / self.sigma_F
+        dI = (dip - reference[1]) / self.sigma_I
         disturbed = abs(dF) > 3 or abs(dI) > 3
         if disturbed and self._skipped < self.resync_blocks:
             self.blocks_disturbed += 1
+            self._disagree.clear()  # a disturbance breaks a run of clean disagreement
             return None
-        if self.field is None and not disturbed:  # learn the building's field slowly
-            a = 0.05
+        if self.realign_blocks is None and self.field is None and not disturbed:
+            a = 0.05  # D-4.5's rule: learn the building's field slowly
             F0, I0 = self._reference
             self._reference = ((1 - a) * F0 + a * intensity, (1 - a) * I0 + a * dip)
-        return z, self.sigma_mag ** 2 * (1.0 + dF * dF + dI * dI)
+        return z, self.sigma_mag ** 2 * (1.0 + dF * dF + dI * dI), not disturbed
 
     def _close_block(self, turned, sin_sum, cos_sum, intensity, dip):
         self._kf.predict(turned * self.dt, self.block_s, self.q[0, 0], self.q[1, 1])
@@ -396,18 +459,48 @@ class FusedHeading:
         self._correct(sin_sum, cos_sum, intensity, dip)
 
     def _correct(self, sin_sum, cos_sum, intensity, dip):
-        """The magnetometer update of one closed block (or the reason it is skipped)."""
+        """The magnetometer update of one closed block (or the reason it is skipped).
+
+        A clean block (its field as the walk's) that the χ² gate rejects is kept in a run; when
+        ``realign_s`` of clean blocks in a row have all been rejected, and they agree with each
+        other (the gyroscope carried the heading between them, so a wrong filter sees one steady
+        offset), the filter re-aligns: its heading moves by their mean innovation and its variance
+        goes back to σ_mag². A disturbance lasts less than that, or changes the field; a filter
+        that went wrong (a handled start, a disturbed first reading) can no longer lock itself out."""
         kf = self._kf
         measured = self._measurement(sin_sum, cos_sum, intensity, dip)
         if measured is None:
             self._skipped += 1
             return
-        z, variance = measured
-        if kf.innovation(z) ** 2 / (kf.p00 + variance) > self.gate2 and self._skipped < self.resync_blocks:
+        z, variance, clean = measured
+        innovation = kf.innovation(z)
+        if innovation ** 2 / (kf.p00 + variance) > self.gate2 and self._skipped < self.resync_blocks:
             self.blocks_gated += 1  # χ² gate: KalmanFilter.mahalanobis2 for one angle
             self._skipped += 1
+            if self.realign_blocks is not None and clean:
+                self._disagree.append(innovation)
+                if len(self._disagree) >= self.realign_blocks:
+                    self._realign()
+            elif not clean:
+                self._disagree.clear()
             return
+        self._disagree.clear()
         kf.update(z, variance)
+        self._skipped = 0
+
+    def _realign(self) -> None:
+        """Move the heading by the run's mean innovation when the run agrees (resultant length
+        ≥ 0.9, a circular spread of about 26°); else drop its oldest block and keep watching."""
+        run = np.asarray(self._disagree)
+        s, c = float(np.sin(run).sum()), float(np.cos(run).sum())
+        if math.hypot(s, c) < 0.9 * len(run):
+            self._disagree.pop(0)
+            return
+        kf = self._kf
+        kf.h += math.atan2(s, c)
+        kf.p00, kf.p01 = max(kf.p00, self.sigma_mag ** 2), 0.0
+        self.realignments += 1
+        self._disagree.clear()
         self._skipped = 0
 
     def _initial_filter(self, rows) -> HeadingKalman:
@@ -560,39 +653,90 @@ class SmoothedFusedHeading:
         return out
 
 
+class GyroHeading:
+    """The gyroscope alone: the rate about the sensed vertical (gravity from the accelerometer
+    averaged over ``gravity_window_s``), integrated from ``start_deg`` — a heading *relative to the
+    start* (the direction faced at the first sample is ``start_deg``), which drifts with the gyro's
+    bias (0.5°/s is 30° a minute). The fallback when the magnetometer cannot be used (dead, constant,
+    saturated: :func:`pdr_lib.heading_setup.magnetometer_fault`); streaming, any chunking the same."""
+
+    name = "gyro"
+
+    def __init__(self, rate_hz: float, start_deg: float = 0.0, gravity_window_s: float = 1.0):
+        self.dt = 1.0 / float(rate_hz)
+        self.start_deg = float(start_deg)
+        self._gravity = MovingSum(samples_for(gravity_window_s, rate_hz), width=3)
+        self.reset()
+
+    def reset(self) -> None:
+        self._gravity.reset()
+        self._turned = 0.0  # rad, clockwise from above, up to the last sample given
+
+    def update(self, chunk: Mapping[str, np.ndarray]) -> np.ndarray:
+        gravity, _ = self._gravity.update(_columns(chunk, ("ax", "ay", "az")))
+        up = gravity / np.sqrt(np.einsum("ij,ij->i", gravity, gravity))[:, None]
+        rate = -np.einsum("ij,ij->i", _columns(chunk, ("gx", "gy", "gz")), up)  # clockwise seen from above
+        turned = self._turned + np.cumsum(rate) * self.dt - rate * self.dt  # the first sample is the start
+        if len(rate):
+            self._turned = float(turned[-1] + rate[-1] * self.dt)
+        return wrap_degrees(self.start_deg + np.rad2deg(turned))
+
+
 #: The heading sources by name (``pdr track --heading NAME``), and the columns each needs.
 SOURCES = {"compass": ("heading",), "fused": ("gx", "gy", "gz", "mx", "my", "mz"),
-           "fused-smoothed": ("gx", "gy", "gz", "mx", "my", "mz"), "magnetometer": ("mx", "my", "mz")}
+           "fused-smoothed": ("gx", "gy", "gz", "mx", "my", "mz"), "magnetometer": ("mx", "my", "mz"),
+           "gyro": ("ax", "ay", "az", "gx", "gy", "gz")}
 #: Sources that need the whole recording at once (``samples`` of :func:`source_for`): not for live input.
 BATCH_ONLY = ("fused-smoothed",)
+#: The one order of the automatic choice when there is nothing to weigh (a live stream's columns):
+#: the device's own heading column, else gyro + magnetometer, else the magnetometer, else the
+#: gyroscope alone. :func:`pdr_lib.heading_setup.setup_heading` starts from the same order and lets a
+#: finished recording's evidence move a source down (a heading column that disagrees with the
+#: gyroscope, a fused heading far from its magnetometer) or up (a calibration that passed its test);
+#: DEVIATIONS.md D-4.6, D-4.9.
+AUTO_ORDER = ("compass", "fused", "magnetometer", "gyro")
+
+
+def missing_columns(name: str, columns) -> list[str]:
+    """The columns heading source ``name`` needs that ``columns`` lacks (ValueError: no such source)."""
+    if name not in SOURCES:
+        raise ValueError(f"heading source must be one of auto, {', '.join(SOURCES)}; got {name!r}")
+    return [c for c in SOURCES[name] if c not in set(columns)]
+
+
+def check_source_columns(name: str, columns) -> None:
+    """ValueError naming the missing columns when source ``name`` cannot run on ``columns``."""
+    missing = missing_columns(name, columns)
+    if missing:
+        if name != "gyro":
+            best_source_name(columns)  # "no heading" when the recording has none at all
+        raise ValueError(f"--heading {name} needs the column(s) {', '.join(missing)}, "
+                         "which the recording lacks")
 
 
 def best_source_name(columns) -> str:
-    """The source for a recording's columns alone (no calibration known): the compass column, else
-    gyro + magnetometer, else the magnetometer. ``pdr track`` refines this with what calibration is
-    available (:func:`pdr_lib.heading_setup.setup_heading`, DEVIATIONS.md D-4.6)."""
+    """The first source of :data:`AUTO_ORDER` that the columns allow (no evidence weighed: a live
+    stream). A finished recording goes through :func:`pdr_lib.heading_setup.setup_heading`."""
     columns = set(columns)
-    for name in ("compass", "fused", "magnetometer"):
-        if set(SOURCES[name]) <= columns:
+    for name in AUTO_ORDER:
+        if name != "gyro" and set(SOURCES[name]) <= columns:
             return name
     raise ValueError("no heading: the recording has neither a 'heading' column nor 'mx, my, mz'")
 
 
 def source_for(columns, rate_hz: float, declination_deg: float = 0.0, prefer: str = "auto",
                window_s: float = THESIS_WINDOW_S, calibration: Calibration | None = None,
-               field=None, samples: Mapping[str, np.ndarray] | None = None) -> HeadingSource:
+               field=None, samples: Mapping[str, np.ndarray] | None = None,
+               start_deg: float = 0.0) -> HeadingSource:
     """The heading source ``prefer`` (a name of :data:`SOURCES`, or ``auto``: :func:`best_source_name`)
     for a recording's columns; a source whose columns are missing is an error, never a fallback.
-    A batch-only source (:data:`BATCH_ONLY`) is fitted on ``samples``, the whole recording's columns."""
+    A batch-only source (:data:`BATCH_ONLY`) is fitted on ``samples``, the whole recording's columns;
+    ``start_deg`` is the gyroscope-only source's heading at the first sample."""
     columns = set(columns)
     name = best_source_name(columns) if prefer == "auto" else prefer  # also: no source at all is an error
-    if name not in SOURCES:
-        raise ValueError(f"heading source must be one of auto, {', '.join(SOURCES)}; got {prefer!r}")
-    missing = [c for c in SOURCES[name] if c not in columns]
-    if missing:
-        best_source_name(columns)  # "no heading" when the recording has none at all
-        raise ValueError(f"--heading {name} needs the column(s) {', '.join(missing)}, "
-                         "which the recording lacks")
+    check_source_columns(name, columns)
+    if name == "gyro":
+        return GyroHeading(rate_hz, start_deg)
     if name == "compass":
         return CompassHeading(rate_hz, window_s, declination_deg)
     if name == "fused":
