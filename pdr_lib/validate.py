@@ -53,6 +53,8 @@ MAX_JSON_INT_DIGITS = 300
 #: Earth's field is 25–65 µT; a magnetometer column whose median |m| is below this is not in µT
 #: (gauss reads 0.25–0.65) or holds no field. The shipped data's medians are 19.5–263 µT.
 MIN_FIELD_UT = 2.0
+#: Below this median |m| [µT] the magnetometer is off (reads 0), not in gauss: not a unit to refuse.
+DEAD_FIELD_UT = 0.1
 #: Above this median |m| [µT] the field looks like mG (Earth's 250–650 mG) unless the sidecar states
 #: ``"units": {"mag": "uT"}``: the shipped data reach 263 µT (mobgap MS-001, uncalibrated).
 MAX_FIELD_UT = 300.0
@@ -527,7 +529,8 @@ def check_columns(columns: dict, meta: dict | None = None) -> None:
 
 def check_field_unit(mx, my, mz, meta: dict) -> None:
     """Microtesla, not gauss or milligauss: Earth's field is 25–65 µT, 0.25–0.65 G, 250–650 mG. A
-    median |m| below :data:`MIN_FIELD_UT` is refused (gauss, or no field); above
+    median |m| below :data:`MIN_FIELD_UT` is refused as gauss, unless it is under
+    :data:`DEAD_FIELD_UT` (a magnetometer that is off: the heading names it); above
     :data:`MAX_FIELD_UT` it is refused as mG unless the sidecar states ``"units": {"mag": "uT"}``."""
     magnitude = mx * mx  # in place: one temporary (the columns are within ±5000 µT by now)
     magnitude += my * my
@@ -535,11 +538,11 @@ def check_field_unit(mx, my, mz, meta: dict) -> None:
     median = math.sqrt(float(np.median(magnitude, overwrite_input=True)))
     units = meta.get("units") if isinstance(meta.get("units"), dict) else {}
     stated = str(units.get("mag", "")).strip().lower()
+    if median < DEAD_FIELD_UT:
+        return  # a magnetometer that is off reads 0: the heading says so and follows the gyroscope (D-4.9)
     if median < MIN_FIELD_UT:
-        likely = (" it looks like gauss (multiply mx, my, mz by 100)" if 0.1 <= median < MIN_FIELD_UT
-                  else " no field was recorded (a magnetometer that is off reads 0)")
         raise ValidationError(f"median |m| is {median:.3g}, but Earth's field is 25–65 µT and the format "
-                              f"wants µT:{likely}", "mx")
+                              "wants µT: it looks like gauss (multiply mx, my, mz by 100)", "mx")
     if median > MAX_FIELD_UT and not stated.startswith(("ut", "µt", "microtesla")):
         raise ValidationError(f"median |m| is {median:.0f}, but Earth's field is 25–65 µT: it looks like "
                               "milligauss (multiply mx, my, mz by 0.1); if it is µT (a large hard-iron "
