@@ -110,6 +110,15 @@ def report_repairs(recording) -> None:
         print(f"pdr: repaired {recording.path}: {repair}", file=sys.stderr)
 
 
+def report_placement(recording, guess=None) -> None:
+    """One stderr line when the placement a default depends on was inferred, not stated (D-0.6)."""
+    from .steps.selection import placement_of
+
+    line = (guess or placement_of(recording)).line()
+    if line:
+        print(f"pdr: {recording.path}: {line}", file=sys.stderr)
+
+
 def print_json(obj) -> None:
     """``obj`` as one line of JSON; a top-level :class:`RoundedRows` value is written a block at a time.
 

@@ -126,3 +126,102 @@ def walking_direction_offset(acc, fs: float, band_hz=(1.3, 4.0), gravity_window_
     if np.sum((horizontal @ axis) * vertical_rate) < 0:
         axis = -axis  # forward is the way the acceleration follows the vertical's rise
     return float(np.degrees(np.arctan2(axis[1], axis[0])))
+
+
+# --- where the sensor is worn, when the sidecar does not say (DEVIATIONS D-0.6) -----------------
+
+#: The placement groups the defaults are chosen for (:mod:`pdr_lib.steps.selection`).
+GROUPS = ("phones", "waist", "feet")
+#: Step band [Hz] (the band-peaks detector's) and the level [m/s², RMS over 1 s] above which a
+#: second counts as walking for the features below.
+FEATURE_BAND_HZ = (0.6, 3.0)
+WALKING_RMS_MS2 = 0.5
+#: A foot: its swing turns the sensor faster than any trunk or hand does (gaitmap 8.9–10.0 rad/s at
+#: the 99th percentile; trunk and hand ≤ 4.2) and, without a gyroscope, its heel strikes exceed 30 m/s²
+#: (gaitmap 34–38; the Oxford pockets at most 27.6).
+FOOT_GYRO_RADS = 6.0
+FOOT_IMPACT_MS2 = 30.0
+#: The trunk (belt, lower back): the step band moves the sensor about as much horizontally as
+#: vertically (mobgap 0.62–1.08, simulated belt 0.95–1.40), with soft impacts (≤ 6.8 m/s² at the 99th
+#: percentile of | |a| − g |) and a vertical bounce of at least 0.5 m/s² RMS; a phone in the hand is
+#: mostly vertical (ms-indoor 3.2–5.5; Oxford hands 1.7–1.8) or barely moving (the Sensor Logger
+#: walks, 0.37–0.40 m/s²), a pocket strikes harder (10–28 m/s²).
+WAIST_MAX_RATIO = 1.5
+WAIST_MAX_IMPACT_MS2 = 9.0
+WAIST_MIN_VERTICAL_MS2 = 0.5
+#: Seconds from the start of a recording that the inference reads.
+INFER_SPAN_S = 300.0
+
+
+class PlacementGuess:
+    """A recording's placement group, whether the sidecar stated it, and why (one line for stderr)."""
+
+    __slots__ = ("group", "stated", "reason")
+
+    def __init__(self, group: str, stated: bool, reason: str):
+        self.group, self.stated, self.reason = group, stated, reason
+
+    def line(self) -> str | None:
+        """The stderr line for an inferred placement (None when the sidecar states it)."""
+        if self.stated:
+            return None
+        return f"placement: {self.group} (inferred: {self.reason}; state it in the sidecar to override)"
+
+    def __repr__(self) -> str:
+        return f"PlacementGuess({self.group!r}, stated={self.stated}, reason={self.reason!r})"
+
+
+def placement_features(acc, fs: float, gyr=None) -> dict:
+    """Frame-free features of how the sensor moves while walking (any orientation, any axes).
+
+    Gravity is the 0.3 Hz low-pass of the specific force; the step band (:data:`FEATURE_BAND_HZ`) is
+    split into its component along gravity and the rest. Over the walking seconds (step-band RMS over
+    1 s above :data:`WALKING_RMS_MS2`; the whole recording if fewer than 2 s): ``vertical_ms2`` and
+    ``horizontal_ms2`` (RMS), ``ratio`` (their quotient), ``impact_ms2`` (99th percentile of
+    | |a| − g |), ``gyro_rads`` (99th percentile of |ω|, NaN without a gyroscope), ``walking_s``.
+    """
+    acc = np.asarray(acc, dtype=float)
+    gravity = lowpass(acc, fs, min(0.3, 0.2 * fs), zero_phase=True)
+    up = gravity / np.maximum(np.linalg.norm(gravity, axis=1, keepdims=True), 1e-9)
+    band = bandpass(acc, fs, FEATURE_BAND_HZ[0], min(FEATURE_BAND_HZ[1], 0.45 * fs), zero_phase=True)
+    vertical = np.sum(band * up, axis=1)
+    horizontal = band - vertical[:, None] * up
+    window = max(1, int(round(fs)))
+    energy = np.convolve(vertical ** 2 + np.sum(horizontal ** 2, axis=1), np.ones(window) / window, "same")
+    walking = np.sqrt(energy) > WALKING_RMS_MS2
+    walking_s = float(walking.sum() / fs)
+    if walking.sum() < 2 * fs:
+        walking = np.ones(len(acc), bool)
+    v = float(np.sqrt(np.mean(vertical[walking] ** 2)))
+    h = float(np.sqrt(np.mean(np.sum(horizontal[walking] ** 2, axis=1))))
+    impact = float(np.percentile(np.abs(np.linalg.norm(acc[walking], axis=1) - 9.80665), 99))
+    gyro = float("nan")
+    if gyr is not None:
+        gyro = float(np.percentile(np.linalg.norm(np.asarray(gyr, float)[walking], axis=1), 99))
+    return {"vertical_ms2": v, "horizontal_ms2": h, "ratio": v / h if h > 0 else float("inf"),
+            "impact_ms2": impact, "gyro_rads": gyro, "walking_s": walking_s}
+
+
+def infer_placement(recording) -> PlacementGuess:
+    """The placement group from the signal alone (the rule of D-0.6, thresholds above)."""
+    # The first INFER_SPAN_S of the recording: enough walking to tell, and cheap on a day-long file.
+    samples = recording.samples.iloc[:max(10, int(INFER_SPAN_S * float(recording.rate_hz)))]
+    if len(samples) < 10:
+        return PlacementGuess("phones", False, "too few samples to tell; taken as a phone")
+    acc = samples[["ax", "ay", "az"]].to_numpy(float)
+    gyr = samples[["gx", "gy", "gz"]].to_numpy(float) if {"gx", "gy", "gz"} <= set(samples.columns) else None
+    f = placement_features(acc, float(recording.rate_hz), gyr)
+    if f["walking_s"] < 2.0:
+        return PlacementGuess("phones", False, f"{f['walking_s']:.1f} s of walking, too little to tell;"
+                                               " taken as a phone")
+    swinging = f["gyro_rads"] >= FOOT_GYRO_RADS if gyr is not None else f["impact_ms2"] >= FOOT_IMPACT_MS2
+    if swinging:
+        what = (f"turn rate {f['gyro_rads']:.1f} rad/s >= {FOOT_GYRO_RADS:g}" if gyr is not None
+                else f"impacts {f['impact_ms2']:.0f} m/s² >= {FOOT_IMPACT_MS2:g}")
+        return PlacementGuess("feet", False, f"{what}, a foot's swing")
+    summary = (f"step band vertical/horizontal {f['ratio']:.2f}, impacts {f['impact_ms2']:.1f} m/s²,"
+               f" bounce {f['vertical_ms2']:.2f} m/s²")
+    if (f["ratio"] <= WAIST_MAX_RATIO and f["impact_ms2"] <= WAIST_MAX_IMPACT_MS2
+            and f["vertical_ms2"] >= WAIST_MIN_VERTICAL_MS2):
+        return PlacementGuess("waist", False, f"{summary}: a trunk's sway")
+    return PlacementGuess("phones", False, f"{summary}: not a trunk's sway")

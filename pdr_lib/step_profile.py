@@ -16,9 +16,9 @@ Profile section ``step_length`` (:mod:`pdr_lib.profile`; SI units)::
 ``detector`` is the step detector the walks were counted with (``"chapter6"``: the tracker's own
 rules; else a name of :data:`pdr_lib.steps.METHODS`, the thesis's five and band-peaks, or of
 :data:`pdr_lib.steps.TRACKER_METHODS`): a profile is used with the same detector. ``"auto"`` picks
-the detector by the recording's placement (:func:`pdr_lib.tracker_defaults.detector_for`: chapter6
-at the waist or when no placement is stated, band-peaks-bouts4 — band-peaks inside walking bouts of
-≥ 4 steps — for a phone, combined on a foot); a profile stores the detector it resolved to.
+the detector by the recording's placement (:func:`pdr_lib.tracker_defaults.detector_for`: the
+sidecar's, else inferred from the signal; band-peaks at the waist, zero crossing on a phone, combined
+on a foot, D-0.6); a profile stores the detector it resolved to.
 """
 
 from __future__ import annotations

@@ -4,16 +4,12 @@ The tracker is a composition, step detector × step-length model × heading sour
 (:mod:`pdr_lib.tracker`). Its defaults, chosen by measurement over every recording of ``data/``
 with truth (``notebooks/05_step_length.ipynb`` §5, DEVIATIONS D-5.8):
 
-* **detector** by the placement the sidecar states (:data:`TRACK_DETECTORS`): the tracker's own
-  chapter-6 rules at the waist (best distance end to end on the real mobgap walks and on the
-  simulated route), band-peaks inside walking bouts of ≥ 4 steps for a phone (``band-peaks-bouts4``:
-  of the detectors counting the Oxford phones within 1 %, the best positions on the hand-held
-  ms-indoor walks; bouts of 8 count closer but drop the short walks between pauses), the thesis's
-  two-axis method on a foot (the only one counting a foot's steps). A recording that states no
-  placement is taken as the thesis's belt (``pdr record`` writes none), so it gets the chapter-6
-  rules. This table differs from ``pdr steps --method auto``'s (:mod:`pdr_lib.steps.selection`):
-  at the waist band-peaks counts closest, but its steps give worse distances; on a phone bouts of
-  8 count closest, but leave short legs between pauses without a step (D-5.8).
+* **detector** by the placement (:data:`TRACK_DETECTORS`, the same table as ``pdr steps --method
+  auto``: one file, one count): band-peaks at the waist, zero crossing on a phone, the thesis's
+  two-axis method on a foot — chosen across every data set of ``make defaults`` (D-0.6). A recording
+  that states no placement has it inferred from the signal (:func:`pdr_lib.placement.infer_placement`),
+  as ``pdr steps`` does; stderr says so. Before D-0.6: chapter6 at the waist and for an unstated
+  placement, band-peaks-bouts4 on a phone (D-5.8); ``--detector chapter6`` gives the thesis's rules.
 * **model** Zijlstra & Hof's inverted pendulum (:data:`pdr_lib.step_length.DEFAULT_MODEL`), sized
   by the walker's height: ``--height``, else the sidecar's (:func:`height_of`), else 1.70 m.
 
@@ -22,21 +18,24 @@ Units: m.
 
 from __future__ import annotations
 
-from .steps.selection import group_of
+from .steps.selection import DEFAULTS, group_of
 
-#: Placement group (:func:`placement_group`) → the tracker's default detector (measured, D-5.8).
-TRACK_DETECTORS = {"phones": "band-peaks-bouts4", "waist": "chapter6", "feet": "combined"}
+#: Placement group (:func:`placement_group`) → the tracker's default detector: the same table as
+#: ``pdr steps``' (one file, one count; D-0.6). Before: chapter6 at the waist, band-peaks-bouts4 on a
+#: phone (D-5.8).
+TRACK_DETECTORS = DEFAULTS
 
 
 def placement_group(recording) -> str:
-    """``"phones"``, ``"waist"`` or ``"feet"`` from the sidecar's placement; none stated → waist."""
-    if recording is None or not str(recording.meta.get("placement", "")).strip():
+    """``"phones"``, ``"waist"`` or ``"feet"``: the sidecar's placement, else inferred from the signal
+    (:func:`pdr_lib.steps.selection.placement_of`, the same rule as ``pdr steps``); no recording → waist."""
+    if recording is None:
         return "waist"
     return group_of(recording)
 
 
 def detector_for(recording) -> str:
-    """The tracker's default detector for a recording (``None``: the thesis's belt, chapter6)."""
+    """The tracker's default detector for a recording (``None``: the waist's)."""
     return TRACK_DETECTORS[placement_group(recording)]
 
 

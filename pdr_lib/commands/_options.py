@@ -28,9 +28,9 @@ def add_step_length_options(parser) -> None:
                         help="the walker's height [m], sizing the uncalibrated model (default: the "
                              "sidecar's, else 1.70)")
     parser.add_argument("--detector", choices=DETECTOR_NAMES,
-                        help="step detector (default: the profile's, else auto — by the sidecar's placement: "
-                             "chapter6 at the waist or unstated, band-peaks-bouts4 for a phone, combined "
-                             "on a foot)")
+                        help="step detector (default: the profile's, else auto — by the placement, the "
+                             "sidecar's or inferred: band-peaks at the waist, zero-crossing for a phone, "
+                             "combined on a foot; as pdr steps)")
     parser.add_argument("--no-turn-shortening", action="store_true",
                         help="do not shorten steps by their heading change")
     parser.add_argument("--K", type=float_in(0.0, 10.0, low_open=True),

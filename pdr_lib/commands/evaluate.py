@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 
 from ..checkpoints import CheckpointError, check_within, from_sidecar, read_checkpoints
-from ..cli import InputError, check_output_path, print_json, report_repairs
+from ..cli import InputError, check_output_path, print_json, report_placement, report_repairs
 from ..fixes import FixesError, check_fixes_within, every_nth, read_fixes
 from ..recording import read_recording
 from ..tracker import TrackerParams
@@ -112,13 +112,15 @@ def run(args) -> int:
     declination = args.declination if args.declination is not None else float(
         recording.meta.get("declination_deg", 0.0))
     from ..profile import load_profile
-    from .track import heading_place, print_heading, step_config, track_with_heading
+    from .track import detector_from_placement, heading_place, print_heading, step_config, track_with_heading
 
     # The same steps, lengths and heading as `pdr track` with the same options.
     profile = load_profile(args.profile) if args.profile else {}
     place = heading_place(args, profile)
     params = TrackerParams(heading_offset_deg=args.heading_offset)
     config = step_config(args, profile, recording)  # detector and height as pdr track picks them
+    if detector_from_placement(args, profile):
+        report_placement(recording)
     result, setup = track_with_heading(args, recording, config, params, profile, place, declination)
     print_heading(setup)
     steps = result.steps

@@ -1,8 +1,9 @@
 """``pdr steps REC.csv [--method NAME] [--json]``: detect the steps of a recording (thesis ch. 2).
 
-The default ``--method auto`` is the detector measured best over all of ``data/`` for the
-placement the sidecar states (:mod:`pdr_lib.steps.selection`): band-peaks inside walking bouts for
-a phone (or an unknown placement), band-peaks at the waist, the thesis's 2-axis method on a foot.
+The default ``--method auto`` is the detector chosen across every data set for the recording's
+placement (:mod:`pdr_lib.steps.selection`, D-0.6) — the same as ``pdr track``'s: zero crossing on a
+phone, band-peaks at the waist, the thesis's 2-axis method on a foot. A placement the sidecar does
+not state is inferred from the signal, and stderr says so in one line.
 Prints ``{"method", "n_steps", "step_times"}`` with ``--json`` (times in s on the recording's own
 clock), plus ``accuracy`` when the recording carries reference steps (reference count, error, F1:
 :mod:`pdr_lib.accuracy`). Resampling of an irregular recording and any ``--repair`` are reported on
@@ -15,10 +16,10 @@ from __future__ import annotations
 import sys
 
 from ..accuracy import placement_warning, steps_accuracy, steps_lines
-from ..cli import InputError, check_output_path, print_json, report_repairs
+from ..cli import InputError, check_output_path, print_json, report_placement, report_repairs
 from ..recording import ensure_uniform, read_recording
 from ..steps import METHODS, ORIGINS
-from ..steps.selection import method_for
+from ..steps.selection import DEFAULTS, placement_of
 from ..vertical import MODES, UPRIGHT_TOLERANCE_DEG, tilt_deg
 
 NAME = "steps"
@@ -28,9 +29,9 @@ HELP = "Detect steps: the five methods of thesis ch. 2 and two modern ones (defa
 def add_arguments(parser):
     parser.add_argument("recording", help="a recording CSV (with its optional .json sidecar)")
     parser.add_argument("--method", default="auto", choices=["auto", *METHODS],
-                        help="auto: by the sidecar's placement (phones band-peaks-bouts, waist "
-                             "band-peaks, feet combined); peak … combined are thesis 2.1–2.5, the "
-                             "band-peaks pair is modern (not in the thesis)")
+                        help="auto: by the placement, the sidecar's or inferred (phones zero-crossing,"
+                             " waist band-peaks, feet combined; as pdr track); peak … combined are thesis"
+                             " 2.1–2.5, the band-peaks pair is modern (not in the thesis)")
     parser.add_argument("--vertical", default="auto", choices=MODES,
                         help="auto: project on the estimated gravity (any orientation; default); "
                              "z: the sensor's z axis is vertical (the thesis's assumption)")
@@ -52,7 +53,11 @@ def run(args) -> int:
         print(f"pdr: warning: {recording.path}: the sensor is tilted {tilt:.0f}° from upright; "
               "--vertical auto projects on gravity", file=sys.stderr)
     check_output_path(args.plot, "--plot")
-    method = method_for(recording) if args.method == "auto" else args.method
+    method = args.method
+    if method == "auto":
+        guess = placement_of(uniform)
+        report_placement(recording, guess)
+        method = DEFAULTS[guess.group]
     warning = placement_warning(method, recording.meta)
     if warning:
         print(f"pdr: warning: {recording.path}: {warning}", file=sys.stderr)

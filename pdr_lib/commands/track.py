@@ -17,9 +17,9 @@ Step length: ``--profile me.json`` uses the person's calibrated model (``pdr cal
 height the sidecar gives — ``pdr simulate`` writes the walker's); ``--K`` means Weinberg with that
 constant. Steps are shortened by their heading change unless ``--no-turn-shortening``. The step
 detector is ``--detector``, else the profile's, else ``auto``: the one measured best for the
-recording's placement (:mod:`pdr_lib.tracker_defaults`: chapter6 at the waist or with no stated
-placement, band-peaks-bouts4 — band-peaks inside walking bouts of ≥ 4 steps — for a phone, combined
-on a foot). Stderr says which detector, model
+recording's placement, the same table as ``pdr steps``' (:mod:`pdr_lib.tracker_defaults`, D-0.6:
+band-peaks at the waist, zero crossing on a phone, combined on a foot; a placement the sidecar does
+not state is inferred from the signal, and stderr says so). Stderr says which detector, model
 and height were used (``step_length`` in ``--json``). A recording without a heading source is
 tracked along one direction (the distance and step count hold; stderr says so).
 
@@ -42,7 +42,7 @@ import sys
 
 from .. import step_length as sl
 from ..accuracy import track_accuracy, track_lines, track_placement_warning
-from ..cli import InputError, RoundedRows, check_output_path, print_json, report_repairs
+from ..cli import InputError, RoundedRows, check_output_path, print_json, report_placement, report_repairs
 from ..geomag import GeomagError, check_place, parse_date
 from ..heading_setup import setup_heading
 from ..profile import load_profile
@@ -50,7 +50,7 @@ from ..recording import ensure_uniform, read_recording, resample_uniform
 from ..step_profile import StepConfig, from_section
 from ..thesis import ThesisOptions, run_port
 from ..tracker import TrackerParams, has_heading
-from ..tracker_defaults import height_of, placement_group
+from ..tracker_defaults import height_of
 from ..validate import rates_match
 from ..walks import FIX_METHODS
 from ._options import add_direction_options, add_heading_options, add_step_length_options
@@ -170,6 +170,13 @@ def step_config(args, profile=None, recording=None) -> StepConfig:
     return StepConfig(config.model, StepConfig(config.model, detector).detector_for(recording), turn)
 
 
+def detector_from_placement(args, profile) -> bool:
+    """Whether the detector is the placement's default (no ``--detector``, no profile's detector)."""
+    if args.detector not in (None, "auto"):
+        return False
+    return args.detector == "auto" or not (profile or {}).get("step_length")
+
+
 def sizing_summary(args, profile, recording, config) -> dict:
     """Which detector and model sized the steps, and from where (stderr and ``--json``)."""
     from_profile = bool(profile.get("step_length"))
@@ -178,7 +185,10 @@ def sizing_summary(args, profile, recording, config) -> dict:
     elif from_profile and args.detector is None:
         detector_from = "profile"
     else:
-        detector_from = f"auto: {placement_group(recording)} placement"
+        from ..steps.selection import placement_of
+
+        guess = placement_of(recording)
+        detector_from = f"auto: {guess.group} placement{'' if guess.stated else ', inferred'}"
     params = config.model.params()
     height, height_from = None, None
     if "sensor_height_m" in params or "height_m" in params:
@@ -227,6 +237,8 @@ def run(args) -> int:
         result = run_port(recording, options)
     else:
         config = step_config(args, profile, recording)
+        if detector_from_placement(args, profile):
+            report_placement(recording)
         sizing = sizing_summary(args, profile, recording, config)
         params = TrackerParams(start_x=x0, start_y=y0, heading_offset_deg=args.heading_offset)
         result, setup = track_with_heading(args, recording, config, params, profile, place, declination)

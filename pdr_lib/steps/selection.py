@@ -8,12 +8,13 @@ Every method of :data:`pdr_lib.steps.METHODS` is run on every recording with ref
 * ``feet`` — data/gaitmap, shoe-mounted IMUs (the reference is that foot's own steps).
 
 :func:`spread` gives, per group and method, the mean, median and largest |count error| [%] and
-the mean F1 — the spread, not just the best figure. :func:`choose` applies the rule: in each group,
-the method with the smallest mean |count error|. No method is best in every group (a phone is
-pocketed and taken out again; a waist recording of daily life has short bouts; a foot sensor sees
-both feet), so the default depends on the placement the sidecar states (:func:`group_of`):
-:data:`DEFAULTS`. ``notebooks/09_phones.ipynb`` runs all of it and asserts that these constants
-are what the rule picks.
+the mean F1 — the spread, not just the best figure. :func:`choose` applies notebook 09's rule: in
+each group, the method with the smallest mean |count error| on ``data/``. No method is best in every
+group (a phone is pocketed and taken out again; a waist recording of daily life has short bouts; a
+foot sensor sees both feet), so the default depends on the placement (:func:`placement_of`: the
+sidecar's, else inferred from the signal). :data:`DEFAULTS` is chosen across more sets than ``data/``
+(``make defaults``, D-0.6): on a phone it is not notebook 09's pick (bouts of 8 count the Oxford
+phones closest, but 9 of the 20 steps of a real Sensor Logger walk).
 """
 
 from __future__ import annotations
@@ -23,22 +24,38 @@ import pandas as pd
 from . import METHODS
 from .compare import compare
 
-#: Measured default per placement group (notebook 09, DEVIATIONS D-2.8).
-DEFAULTS = {"phones": "band-peaks-bouts", "waist": "band-peaks", "feet": "combined"}
+#: The default detector per placement group, of ``pdr steps`` and ``pdr track`` alike (one file, one
+#: count): chosen by leave-one-data-set-out over every set of ``make defaults``, never losing to scipy's
+#: ``find_peaks`` on a phone set (DEVIATIONS D-0.6; :mod:`pdr_lib.defaults_study`). Before: band-peaks-bouts
+#: (bouts of 8) on a phone for ``pdr steps`` and band-peaks-bouts4 for ``pdr track`` (D-2.8, D-5.8).
+DEFAULTS = {"phones": "zero-crossing", "waist": "band-peaks", "feet": "combined"}
 GROUPS = {"oxford": "phones", "mobgap": "waist", "gaitmap": "feet"}
 #: Words of a sidecar's ``placement`` that put a recording in the waist or feet group.
 WAIST_WORDS = ("waist", "lower back", "belt", "pelvis", "sacrum")
 FEET_WORDS = ("foot", "shoe", "ankle")
 
 
-def group_of(recording) -> str:
-    """The placement group of a recording from its sidecar; anything else (phones, unknown) → phones."""
-    placement = str(recording.meta.get("placement", "")).lower()
+def placement_of(recording):
+    """The recording's :class:`~pdr_lib.placement.PlacementGuess`: from the sidecar's ``placement``
+    (foot words → feet, waist words → waist, any other stated placement → phones), else inferred from
+    the signal (:func:`pdr_lib.placement.infer_placement`) — the one rule of every command and of
+    :func:`pdr_lib.tracker_defaults.default_config` (D-0.6)."""
+    from ..placement import PlacementGuess, infer_placement
+
+    stated = str(recording.meta.get("placement", "") or "").strip()
+    if not stated:
+        return infer_placement(recording)
+    placement = stated.lower()
     if any(word in placement for word in FEET_WORDS):
-        return "feet"
+        return PlacementGuess("feet", True, stated)
     if any(word in placement for word in WAIST_WORDS):
-        return "waist"
-    return "phones"
+        return PlacementGuess("waist", True, stated)
+    return PlacementGuess("phones", True, stated)
+
+
+def group_of(recording) -> str:
+    """The placement group of a recording (:func:`placement_of`)."""
+    return placement_of(recording).group
 
 
 def method_for(recording) -> str:
