@@ -19,7 +19,7 @@ FIGURE_JOBS := $(if $(filter 0,$(WORKERS)),1,$(WORKERS))
 SOURCE ?= ../shared/data
 
 .DEFAULT_GOAL := help
-.PHONY: help env figures test lint unit notebooks knobs lab bench data clean
+.PHONY: help env figures test lint unit notebooks knobs lab bench defaults data clean
 
 help: ## List the targets
 	@echo "Pedestrian dead reckoning — a replication of a 2009 thesis. Targets:"
@@ -64,6 +64,9 @@ lab: $(STAMP) ## Open JupyterLab in the project environment
 bench: $(STAMP) ## Speed and memory benchmarks (figures printed, targets checked)
 	@status=0; for b in $(sort $(wildcard benchmarks/bench_*.py)); do \
 	  echo "== $$b"; $(BIN)/python "$$b" || status=1; done; exit $$status
+
+defaults: $(STAMP) ## Every candidate default on every data set beside the plain baselines; leave one set out (D-0.6)
+	$(BIN)/python benchmarks/defaults.py
 
 data: $(STAMP) ## Re-convert the original data sets (sources in each data/*/DATACARD.md; SOURCE=their folder) into data/
 	$(BIN)/python -m pdr_lib.datasets --source $(SOURCE) --out data

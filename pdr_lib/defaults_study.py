@@ -8,7 +8,8 @@ kind of default, each beside the plain baseline of its kind:
   ``find_peaks`` with fixed parameters (:func:`find_peaks_steps`); cell: mean |count error| [%];
 * **length** — every step-length model of :data:`pdr_lib.step_length.MODELS`, uncalibrated and sized
   by the walker's height when the sidecar gives one (else 1.70 m), on the steps of the default
-  detector, against a constant 0.6 m step (not height-scaled); cell: mean |distance error| [%];
+  detector, against a constant 0.6 m step (not height-scaled); cell: mean |distance error| [%],
+  chosen per placement group (the trunk's pendulum is not the hand's);
 * **heading** — every source of :data:`pdr_lib.heading.SOURCES` (by name: a source added there is
   a row here on the next run) with and without self-calibration, against the tilt-compensated
   magnetometer, uncalibrated; cell: median |bearing error| [deg] of the surveyed segments ≥ 4 m.
@@ -181,6 +182,11 @@ def app_export_set(folder: Path = APP_EXPORTS, log=None) -> StudySet:
     return out
 
 
+#: More sets, each built by a function ``(seeds, small) -> StudySet`` (e.g. heading stress sets):
+#: registered here, they are columns of the next run's table.
+EXTRA_SETS: list = []
+
+
 def load_sets(data: Path = DATA, exports: Path = APP_EXPORTS, simulated_seeds=(11, 12),
               stress: dict | None = None, small: bool = False) -> list[StudySet]:
     """Every set the table runs on. ``small``: two recordings a set and one seed (for tests)."""
@@ -193,6 +199,7 @@ def load_sets(data: Path = DATA, exports: Path = APP_EXPORTS, simulated_seeds=(1
     for name, options in (STEP_STRESS if stress is None else stress).items():
         sets.append(StudySet(name, [_simulated_case(f"seed {s}", seed=s, **options) for s in seeds],
                              simulated=True))
+    sets.extend(build(seeds, small) for build in EXTRA_SETS)
     if small:
         for s in sets:
             s.cases = s.cases[:2]
@@ -360,8 +367,9 @@ def pooled_mean(row: pd.Series, sets, simulated=()) -> float:
 
 def choose(table: pd.DataFrame, sets, simulated=(), candidates=None) -> tuple[str, list[str]]:
     """The rule of D-0.6 on ``sets``: among the candidates with an error on every set, those that lose
-    to the baseline on the fewest sets (ideally none); of them the smallest :func:`pooled_mean`.
-    Returns the choice and the sets it loses on."""
+    to the baseline on the fewest sets (ideally none); of them the smallest :func:`pooled_mean`. If
+    that one still loses somewhere and the baseline's pooled mean is smaller, the baseline itself is
+    the choice. Returns the choice and the sets it loses on."""
     baseline = BASELINE[table["kind"].iloc[0]]
     sets = [s for s in sets if s in table.columns and pd.notna(table.loc[baseline, s])]
     names = [n for n in (candidates or table.index) if n != baseline and n in table.index
@@ -371,7 +379,11 @@ def choose(table: pd.DataFrame, sets, simulated=(), candidates=None) -> tuple[st
     fewest = min(len(loses(table, n, sets)) for n in names)
     kept = [n for n in names if len(loses(table, n, sets)) == fewest]
     chosen = min(kept, key=lambda n: pooled_mean(table.loc[n], sets, simulated))
-    return chosen, loses(table, chosen, sets)
+    lost = loses(table, chosen, sets)
+    pooled = {n: pooled_mean(table.loc[n], sets, simulated) for n in (baseline, chosen)}
+    if lost and pooled[baseline] < pooled[chosen]:
+        return baseline, []
+    return chosen, lost
 
 
 def leave_one_set_out(table: pd.DataFrame, sets, simulated=(), label: str = "") -> pd.DataFrame:
@@ -407,11 +419,24 @@ def choices(table: pd.DataFrame, sets: list[StudySet]) -> pd.DataFrame:
         names = [s.name for s in sets if s.group == group and s.cases]
         if names:
             parts.append(leave_one_set_out(steps, names, simulated, f"steps, {group}"))
-    for kind in ("length", "heading"):
-        part = table[table.kind == kind]
-        if len(part):
-            parts.append(leave_one_set_out(part, [c for c in part.columns if c != "kind"], simulated, kind))
+    lengths = table[table.kind == "length"]
+    for group in ("waist", "phones"):
+        names = [s.name for s in sets if s.group == group and s.name in _columns_with_values(lengths)]
+        if names:
+            parts.append(leave_one_set_out(lengths, names, simulated, f"length, {group}"))
+    headings = table[table.kind == "heading"]
+    # A source needs its columns (no gyroscope on the simulated belt): judge the sets by what they allow.
+    by_sources: dict[frozenset, list[str]] = {}
+    for column in _columns_with_values(headings):
+        by_sources.setdefault(frozenset(headings.index[headings[column].notna()]), []).append(column)
+    for sources, columns in by_sources.items():
+        part = headings.loc[[n for n in headings.index if n in sources]]
+        parts.append(leave_one_set_out(part, columns, simulated, f"heading ({len(sources)} sources)"))
     return pd.concat(parts, ignore_index=True)
+
+
+def _columns_with_values(part: pd.DataFrame) -> list[str]:
+    return [c for c in part.columns if c != "kind" and part[c].notna().any()]
 
 
 def run(small: bool = False, stream=None, data: Path = DATA, exports: Path = APP_EXPORTS) -> dict:

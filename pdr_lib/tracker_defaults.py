@@ -10,8 +10,11 @@ with truth (``notebooks/05_step_length.ipynb`` §5, DEVIATIONS D-5.8):
   that states no placement has it inferred from the signal (:func:`pdr_lib.placement.infer_placement`),
   as ``pdr steps`` does; stderr says so. Before D-0.6: chapter6 at the waist and for an unstated
   placement, band-peaks-bouts4 on a phone (D-5.8); ``--detector chapter6`` gives the thesis's rules.
-* **model** Zijlstra & Hof's inverted pendulum (:data:`pdr_lib.step_length.DEFAULT_MODEL`), sized
-  by the walker's height: ``--height``, else the sidecar's (:func:`height_of`), else 1.70 m.
+* **model** by the placement (:data:`LENGTH_DEFAULTS`, D-0.6): Zijlstra & Hof's inverted pendulum
+  (:data:`pdr_lib.step_length.DEFAULT_MODEL`) at the waist and on a foot, sized by the walker's
+  height: ``--height``, else the sidecar's (:func:`height_of`), else 1.70 m; a constant 0.6 m step
+  on a phone (the hand does not swing like the trunk: on the hand-held walks the pendulum loses to
+  the constant step). ``--model zijlstra-hof`` gives the pendulum on a phone.
 
 Units: m.
 """
@@ -37,6 +40,24 @@ def placement_group(recording) -> str:
 def detector_for(recording) -> str:
     """The tracker's default detector for a recording (``None``: the waist's)."""
     return TRACK_DETECTORS[placement_group(recording)]
+
+
+#: Placement group → the default step-length model (D-0.6): Zijlstra & Hof's pendulum at the waist
+#: (and on a foot, which has no distance truth to choose by); on a phone a constant step of
+#: :data:`PHONE_STEP_M` — on the hand-held ms-indoor walks no model of ``pdr_lib.step_length`` beats it.
+LENGTH_DEFAULTS = {"waist": "zijlstra-hof", "feet": "zijlstra-hof", "phones": "constant"}
+#: The phone's constant step [m] (not scaled by height: the baseline of ``make defaults``).
+PHONE_STEP_M = 0.6
+
+
+def default_model_for(recording, height_m: float | None = None):
+    """The uncalibrated step-length model ``pdr track`` uses for ``recording``'s placement."""
+    from .step_length import ConstantLength, default_model
+
+    name = LENGTH_DEFAULTS[placement_group(recording)]
+    if name == "constant":
+        return ConstantLength(PHONE_STEP_M)
+    return default_model(name, height_m)
 
 
 def height_of(meta: dict) -> tuple[float | None, str]:
@@ -68,8 +89,7 @@ def _plausible(value) -> bool:
 
 def default_config(recording, height_m: float | None = None):
     """The :class:`pdr_lib.step_profile.StepConfig` ``pdr track`` uses with no step options."""
-    from .step_length import DEFAULT_MODEL, default_model
     from .step_profile import StepConfig
 
     height = height_m if height_m is not None else height_of(recording.meta)[0]
-    return StepConfig(default_model(DEFAULT_MODEL, height), detector_for(recording))
+    return StepConfig(default_model_for(recording, height), detector_for(recording))

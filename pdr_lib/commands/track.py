@@ -13,15 +13,17 @@ each checkpoint (thesis Table 6.3.3 for the simulated route). ``--csv OUT.csv`` 
 step (``t, length_m, heading_deg, x, y``), ``--plot OUT.png`` draws the track beside the truth.
 
 Step length: ``--profile me.json`` uses the person's calibrated model (``pdr calibrate``); else
-``--model`` (default: the uncalibrated Zijlstra & Hof model, sized by ``--height``, else by the
-height the sidecar gives — ``pdr simulate`` writes the walker's); ``--K`` means Weinberg with that
-constant. Steps are shortened by their heading change unless ``--no-turn-shortening``. The step
-detector is ``--detector``, else the profile's, else ``auto``: the one measured best for the
-recording's placement, the same table as ``pdr steps``' (:mod:`pdr_lib.tracker_defaults`, D-0.6:
-band-peaks at the waist, zero crossing on a phone, combined on a foot; a placement the sidecar does
-not state is inferred from the signal, and stderr says so). Stderr says which detector, model
-and height were used (``step_length`` in ``--json``). A recording without a heading source is
-tracked along one direction (the distance and step count hold; stderr says so).
+``--model`` (default by the placement, :data:`pdr_lib.tracker_defaults.LENGTH_DEFAULTS`: at the waist
+the uncalibrated Zijlstra & Hof model, sized by ``--height``, else by the height the sidecar gives —
+``pdr simulate`` writes the walker's; on a phone a constant 0.6 m step, D-0.6); ``--K`` means
+Weinberg with that constant. Steps are shortened by their heading change unless
+``--no-turn-shortening``. The step detector is ``--detector``, else the profile's, else ``auto``:
+the one chosen for the recording's placement, the same table as ``pdr steps``'
+(:mod:`pdr_lib.tracker_defaults`, D-0.6: band-peaks at the waist, zero crossing on a phone, combined
+on a foot; a placement the sidecar does not state is inferred from the signal, and stderr says so).
+Stderr says which detector, model and height were used (``step_length`` in ``--json``). A
+recording without a heading source is tracked along one direction (the distance and step count
+hold; stderr says so).
 
 Heading (ch. 4, :mod:`pdr_lib.heading_setup`): ``--heading auto`` (default) takes the best source
 the recording allows — gyro + magnetometer (``fused-smoothed``: the filter run forward and back over
@@ -50,7 +52,7 @@ from ..recording import ensure_uniform, read_recording, resample_uniform
 from ..step_profile import StepConfig, from_section
 from ..thesis import ThesisOptions, run_port
 from ..tracker import TrackerParams, has_heading
-from ..tracker_defaults import height_of
+from ..tracker_defaults import default_model_for, height_of
 from ..validate import rates_match
 from ..walks import FIX_METHODS
 from ._options import add_direction_options, add_heading_options, add_step_length_options
@@ -160,6 +162,8 @@ def step_config(args, profile=None, recording=None) -> StepConfig:
         try:
             if args.K is not None:
                 model = sl.Weinberg(args.K, args.K_units)
+            elif args.model is None and recording is not None:
+                model = default_model_for(recording, height)  # by the placement (D-0.6)
             else:
                 model = sl.default_model(args.model or sl.DEFAULT_MODEL, height)
         except ValueError as error:
@@ -266,6 +270,8 @@ def run(args) -> int:
     if sizing is not None:  # after the files: an error writing them stays the only line on stderr
         height = "" if sizing["height_m"] is None else (f", height {sizing['height_m']:.2f} m"
                                                         f" ({sizing['height_from']})")
+        if "length_m" in sizing["params"]:  # a constant step says how long
+            height = f" {sizing['params']['length_m']:g} m a step"
         print(f"pdr: steps by {sizing['detector']} ({sizing['detector_from']}); lengths"
               f" {sizing['model']}{height}", file=sys.stderr)
     print_heading(setup)

@@ -1,0 +1,25 @@
+"""``make defaults``: every candidate default on every data set, beside the plain baselines, and the
+leave-one-data-set-out choice (:mod:`pdr_lib.defaults_study`, DEVIATIONS D-0.6).
+
+Reads ``data/``, the simulator and ``../shared/data/app-exports`` in place (a line says when it is
+absent); caches nothing; prints the time it took. ``--small``: two recordings a set, one seed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from pdr_lib import defaults_study
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--small", action="store_true", help="two recordings a set, one seed (a quick look)")
+    args = parser.parse_args(argv)
+    defaults_study.run(small=args.small, stream=sys.stdout)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
