@@ -204,6 +204,8 @@ def placement_features(acc, fs: float, gyr=None) -> dict:
 
 def infer_placement(recording) -> PlacementGuess:
     """The placement group from the signal alone (the rule of D-0.6, thresholds above)."""
+    if recording.samples is None or len(recording.samples) < 10:
+        return PlacementGuess("phones", False, "too few samples to tell; taken as a phone")
     # The first INFER_SPAN_S of the recording: enough walking to tell, and cheap on a day-long file.
     samples = recording.samples.iloc[:max(10, int(INFER_SPAN_S * float(recording.rate_hz)))]
     if len(samples) < 10:

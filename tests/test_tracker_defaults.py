@@ -20,11 +20,12 @@ def _with_placement(placement):
 
 
 @pytest.mark.parametrize("placement, group, detector", [
-    (None, "waist", "chapter6"), ("", "waist", "chapter6"),
-    ("lower back (waist belt), sensor upright", "waist", "chapter6"),
-    ("waist belt (simulated H48C accelerometer and HMR3300 compass)", "waist", "chapter6"),
-    ("trouser back pocket", "phones", "band-peaks-bouts4"), ("phone held flat in front of the body", "phones",
-                                                              "band-peaks-bouts4"),
+    # No placement and no samples to infer it from: taken as a phone (D-0.6), as pdr steps takes it.
+    (None, "phones", "zero-crossing"), ("", "phones", "zero-crossing"),
+    ("lower back (waist belt), sensor upright", "waist", "band-peaks"),
+    ("waist belt (simulated H48C accelerometer and HMR3300 compass)", "waist", "band-peaks"),
+    ("trouser back pocket", "phones", "zero-crossing"), ("phone held flat in front of the body", "phones",
+                                                          "zero-crossing"),
     ("left foot (shoe-mounted)", "feet", "combined"),
 ])
 def test_the_default_detector_follows_the_placement(placement, group, detector):
@@ -67,7 +68,7 @@ def test_a_simulated_sidecar_carries_the_walkers_height_and_pdr_track_uses_it(tm
     out = json.loads(captured.out)
     assert out["step_length"]["height_m"] == pytest.approx(USERS["A"].height, abs=1e-4)
     assert out["step_length"]["height_from"] == "sidecar height_m"
-    assert out["step_length"]["detector"] == "chapter6" and out["step_length"]["model"] == sl.DEFAULT_MODEL
+    assert out["step_length"]["detector"] == "band-peaks" and out["step_length"]["model"] == sl.DEFAULT_MODEL
     assert "height 1.77 m (sidecar height_m)" in captured.err
     # --height overrides the sidecar: a taller walker's sensor is higher, so the steps are longer.
     assert main(["track", str(path), "--json", "--height", "2.2"]) == 0
@@ -87,11 +88,12 @@ def test_the_sidecar_height_brings_the_simulated_distance_close(tmp_path, capsys
     assert abs(with_height / 60.0 - 1) < 0.05 and standard < with_height * 0.95
 
 
-def test_pdr_track_on_a_phone_uses_band_peaks_with_bouts_and_any_detector_can_be_named(capsys):
+def test_pdr_track_on_a_phone_uses_zero_crossing_and_any_detector_can_be_named(capsys):
     path = DATA / "oxford" / "user2_bag.csv"
     assert main(["track", str(path), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["step_length"]["detector"] == "band-peaks-bouts4"
+    assert out["step_length"]["detector"] == "zero-crossing"
+    assert out["step_length"]["model"] == "constant" and out["step_length"]["params"] == {"length_m": 0.6}
     assert out["step_length"]["detector_from"] == "auto: phones placement"
     assert abs(out["n_steps"] - 361) <= 7  # the foot switch counts 361 (chapter6 alone: 361 too, but 172
     # of 335 on user1's armband: notebook 05 §5)
@@ -112,7 +114,7 @@ def test_calibration_refuses_an_implausible_mean_step(capsys, tmp_path):
     capsys.readouterr()
     assert main(["calibrate", str(walk), "--distance", "250", "--profile", str(profile)]) == 0
     section = json.loads(profile.read_text())["step_length"]
-    assert section["detector"] == "band-peaks-bouts4"  # "auto" is stored resolved
+    assert section["detector"] == "zero-crossing"  # "auto" is stored resolved
     n = section["fitted_on"][0]["n_steps"]
     assert 0.25 <= 250 / n <= 1.5
 
@@ -130,7 +132,7 @@ def test_the_plausibility_bound_in_the_library():
 def test_default_config_is_what_pdr_track_uses():
     walk = simulate_walk(route="straight", user="C", pace="normal", rate_hz=20, seed=6, length_m=20.0)
     config = tracker_defaults.default_config(walk.recording)
-    assert config.detector_name == "chapter6"
+    assert config.detector_name == "band-peaks"  # the waist's (D-0.6; chapter6 before)
     expected = sl.SENSOR_HEIGHT_PER_HEIGHT * USERS["C"].height
     assert config.model.sensor_height_m == pytest.approx(expected, abs=1e-3)
 
@@ -194,11 +196,11 @@ def test_the_error_budget_multiplies_count_and_length():
 
 
 def test_pdr_evaluate_counts_the_steps_pdr_track_counts(capsys):
-    walk = DATA / "ms-indoor" / "5dd3ac0427889b0006b76db6.csv"  # a phone: band-peaks-bouts4 by default
+    walk = DATA / "ms-indoor" / "5dd3ac0427889b0006b76db6.csv"  # a phone: zero-crossing by default
     assert main(["evaluate", str(walk), "--json"]) == 0
     evaluated = json.loads(capsys.readouterr().out)["n_steps"]
     assert main(["track", str(walk), "--json"]) == 0
     tracked = json.loads(capsys.readouterr().out)
-    assert tracked["step_length"]["detector"] == "band-peaks-bouts4" and evaluated == tracked["n_steps"]
+    assert tracked["step_length"]["detector"] == "zero-crossing" and evaluated == tracked["n_steps"]
     assert main(["track", str(walk), "--json", "--detector", "chapter6"]) == 0
     assert json.loads(capsys.readouterr().out)["n_steps"] != evaluated  # the detector matters here (130)
