@@ -142,12 +142,13 @@ WALKING_RMS_MS2 = 0.5
 FOOT_GYRO_RADS = 6.0
 FOOT_IMPACT_MS2 = 30.0
 #: The trunk (belt, lower back): the step band moves the sensor about as much horizontally as
-#: vertically (mobgap 0.62–1.08, simulated belt 0.95–1.40), with soft impacts (≤ 6.8 m/s² at the 99th
-#: percentile of | |a| − g |) and a vertical bounce of at least 0.5 m/s² RMS; a phone in the hand is
-#: mostly vertical (ms-indoor 3.2–5.5; Oxford hands 1.7–1.8) or barely moving (the Sensor Logger
-#: walks, 0.37–0.40 m/s²), a pocket strikes harder (10–28 m/s²).
-WAIST_MAX_RATIO = 1.5
-WAIST_MAX_IMPACT_MS2 = 9.0
+#: vertically (mobgap 0.62–1.08, the simulated belt 0.93–1.50), with soft impacts (99th percentile of
+#: | |a| − g |: mobgap ≤ 6.8 m/s², the simulated fast walkers ≤ 9.4) and a vertical bounce of at
+#: least 0.5 m/s² RMS; a phone in the hand is mostly vertical (ms-indoor 3.2–5.5; Oxford hands
+#: 1.7–1.8) or barely moving (the Sensor Logger walks, 0.37–0.40 m/s²), a pocket or a bag strikes
+#: harder (10.3–28 m/s²).
+WAIST_MAX_RATIO = 1.55
+WAIST_MAX_IMPACT_MS2 = 10.0
 WAIST_MIN_VERTICAL_MS2 = 0.5
 #: Seconds from the start of a recording that the inference reads.
 INFER_SPAN_S = 300.0
