@@ -161,7 +161,10 @@ def test_calibrate_then_track_with_the_profile(tmp_path, capsys):
     # take the calibrated magnetometer, whose per-step heading changes shorten the steps differently).
     argv = ["track", str(paths["fast"]), "--profile", str(profile), "--json", "--heading", "compass"]
     assert main(argv) == 0
-    assert json.loads(capsys.readouterr().out)["distance_m"] == pytest.approx(28.20, abs=0.01)  # as fitted
+    fast = next(w for w in section["fitted_on"] if w["pace"] == "fast")
+    # As fitted (28.20 m with the chapter-6 steps; band-peaks at the waist since D-0.6).
+    assert json.loads(capsys.readouterr().out)["distance_m"] == pytest.approx(fast["estimated_m"], abs=0.01)
+    assert section["detector"] == "band-peaks" and 27.0 < fast["estimated_m"] < 32.5
 
 
 @pytest.mark.parametrize("content, message", [
