@@ -211,9 +211,13 @@ def infer_placement(recording) -> PlacementGuess:
     samples = recording.samples.iloc[:max(10, int(INFER_SPAN_S * float(recording.rate_hz)))]
     if len(samples) < 10:
         return PlacementGuess("phones", False, "too few samples to tell; taken as a phone")
+    fs = float(recording.rate_hz)
+    if len(samples) < 4.0 * fs:  # the zero-phase filters need a few seconds, and so does the verdict
+        return PlacementGuess("phones", False, f"{len(samples) / fs:.1f} s recorded, too short to tell;"
+                                               " taken as a phone")
     acc = samples[["ax", "ay", "az"]].to_numpy(float)
     gyr = samples[["gx", "gy", "gz"]].to_numpy(float) if {"gx", "gy", "gz"} <= set(samples.columns) else None
-    f = placement_features(acc, float(recording.rate_hz), gyr)
+    f = placement_features(acc, fs, gyr)
     if f["walking_s"] < 2.0:
         return PlacementGuess("phones", False, f"{f['walking_s']:.1f} s of walking, too little to tell;"
                                                " taken as a phone")
