@@ -204,3 +204,15 @@ def test_the_table_code_on_a_small_scale(tmp_path):
     assert lengths.loc[ds.BASELINE["length"], "simulator"] == pytest.approx(expected)
     chosen = ds.choices(pd.concat([steps, lengths]), sets)
     assert set(chosen["default"]) == {"steps, waist", "length, waist"}
+
+
+@pytest.mark.parametrize("seconds, words", [(1.5, "1.5 s recorded, too short to tell"),
+                                            (10.0, "0.0 s of walking, too little to tell")])
+def test_too_little_to_tell_is_said_not_a_traceback(tmp_path, capsys, seconds, words):
+    fs = 100.0
+    t = np.arange(int(seconds * fs)) / fs
+    acc = np.tile([0.0, 0.0, G], (len(t), 1)) + np.random.default_rng(2).normal(0, 0.02, (len(t), 3))
+    path = write_recording(from_arrays(t, acc), tmp_path / "still.csv")
+    out, err = _run(["steps", str(path), "--json"], capsys)
+    assert f"placement: phones (inferred: {words}; taken as a phone;" in err
+    assert out["method"] == DEFAULTS["phones"] and "Traceback" not in err
