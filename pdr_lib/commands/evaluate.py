@@ -119,8 +119,6 @@ def run(args) -> int:
     place = heading_place(args, profile)
     params = TrackerParams(heading_offset_deg=args.heading_offset)
     config = step_config(args, profile, recording)  # detector and height as pdr track picks them
-    if detector_from_placement(args, profile):
-        report_placement(recording)
     result, setup = track_with_heading(args, recording, config, params, profile, place, declination)
     print_heading(setup)
     steps = result.steps
@@ -145,6 +143,8 @@ def run(args) -> int:
             save_plot(fig, args.plot, source=f"real: {recording.path.name}")
         except OSError as error:
             raise InputError(f"--plot {args.plot}: cannot write ({error.strerror})") from None
+    if detector_from_placement(args, profile):
+        report_placement(recording)  # once scored and drawn: a refusal stays one line
     summary = evaluation.summary
     if args.json:
         rows = [_finite(row) for row in evaluation.table.round(4).to_dict(orient="records")]

@@ -53,10 +53,9 @@ def run(args) -> int:
         print(f"pdr: warning: {recording.path}: the sensor is tilted {tilt:.0f}° from upright; "
               "--vertical auto projects on gravity", file=sys.stderr)
     check_output_path(args.plot, "--plot")
-    method = args.method
+    method, guess = args.method, None
     if method == "auto":
         guess = placement_of(uniform)
-        report_placement(recording, guess)
         method = DEFAULTS[guess.group]
     warning = placement_warning(method, recording.meta)
     if warning:
@@ -76,6 +75,8 @@ def run(args) -> int:
         title = f"{recording.path.name}: {len(times)} steps by {method} ({ORIGINS[method]})"
         fig = steps_figure(uniform.t, vertical, events.times, recording.truth.get("step_times", []), title)
         write_plot(fig, args.plot, source=f"pdr steps --method {method} {recording.path.name}")
+    if guess is not None:
+        report_placement(recording, guess)  # after the plot is written: a refusal stays one line
     if args.json:
         out = {"method": method, "n_steps": len(times), "step_times": times}
         if accuracy is not None:

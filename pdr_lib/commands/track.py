@@ -241,8 +241,6 @@ def run(args) -> int:
         result = run_port(recording, options)
     else:
         config = step_config(args, profile, recording)
-        if detector_from_placement(args, profile):
-            report_placement(recording)
         sizing = sizing_summary(args, profile, recording, config)
         params = TrackerParams(start_x=x0, start_y=y0, heading_offset_deg=args.heading_offset)
         result, setup = track_with_heading(args, recording, config, params, profile, place, declination)
@@ -267,6 +265,8 @@ def run(args) -> int:
         write_steps_csv(steps, args.csv)
     if args.plot:
         plot_track_file(result, recording, args, positions)
+    if sizing is not None and detector_from_placement(args, profile):
+        report_placement(recording)  # after the files too: a refusal stays one line
     if sizing is not None:  # after the files: an error writing them stays the only line on stderr
         height = "" if sizing["height_m"] is None else (f", height {sizing['height_m']:.2f} m"
                                                         f" ({sizing['height_from']})")
