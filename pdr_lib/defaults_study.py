@@ -20,10 +20,11 @@ copied; skipped with a line when absent) and simulated stress sets for the steps
 a slow walker, 50 and 100 Hz, a 10 m – U-turn – 10 m walk). A recording's placement is *not* read
 from its sidecar: every set is run as a file without one would be (the rule of D-0.6 infers it).
 
-:func:`leave_one_set_out` applies the rule of D-0.6: for each set left out, the candidate with the
-smallest mean ratio to the baseline over the other sets, among those that lose to the baseline on
-none of them; then whether that choice loses to the baseline on the set left out. Nothing is cached:
-every run tracks every recording again (the script prints its time).
+:func:`choose` is the rule of D-0.6 (the candidates losing to the baseline on the fewest sets, of
+them the smallest mean, the simulated sets pooled into one source; the baseline itself where it pools
+better); :func:`leave_one_set_out` applies it with each set left out and says whether the choice loses
+on that set; :func:`choices` does so for every default. Nothing is cached: every run tracks every
+recording again (the script prints its time). Sets are added through :data:`EXTRA_SETS`.
 """
 
 from __future__ import annotations
