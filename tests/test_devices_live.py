@@ -21,6 +21,7 @@ from pdr_lib.devices.live import (
 from pdr_lib.recording import write_recording
 from pdr_lib.simulate import simulate_walk
 from pdr_lib.tracker import TrackerParams, track
+from pdr_lib.tracker_defaults import default_config
 
 
 @pytest.fixture(scope="module")
@@ -91,7 +92,8 @@ def test_pdr_live_replay_headless(walk, tmp_path, headless, capsys):
     assert main(["live", "--replay", str(source), "--speed", "max", "--every", "5", "--png",
                  str(tmp_path / "f.png")]) == 0
     steps = [line for line in capsys.readouterr().out.splitlines() if line.startswith("step")]
-    assert len(steps) == len(track(walk).steps) and (tmp_path / "f.png").exists()
+    # The steps pdr track counts (its detector for the belt: band-peaks since D-0.6, not track()'s chapter6).
+    assert len(steps) == len(default_config(walk).track(walk).steps) and (tmp_path / "f.png").exists()
     assert main(["live", "--replay", str(source), "--view", "window"]) == 2
     error = capsys.readouterr().err
     assert len(error.strip().splitlines()) == 1 and "no screen" in error
