@@ -259,7 +259,9 @@ def test_extreme_options_are_one_line(capsys, walk, option, faithful):
 
 def test_a_negative_number_in_scientific_notation_is_a_value(capsys, walk):
     out, _ = succeeds(capsys, "track", walk, "--declination", "-1e-3", "--json")
-    assert json.loads(out)["n_steps"] == 144
+    plain, _ = succeeds(capsys, "track", walk, "--json")
+    # The walk's 144 steps, counted by band-peaks (the waist's, D-0.6) as 143: the option changed nothing.
+    assert json.loads(out)["n_steps"] == json.loads(plain)["n_steps"] == 143
 
 
 def test_argparse_errors_are_one_line_as_a_process(tmp_path):
