@@ -119,15 +119,19 @@ def test_blocked_normal_equations_agree_with_svd_least_squares(monkeypatch):
 #: of 1 / median interval (D-6.20): oxford/user1_bag (100.02 → 100.14 Hz; before: 225.52245397990913,
 #: end y 225.52245397990916) and ms-indoor/5dd3a325 (50 → 50.34 Hz; before: 77.42734438123075,
 #: end 44.648877949094064, −10.686213348493453); the step counts did not change.
+#: The chapter-6 rules are named since D-0.6 (they were the default here; the pins hold the vectorised
+#: chapter-6 path, and the numbers did not change).
+CHAPTER6 = ["--detector", "chapter6"]
 PINNED = [
-    ("mobgap/HA-001-Test5-Trial1.csv", [], 12, 6.713063018000287, 4.465587312497426, -5.001232651035961),
-    ("oxford/user1_bag.csv", [], 382, 225.25514526463928, 0.0, 225.25514526463914),
-    ("ms-indoor/5dd3a32544333f00067aa5ab.csv", [], 105, 76.9754762195635, 44.70531765819057,
+    ("mobgap/HA-001-Test5-Trial1.csv", CHAPTER6, 12, 6.713063018000287, 4.465587312497426,
+     -5.001232651035961),
+    ("oxford/user1_bag.csv", CHAPTER6, 382, 225.25514526463928, 0.0, 225.25514526463914),
+    ("ms-indoor/5dd3a32544333f00067aa5ab.csv", CHAPTER6, 105, 76.9754762195635, 44.70531765819057,
      -10.785148261595166),
     ("gaitmap/left_foot.csv", ["--detector", "zero-crossing"], 60, 65.55451585323813, 0.0, 65.55451585323813),
-    ("mobgap/MS-001-Test11-Trial1.csv", ["--model", "ladetto"], 121, 42.93677903362892, 12.97650751498386,
-     -12.168860171082367),
-    ("oxford/user2_hand.csv", ["--K", "0.95"], 342, 334.3461376445873, 0.0, 334.34613764458743),
+    ("mobgap/MS-001-Test11-Trial1.csv", ["--model", "ladetto", *CHAPTER6], 121, 42.93677903362892,
+     12.97650751498386, -12.168860171082367),
+    ("oxford/user2_hand.csv", ["--K", "0.95", *CHAPTER6], 342, 334.3461376445873, 0.0, 334.34613764458743),
 ]
 
 

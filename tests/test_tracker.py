@@ -297,7 +297,7 @@ def test_pdr_track_on_a_written_simulated_walk_needs_no_options(tmp_path, capsys
     walk = simulate_walk(route="thesis", user="B", pace="normal", rate_hz=20.0, seed=1)
     path = tmp_path / "walk.csv"
     write_walk(walk, path)
-    thesis = ["--K", "0.95", "--no-turn-shortening"]
+    thesis = ["--K", "0.95", "--no-turn-shortening", "--detector", "chapter6"]  # the thesis's system (D-0.6)
     assert main(["track", str(path), "--json", *thesis]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["track"][0][1:] == [49.09, 21.14]  # checkpoint 1, from the sidecar
