@@ -4,40 +4,60 @@ The tracker is a composition, step detector × step-length model × heading sour
 (:mod:`pdr_lib.tracker`). Its defaults, chosen by measurement over every recording of ``data/``
 with truth (``notebooks/05_step_length.ipynb`` §5, DEVIATIONS D-5.8):
 
-* **detector** by the placement the sidecar states (:data:`TRACK_DETECTORS`): the tracker's own
-  chapter-6 rules at the waist (best distance end to end on the real mobgap walks and on the
-  simulated route), band-peaks inside walking bouts of ≥ 4 steps for a phone (``band-peaks-bouts4``:
-  of the detectors counting the Oxford phones within 1 %, the best positions on the hand-held
-  ms-indoor walks; bouts of 8 count closer but drop the short walks between pauses), the thesis's
-  two-axis method on a foot (the only one counting a foot's steps). A recording that states no
-  placement is taken as the thesis's belt (``pdr record`` writes none), so it gets the chapter-6
-  rules. This table differs from ``pdr steps --method auto``'s (:mod:`pdr_lib.steps.selection`):
-  at the waist band-peaks counts closest, but its steps give worse distances; on a phone bouts of
-  8 count closest, but leave short legs between pauses without a step (D-5.8).
-* **model** Zijlstra & Hof's inverted pendulum (:data:`pdr_lib.step_length.DEFAULT_MODEL`), sized
-  by the walker's height: ``--height``, else the sidecar's (:func:`height_of`), else 1.70 m.
+* **detector** by the placement (:data:`TRACK_DETECTORS`, the same table as ``pdr steps --method
+  auto``: one file, one count): band-peaks at the waist, zero crossing on a phone, the thesis's
+  two-axis method on a foot — chosen across every data set of ``make defaults`` (D-0.8). A recording
+  that states no placement has it inferred from the signal (:func:`pdr_lib.placement.infer_placement`),
+  as ``pdr steps`` does; stderr says so. Before D-0.8: chapter6 at the waist and for an unstated
+  placement, band-peaks-bouts4 on a phone (D-5.8); ``--detector chapter6`` gives the thesis's rules.
+* **model** by the placement (:data:`LENGTH_DEFAULTS`, D-0.8): Zijlstra & Hof's inverted pendulum
+  (:data:`pdr_lib.step_length.DEFAULT_MODEL`) at the waist and on a foot, sized by the walker's
+  height: ``--height``, else the sidecar's (:func:`height_of`), else 1.70 m; a constant 0.6 m step
+  on a phone (the hand does not swing like the trunk: on the hand-held walks the pendulum loses to
+  the constant step). ``--model zijlstra-hof`` gives the pendulum on a phone.
 
 Units: m.
 """
 
 from __future__ import annotations
 
-from .steps.selection import group_of
+from .steps.selection import DEFAULTS, group_of
 
-#: Placement group (:func:`placement_group`) → the tracker's default detector (measured, D-5.8).
-TRACK_DETECTORS = {"phones": "band-peaks-bouts4", "waist": "chapter6", "feet": "combined"}
+#: Placement group (:func:`placement_group`) → the tracker's default detector: the same table as
+#: ``pdr steps``' (one file, one count; D-0.8). Before: chapter6 at the waist, band-peaks-bouts4 on a
+#: phone (D-5.8).
+TRACK_DETECTORS = DEFAULTS
 
 
 def placement_group(recording) -> str:
-    """``"phones"``, ``"waist"`` or ``"feet"`` from the sidecar's placement; none stated → waist."""
-    if recording is None or not str(recording.meta.get("placement", "")).strip():
+    """``"phones"``, ``"waist"`` or ``"feet"``: the sidecar's placement, else inferred from the signal
+    (:func:`pdr_lib.steps.selection.placement_of`, the same rule as ``pdr steps``); no recording → waist."""
+    if recording is None:
         return "waist"
     return group_of(recording)
 
 
 def detector_for(recording) -> str:
-    """The tracker's default detector for a recording (``None``: the thesis's belt, chapter6)."""
+    """The tracker's default detector for a recording (``None``: the waist's)."""
     return TRACK_DETECTORS[placement_group(recording)]
+
+
+#: Placement group → the default step-length model (D-0.8): Zijlstra & Hof's pendulum at the waist
+#: (and on a foot, which has no distance truth to choose by); on a phone a constant step of
+#: :data:`PHONE_STEP_M` — on the hand-held ms-indoor walks no model of ``pdr_lib.step_length`` beats it.
+LENGTH_DEFAULTS = {"waist": "zijlstra-hof", "feet": "zijlstra-hof", "phones": "constant"}
+#: The phone's constant step [m] (not scaled by height: the baseline of ``make defaults``).
+PHONE_STEP_M = 0.6
+
+
+def default_model_for(recording, height_m: float | None = None):
+    """The uncalibrated step-length model ``pdr track`` uses for ``recording``'s placement."""
+    from .step_length import ConstantLength, default_model
+
+    name = LENGTH_DEFAULTS[placement_group(recording)]
+    if name == "constant":
+        return ConstantLength(PHONE_STEP_M)
+    return default_model(name, height_m)
 
 
 def height_of(meta: dict) -> tuple[float | None, str]:
@@ -69,8 +89,7 @@ def _plausible(value) -> bool:
 
 def default_config(recording, height_m: float | None = None):
     """The :class:`pdr_lib.step_profile.StepConfig` ``pdr track`` uses with no step options."""
-    from .step_length import DEFAULT_MODEL, default_model
     from .step_profile import StepConfig
 
     height = height_m if height_m is not None else height_of(recording.meta)[0]
-    return StepConfig(default_model(DEFAULT_MODEL, height), detector_for(recording))
+    return StepConfig(default_model_for(recording, height), detector_for(recording))

@@ -14,7 +14,15 @@ from __future__ import annotations
 import math
 
 from ..checkpoints import CheckpointError, check_within, from_sidecar, read_checkpoints
-from ..cli import InputError, check_figure_output, check_outputs, print_json, recording_inputs, report_repairs
+from ..cli import (
+    InputError,
+    check_figure_output,
+    check_outputs,
+    print_json,
+    recording_inputs,
+    report_placement,
+    report_repairs,
+)
 from ..fixes import FixesError, check_fixes_within, every_nth, read_fixes
 from ..recording import read_recording
 from ..tracker import TrackerParams
@@ -116,7 +124,14 @@ def run(args) -> int:
     declination = args.declination if args.declination is not None else float(
         recording.meta.get("declination_deg", 0.0))
     from ..profile import load_profile
-    from .track import check_finite_track, heading_place, print_heading, step_config, track_with_heading
+    from .track import (
+        check_finite_track,
+        detector_from_placement,
+        heading_place,
+        print_heading,
+        step_config,
+        track_with_heading,
+    )
 
     # The same steps, lengths and heading as `pdr track` with the same options.
     profile = load_profile(args.profile) if args.profile else {}
@@ -145,6 +160,8 @@ def run(args) -> int:
                         f" {len(steps)} steps, {evaluation.method}")
         save_plot(fig, args.plot, source=f"real: {recording.path.name}")  # a failed write: WriteError
     print_heading(setup)  # after the refusals and the file: an error stays the only line on stderr
+    if detector_from_placement(args, profile):
+        report_placement(recording)  # once scored and drawn: a refusal stays one line
     summary = evaluation.summary
     if args.json:
         rows = [_finite(row) for row in evaluation.table.round(4).to_dict(orient="records")]

@@ -1,8 +1,9 @@
 """``pdr steps REC.csv [--method NAME] [--json]``: detect the steps of a recording (thesis ch. 2).
 
-The default ``--method auto`` is the detector measured best over all of ``data/`` for the
-placement the sidecar states (:mod:`pdr_lib.steps.selection`): band-peaks inside walking bouts for
-a phone (or an unknown placement), band-peaks at the waist, the thesis's 2-axis method on a foot.
+The default ``--method auto`` is the detector chosen across every data set for the recording's
+placement (:mod:`pdr_lib.steps.selection`, D-0.8) — the same as ``pdr track``'s: zero crossing on a
+phone, band-peaks at the waist, the thesis's 2-axis method on a foot. A placement the sidecar does
+not state is inferred from the signal, and stderr says so in one line.
 Prints ``{"method", "n_steps", "step_times"}`` with ``--json`` (times in s on the recording's own
 clock), plus ``accuracy`` when the recording carries reference steps (reference count, error, F1:
 :mod:`pdr_lib.accuracy`). Resampling of an irregular recording and any ``--repair`` are reported on
@@ -15,10 +16,18 @@ from __future__ import annotations
 import sys
 
 from ..accuracy import placement_warning, steps_accuracy, steps_lines
-from ..cli import InputError, check_figure_output, check_outputs, print_json, recording_inputs, report_repairs
+from ..cli import (
+    InputError,
+    check_figure_output,
+    check_outputs,
+    print_json,
+    recording_inputs,
+    report_placement,
+    report_repairs,
+)
 from ..recording import ensure_uniform, read_recording
 from ..steps import METHODS, ORIGINS
-from ..steps.selection import method_for
+from ..steps.selection import DEFAULTS, placement_of
 from ..vertical import MODES, UPRIGHT_TOLERANCE_DEG, tilt_deg
 
 NAME = "steps"
@@ -28,9 +37,9 @@ HELP = "Detect steps: the five methods of thesis ch. 2 and two modern ones (defa
 def add_arguments(parser):
     parser.add_argument("recording", help="a recording CSV (with its optional .json sidecar)")
     parser.add_argument("--method", default="auto", choices=["auto", *METHODS],
-                        help="auto: by the sidecar's placement (phones band-peaks-bouts, waist "
-                             "band-peaks, feet combined); peak … combined are thesis 2.1–2.5, the "
-                             "band-peaks pair is modern (not in the thesis)")
+                        help="auto: by the placement, the sidecar's or inferred (phones zero-crossing,"
+                             " waist band-peaks, feet combined; as pdr track); peak … combined are thesis"
+                             " 2.1–2.5, the band-peaks pair is modern (not in the thesis)")
     parser.add_argument("--vertical", default="auto", choices=MODES,
                         help="auto: project on the estimated gravity (any orientation; default); "
                              "z: the sensor's z axis is vertical (the thesis's assumption)")
@@ -53,7 +62,10 @@ def run(args) -> int:
     if args.vertical == "z" and tilt > UPRIGHT_TOLERANCE_DEG:
         print(f"pdr: warning: {recording.path}: the sensor is tilted {tilt:.0f}° from upright; "
               "--vertical auto projects on gravity", file=sys.stderr)
-    method = method_for(recording) if args.method == "auto" else args.method
+    method, guess = args.method, None
+    if method == "auto":
+        guess = placement_of(uniform)
+        method = DEFAULTS[guess.group]
     warning = placement_warning(method, recording.meta)
     if warning:
         print(f"pdr: warning: {recording.path}: {warning}", file=sys.stderr)
@@ -72,6 +84,8 @@ def run(args) -> int:
         title = f"{recording.path.name}: {len(times)} steps by {method} ({ORIGINS[method]})"
         fig = steps_figure(uniform.t, vertical, events.times, recording.truth.get("step_times", []), title)
         write_plot(fig, args.plot, source=f"pdr steps --method {method} {recording.path.name}")
+    if guess is not None:
+        report_placement(recording, guess)  # after the plot is written: a refusal stays one line
     if args.json:
         out = {"method": method, "n_steps": len(times), "step_times": times}
         if accuracy is not None:

@@ -13,15 +13,17 @@ each checkpoint (thesis Table 6.3.3 for the simulated route). ``--csv OUT.csv`` 
 step (``t, length_m, heading_deg, x, y``), ``--plot OUT.png`` draws the track beside the truth.
 
 Step length: ``--profile me.json`` uses the person's calibrated model (``pdr calibrate``); else
-``--model`` (default: the uncalibrated Zijlstra & Hof model, sized by ``--height``, else by the
-height the sidecar gives — ``pdr simulate`` writes the walker's); ``--K`` means Weinberg with that
-constant. Steps are shortened by their heading change unless ``--no-turn-shortening``. The step
-detector is ``--detector``, else the profile's, else ``auto``: the one measured best for the
-recording's placement (:mod:`pdr_lib.tracker_defaults`: chapter6 at the waist or with no stated
-placement, band-peaks-bouts4 — band-peaks inside walking bouts of ≥ 4 steps — for a phone, combined
-on a foot). Stderr says which detector, model
-and height were used (``step_length`` in ``--json``). A recording without a heading source is
-tracked along one direction (the distance and step count hold; stderr says so).
+``--model`` (default by the placement, :data:`pdr_lib.tracker_defaults.LENGTH_DEFAULTS`: at the waist
+the uncalibrated Zijlstra & Hof model, sized by ``--height``, else by the height the sidecar gives —
+``pdr simulate`` writes the walker's; on a phone a constant 0.6 m step, D-0.8); ``--K`` means
+Weinberg with that constant. Steps are shortened by their heading change unless
+``--no-turn-shortening``. The step detector is ``--detector``, else the profile's, else ``auto``:
+the one chosen for the recording's placement, the same table as ``pdr steps``'
+(:mod:`pdr_lib.tracker_defaults`, D-0.8: band-peaks at the waist, zero crossing on a phone, combined
+on a foot; a placement the sidecar does not state is inferred from the signal, and stderr says so).
+Stderr says which detector, model and height were used (``step_length`` in ``--json``). A
+recording without a heading source is tracked along one direction (the distance and step count
+hold; stderr says so).
 
 Heading (ch. 4, :mod:`pdr_lib.heading_setup`, the rule the library's ``track()`` uses too):
 ``--heading auto`` (default) weighs the recording's evidence — the recording's own heading column
@@ -58,6 +60,7 @@ from ..cli import (
     check_outputs,
     print_json,
     recording_inputs,
+    report_placement,
     report_repairs,
 )
 from ..geomag import GeomagError, check_place, parse_date
@@ -67,7 +70,7 @@ from ..recording import ensure_uniform, read_recording, resample_uniform, truth_
 from ..step_profile import StepConfig, from_section
 from ..thesis import ThesisOptions, run_port
 from ..tracker import TrackerParams, has_heading
-from ..tracker_defaults import height_of, placement_group
+from ..tracker_defaults import default_model_for, height_of
 from ..validate import MAX_COORDINATE_M, rates_match
 from ..walks import FIX_METHODS
 from ._options import add_direction_options, add_heading_options, add_step_length_options
@@ -177,6 +180,8 @@ def step_config(args, profile=None, recording=None) -> StepConfig:
         try:
             if args.K is not None:
                 model = sl.Weinberg(args.K, args.K_units)
+            elif args.model is None and recording is not None:
+                model = default_model_for(recording, height)  # by the placement (D-0.8)
             else:
                 model = sl.default_model(args.model or sl.DEFAULT_MODEL, height)
         except ValueError as error:
@@ -187,6 +192,13 @@ def step_config(args, profile=None, recording=None) -> StepConfig:
     return StepConfig(config.model, StepConfig(config.model, detector).detector_for(recording), turn)
 
 
+def detector_from_placement(args, profile) -> bool:
+    """Whether the detector is the placement's default (no ``--detector``, no profile's detector)."""
+    if args.detector not in (None, "auto"):
+        return False
+    return args.detector == "auto" or not (profile or {}).get("step_length")
+
+
 def sizing_summary(args, profile, recording, config) -> dict:
     """Which detector and model sized the steps, and from where (stderr and ``--json``)."""
     from_profile = bool(profile.get("step_length"))
@@ -195,7 +207,10 @@ def sizing_summary(args, profile, recording, config) -> dict:
     elif from_profile and args.detector is None:
         detector_from = "profile"
     else:
-        detector_from = f"auto: {placement_group(recording)} placement"
+        from ..steps.selection import placement_of
+
+        guess = placement_of(recording)
+        detector_from = f"auto: {guess.group} placement{'' if guess.stated else ', inferred'}"
     params = config.model.params()
     height, height_from = None, None
     if "sensor_height_m" in params or "height_m" in params:
@@ -273,9 +288,13 @@ def run(args) -> int:
         write_steps_csv(steps, args.csv)
     if args.plot:
         plot_track_file(result, recording, args, positions)
+    if sizing is not None and detector_from_placement(args, profile):
+        report_placement(recording)  # after the files too: a refusal stays one line
     if sizing is not None:  # after the files: an error writing them stays the only line on stderr
         height = "" if sizing["height_m"] is None else (f", height {sizing['height_m']:.2f} m"
                                                         f" ({sizing['height_from']})")
+        if "length_m" in sizing["params"]:  # a constant step says how long
+            height = f" {sizing['params']['length_m']:g} m a step"
         print(f"pdr: steps by {sizing['detector']} ({sizing['detector_from']}); lengths"
               f" {sizing['model']}{height}", file=sys.stderr)
         calibrated = args.K is not None or bool(profile.get("step_length"))
