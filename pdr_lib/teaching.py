@@ -21,6 +21,11 @@ parameters (a count is not negative, F1 lies in [0, 1]) stay plain ``assert`` st
 from __future__ import annotations
 
 import math
+import os
+
+#: ``PDR_REMEASURE=1``: a failed check at the defaults prints ``FAIL …`` and the notebook runs on, so
+#: one run lists every number a deliberate change moved (a maintainer's tool; CI never sets it).
+REMEASURE_ENV = "PDR_REMEASURE"
 
 
 class Checks:
@@ -82,6 +87,9 @@ class Checks:
 
     def _report(self, held: bool, line: str) -> bool:
         if self.at_defaults:
+            if not held and os.environ.get(REMEASURE_ENV, "") not in ("", "0"):
+                print(f"FAIL {line}")  # re-measuring after a deliberate change: list every check, raise none
+                return held
             assert held, f"at the defaults, expected: {line}"
         else:
             self.skipped += 1

@@ -86,3 +86,13 @@ def test_checks_report_and_skip_when_a_parameter_changed(capsys):
 def test_checks_name_a_parameter_that_is_not_defined():
     with pytest.raises(NameError, match="seed"):
         teaching.Checks({}, seed=1)
+
+
+def test_remeasure_mode_lists_a_failed_check_instead_of_raising(capsys, monkeypatch):
+    monkeypatch.setenv(teaching.REMEASURE_ENV, "1")
+    check = teaching.Checks({"seed": 1}, seed=1)
+    assert check.close("distance", 10.2, 10.0, tol=0.05) is False  # listed, not raised
+    assert "FAIL distance = 10.2" in capsys.readouterr().out
+    monkeypatch.delenv(teaching.REMEASURE_ENV)
+    with pytest.raises(AssertionError):
+        check.close("distance", 10.2, 10.0, tol=0.05)
