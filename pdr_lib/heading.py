@@ -22,7 +22,7 @@ Sources (one class each, streaming but one; :data:`SOURCES` names them for ``pdr
 * :class:`FusedHeading` — the gyroscope's rate about the vertical carries the turns, the calibrated
   magnetometer the long term, in the Kalman filter of ch. 3.2 (:mod:`pdr_lib.kalman`), with blocks
   whose field magnitude or dip strays from the walk's own (the median of its blocks) down-weighted,
-  and a re-alignment when a clean, steady magnetometer has been gated out for 4 s (issue 21, D-4.9);
+  and a re-alignment when a clean, steady magnetometer has been gated out for 4 s (D-4.9);
 * :class:`SmoothedFusedHeading` — the same filter forward and a Rauch–Tung–Striebel pass backward
   over a finished recording (batch only: the one source that is not streaming);
 * :class:`GyroHeading` — the gyroscope alone, relative to the start (when the magnetometer is dead).

@@ -1,4 +1,4 @@
-"""A study (issue 21): which heading source should be the default, measured on stress sets as well as
+"""A study (D-4.9): which heading source should be the default, measured on stress sets as well as
 on ``data/`` — the sets a default chosen on ``data/`` alone has never seen.
 
 Units: degrees (headings clockwise from north), µT, rad/s, s, m. Every random draw comes from the
@@ -207,7 +207,7 @@ def ms_indoor_streams(recording: Recording, uncalibrated: bool, originals: Path 
 # ---------------------------------------------------------------- the candidates and the table
 
 def old_default(recording: Recording):
-    """``pdr track``'s default heading before issue 21 (D-4.6 as it was): with a gyroscope the smoothed
+    """``pdr track``'s default heading before D-4.9 (D-4.6 as it was): with a gyroscope the smoothed
     fused filter of D-4.5 (no re-alignment, its reference field the first block) with the
     self-calibration whenever it fits; without one the self-calibrated magnetometer, else the compass
     column, else the magnetometer. Returns per-sample headings [deg] of the uniform recording."""

@@ -1,4 +1,4 @@
-"""The one automatic heading rule (heading_setup.setup_heading, issue 21): a bad magnetometer is left
+"""The one automatic heading rule (heading_setup.setup_heading, D-4.9): a bad magnetometer is left
 out with one stderr line, a self-calibration is kept only when it passes its test on the walk, the
 recording's heading column is taken when the magnetometer is suspect, and the library's track()
 follows the same rule as pdr track."""

@@ -1,4 +1,4 @@
-"""The fused heading cannot run away (issue 21): a filter that is wrong re-aligns on a clean,
+"""The fused heading cannot run away (D-4.9): a filter that is wrong re-aligns on a clean,
 steady magnetometer instead of gating it out for ever; a short disturbance does not move it.
 
 The walks are :func:`pdr_lib.studies_heading_defaults.stress_walk`'s: a simulated phone walk with a

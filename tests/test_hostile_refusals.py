@@ -1,4 +1,4 @@
-"""Issue 23, part C: a broken input gives a refusal (one line, exit 2) or a stated repair, never a number.
+"""A broken input gives a refusal (one line, exit 2) or a stated repair, never a number.
 
 Every case is generated here from the simulated thesis walk and each defect case failed
 on the code before it: a confident answer from a broken input, or a traceback. The helpers

@@ -1,4 +1,4 @@
-"""Phone exports as the apps really write them (issue 22) and their hostile variants (issue 23).
+"""Phone exports as the apps really write them (docs/phone-formats.md) and their hostile variants.
 
 Synthetic exports are generated here from one known walk — a phone held flat in front, top edge at a
 known heading, stepping at 2 Hz, turning 90° to the right half way — written in each app's documented

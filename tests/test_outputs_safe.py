@@ -1,4 +1,4 @@
-"""No file of the user's destroyed (issue 23, part A): an output never replaces an input, every write
+"""No file of the user's destroyed (D-0.6): an output never replaces an input, every write
 is atomic (figures in any format matplotlib writes), a profile is updated under a file lock, and a
 failed write names the user's path.
 
