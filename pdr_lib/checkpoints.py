@@ -25,6 +25,7 @@ import json
 import math
 from pathlib import Path
 
+from .files import UnreadableFile, read_limited
 from .validate import parses_as_number
 
 
@@ -44,9 +45,11 @@ def _number(value, where: str, key: str) -> float:
     return number
 
 
-def _read_text(path: Path) -> str:
+def _read_text(path: Path, what: str = "checkpoints file") -> str:
     try:
-        return path.read_text(encoding="utf-8-sig")
+        return read_limited(path, what=what).decode("utf-8-sig")
+    except UnreadableFile as error:
+        raise CheckpointError(str(error)) from None
     except FileNotFoundError:
         raise CheckpointError(f"{path}: no such file") from None
     except IsADirectoryError:
@@ -97,7 +100,7 @@ def _check_order(points: list[dict], path: Path, unit: str, first: int = 1) -> N
 def read_taps(path, route: list[dict]) -> list[dict]:
     """Passings from a taps file and a route: times in route order, or ``name,t`` rows."""
     path = Path(path)
-    text = _read_text(path)
+    text = _read_text(path, "taps file")
     if path.suffix.lower() == ".json":
         data = _load_json(path, text)
         if not isinstance(data, list):

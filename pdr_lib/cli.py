@@ -240,13 +240,14 @@ def main(argv=None) -> int:
     if not getattr(args, "run", None):
         parser.print_help()
         return 0
+    from .files import UnreadableFile
     from .profile import ProfileError
     from .recording import RecordingError
     from .validate import ValidationError
 
     try:
         return int(args.run(args) or 0)
-    except (RecordingError, InputError, ProfileError) as error:
+    except (RecordingError, InputError, ProfileError, UnreadableFile) as error:
         print(f"pdr: error: {one_line(error)}", file=sys.stderr)
         return 2
     except ValidationError as error:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import stat
 import tempfile
 from pathlib import Path
 
@@ -61,3 +62,54 @@ def directory_lock(folder):
 def write_text_atomic(path, text: str) -> None:
     with atomic_write(path) as stream:
         stream.write(text)
+
+
+#: The most a small input file may hold — a sidecar, a profile, a fixes, checkpoints or taps file:
+#: 16 MB. The largest the project writes is a sidecar of a 10 km simulated walk (about 0.4 MB: the
+#: 99 m walk's is 6.5 KB, 28 bytes a step of truth); a 16 MB sidecar (1.3 M step times) costs
+#: ``pdr info`` 1.6 CPU s and 64 MB more than a small one (measured with /usr/bin/time).
+SMALL_FILE_LIMIT = 16 << 20
+
+
+class UnreadableFile(ValueError):
+    """A file argument that is not a regular file of a readable size. ``reason`` says why, without
+    the path, for the callers that put the path in their own form; ``str()`` is
+    ``path: the WHAT reason`` ("w.json: the sidecar is a FIFO, not a regular file")."""
+
+    def __init__(self, path, reason: str, what: str = "file"):
+        self.path, self.reason, self.what = path, reason, what
+        super().__init__(f"{path}: the {what} {reason}")
+
+
+def open_regular(path, what: str = "file"):
+    """``path`` opened for reading in binary, if it is a regular file; else :class:`UnreadableFile`.
+
+    Opened without blocking (a FIFO's open waits for a writer), then checked on the open
+    descriptor: a FIFO, a socket or a device (``/dev/zero``, ``/dev/stdin``) is refused instead of
+    read for ever, and so is a directory. ``FileNotFoundError`` and ``PermissionError`` pass
+    through, for the caller's usual message."""
+    try:
+        descriptor = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
+    except IsADirectoryError:
+        raise UnreadableFile(path, "is a directory, not a regular file", what) from None
+    mode = os.fstat(descriptor).st_mode
+    if not stat.S_ISREG(mode):
+        os.close(descriptor)
+        kind = ("a directory" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode)
+                else "a socket" if stat.S_ISSOCK(mode) else "a device")
+        raise UnreadableFile(path, f"is {kind}, not a regular file", what)
+    return os.fdopen(descriptor, "rb")
+
+
+def read_limited(path, limit: int = SMALL_FILE_LIMIT, what: str = "file") -> bytes:
+    """The bytes of the regular file ``path`` (:func:`open_regular`), at most ``limit`` of them:
+    a larger file, or one that grows past the limit while read, is :class:`UnreadableFile` instead
+    of held in memory. Every small input (sidecar, profile, fixes, checkpoints, taps) is read so."""
+    with open_regular(path, what) as stream:
+        size = os.fstat(stream.fileno()).st_size
+        data = stream.read(limit + 1) if size <= limit else b""
+    if size > limit or len(data) > limit:
+        held = max(size, len(data))
+        raise UnreadableFile(path, f"holds {held:,} bytes, more than the {limit / 2**20:g} MB it may hold",
+                             what)
+    return data

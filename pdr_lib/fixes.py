@@ -42,6 +42,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .files import UnreadableFile, read_limited
 from .kalman import KalmanFilter
 
 #: χ² with 2 degrees of freedom at 99.9 %: a fix further than this (squared Mahalanobis) is an outlier.
@@ -56,9 +57,11 @@ def read_fixes(path) -> list[dict]:
     """Fixes from a JSON file: a list of ``{"t": s, "x": m, "y": m}`` in time order (one line errors)."""
     path = Path(path)
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
+        data = json.loads(read_limited(path, what="fixes file").decode("utf-8"))
     except FileNotFoundError:
         raise FixesError(f"{path}: no such file") from None
+    except UnreadableFile as error:
+        raise FixesError(str(error)) from None
     except (UnicodeDecodeError, json.JSONDecodeError) as error:
         line = getattr(error, "lineno", None)
         where = f" line {line}" if line else ""

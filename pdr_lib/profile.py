@@ -18,7 +18,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from .files import write_text_atomic
+from .files import UnreadableFile, read_limited, write_text_atomic
 
 VERSION = 1
 
@@ -37,7 +37,9 @@ def load_profile(path, must_exist: bool = True) -> dict:
     if path.is_dir():
         raise ProfileError(f"{path}: is a directory, not a profile file")
     try:
-        profile = json.loads(path.read_text(encoding="utf-8"))
+        profile = json.loads(read_limited(path, what="profile").decode("utf-8"))
+    except UnreadableFile as error:
+        raise ProfileError(str(error)) from None
     except UnicodeDecodeError:
         raise ProfileError(f"{path}: not a UTF-8 text file") from None
     except json.JSONDecodeError as error:

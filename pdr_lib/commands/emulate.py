@@ -15,24 +15,34 @@ import sys
 
 from ..cli import InputError
 from ..recording import read_recording
+from ..validate import float_in
 
 NAME = "emulate"
 HELP = "Emulate the compass and accelerometer on pseudo-terminals, replaying a recording (no hardware)."
+#: Replay speeds accepted: a hundred times slower to ten thousand times faster than real time (slower
+#: than that, one sample of a 20 Hz file would take over 5 s to come).
+SPEED_RANGE = (0.01, 10_000.0)
+#: The longest wait for a reader, and the most replays back to back: a day each way.
+MAX_WAIT_S = 86_400.0
+MAX_REPEAT = 10_000
 
 
 def add_arguments(parser):
     parser.add_argument("recording", help="a recording CSV: ax, ay, az and heading (or mx, my, mz)")
     parser.add_argument("--speed", default="1", metavar="X",
-                        help="replay X times faster than real time, or 'max' for as fast as read")
+                        help="replay X times faster than real time "
+                             f"({SPEED_RANGE[0]:g} to {SPEED_RANGE[1]:g}), or 'max' for as fast as read")
     parser.add_argument("--fault", action="append", default=None, metavar="SPEC",
                         help="[compass.|accel.]drop:P | garble:P | pause:T+D | disconnect:T[+D] (repeatable)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the drop and garble faults")
-    parser.add_argument("--repeat", type=int, default=1, help="replay the recording N times back to back")
+    parser.add_argument("--repeat", type=int, default=1,
+                        help=f"replay the recording N times back to back (1 to {MAX_REPEAT:,})")
     parser.add_argument("--link", metavar="DIR",
                         help="make DIR/compass and DIR/accel links to the ports and print those (stable "
                              "paths across a disconnect:T+D)")
-    parser.add_argument("--wait", type=float, default=30.0, metavar="S",
-                        help="give up if no reader opens both ports within S seconds")
+    parser.add_argument("--wait", type=float_in(0.0, MAX_WAIT_S, low_open=True, unit=" s"), default=30.0,
+                        metavar="S", help="give up if no reader opens both ports within S seconds "
+                                          f"(at most {MAX_WAIT_S:g})")
     parser.add_argument("--compass-order", default="heading,pitch,roll",
                         help="field order of the compass sentences")
 
@@ -44,8 +54,9 @@ def parse_speed(text: str) -> float | None:
         speed = float(text)
     except ValueError:
         raise InputError(f"--speed: expected a positive number or 'max', got {text!r}") from None
-    if not (math.isfinite(speed) and speed > 0):
-        raise InputError(f"--speed must be a positive number or 'max', got {text!r}")
+    low, high = SPEED_RANGE
+    if not (math.isfinite(speed) and low <= speed <= high):
+        raise InputError(f"--speed must be a number in [{low:g}, {high:g}] or 'max', got {text!r}")
     return speed
 
 
@@ -59,8 +70,8 @@ def run(args) -> int:
         compass_format = CompassFormat(order=tuple(n.strip() for n in args.compass_order.split(",")))
     except (FaultError, ValueError) as error:
         raise InputError(str(error)) from None
-    if args.repeat < 1:
-        raise InputError(f"--repeat must be at least 1, got {args.repeat}")
+    if not 1 <= args.repeat <= MAX_REPEAT:
+        raise InputError(f"--repeat must be 1 to {MAX_REPEAT:,}, got {args.repeat}")
     recording = read_recording(args.recording)
     try:
         emulator = Emulator(recording, speed=speed, faults=faults, seed=args.seed, repeat=args.repeat,

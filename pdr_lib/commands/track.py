@@ -287,10 +287,14 @@ def write_steps_csv(steps, path) -> None:
 def plot_track_file(result, recording, args, positions=None) -> None:
     import pandas as pd
 
+    from ..files import open_regular
     from ..plot_cli import track_figure, write_plot
 
     truth_file = recording.path.with_name(recording.path.stem + ".truth.csv")  # written by pdr simulate
-    truth_path = pd.read_csv(truth_file, usecols=["x", "y"]) if truth_file.exists() else None
+    truth_path = None
+    if truth_file.exists():
+        with open_regular(truth_file, "truth file") as stream:  # a FIFO of that name would block
+            truth_path = pd.read_csv(stream, usecols=["x", "y"])
     method = "faithful port" if args.faithful else "corrected tracker"
     title = f"{recording.path.name}: {len(result.steps)} steps, {result.distance_m:.1f} m ({method})"
     if args.fixes:

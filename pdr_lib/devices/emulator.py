@@ -103,6 +103,8 @@ class PtyPort:
         self.link = Path(link) if link is not None else None
         self.master = None
         self.closed_for_good = False
+        #: Whether the emulator is stopping: a write waiting for a reader that does not read gives up.
+        self.stopping = lambda: False
         self._open()
 
     def _open(self) -> None:
@@ -110,6 +112,7 @@ class PtyPort:
         tty.setraw(slave)  # no echo, no CR/LF translation: bytes pass as they are
         self.device = os.ttyname(slave)
         os.close(slave)  # the reader's open() is the only one: its close is visible here (POLLHUP)
+        os.set_blocking(master, False)  # a full buffer waits in write(), where a stop is seen
         self.master = master
         self._poll = select.poll()
         self._poll.register(master, select.POLLIN | select.POLLHUP)
@@ -142,7 +145,12 @@ class PtyPort:
         view = memoryview(data)
         try:
             while view:
-                view = view[os.write(self.master, view):]
+                try:
+                    view = view[os.write(self.master, view):]
+                except BlockingIOError:  # the reader is not reading: wait for room, but not past a stop
+                    if self.stopping():
+                        return False
+                    select.select([], [self.master], [], 0.05)
         except OSError as error:
             if error.errno in (errno.EIO, errno.EBADF):
                 return False
@@ -257,6 +265,8 @@ class Emulator:
                  compass_format: CompassFormat = COMPASS_FORMAT, accel_format: AccelFormat = ACCEL_FORMAT):
         if speed is not None and not (np.isfinite(speed) and speed > 0):
             raise ValueError(f"speed must be a positive number, got {speed}")
+        if not (np.isfinite(wait_s) and wait_s > 0):  # nan: the wait for a reader would never end
+            raise ValueError(f"the wait for a reader must be a positive number of seconds, got {wait_s}")
         self.recording, self.speed, self.faults = recording, speed, tuple(faults)
         self.repeat, self.wait_s = int(repeat), float(wait_s)
         self.rng = np.random.default_rng(seed)
@@ -266,6 +276,8 @@ class Emulator:
         self.accel_format = accel_format
         link_dir = Path(link_dir) if link_dir is not None else None
         self.ports = {name: PtyPort(link_dir / name if link_dir else None) for name in DEVICES}
+        for port in self.ports.values():
+            port.stopping = lambda: self._stopping
         self.sent = {name: 0 for name in DEVICES}
         self.dropped = {name: 0 for name in DEVICES}
         self._stopping = False
@@ -381,7 +393,7 @@ class Emulator:
                 port.write(reply)
 
     def _wait_until(self, when: float, row: int) -> None:
-        while True:
+        while not self._stopping:  # a stop (SIGTERM, the end of ``emulated``) ends any wait
             self._answer_commands(row)
             left = when - time.monotonic()
             if left <= 0:

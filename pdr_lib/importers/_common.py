@@ -19,6 +19,7 @@ Every repair is written to the sidecar's ``import_repairs`` list, so nothing is 
 from __future__ import annotations
 
 import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -26,8 +27,10 @@ import numpy as np
 import pandas as pd
 
 from ..conventions import heading_from_east_north, wrap_degrees
+from ..files import UnreadableFile, open_regular, read_limited
 from ..placement import AXIS_MAPPING, phone_to_body
 from ..recording import Recording, RecordingError
+from ..validate import printable
 
 
 @dataclass
@@ -111,10 +114,21 @@ def wrap_heading(degrees) -> np.ndarray:
     return wrap_degrees(np.asarray(degrees, float))
 
 
+#: The most bytes one file of an export may hold (a zip entry once inflated, or a file of a folder):
+#: 128 MB, over a day of one sensor at 100 Hz in Sensor Logger's CSV; the importers hold a table
+#: as text and rows while they read it, so a zip bomb's 3 GB entry is refused, never inflated.
+EXPORT_FILE_LIMIT = 128 << 20
+#: Errors a damaged zip raises while an entry is read: bad CRC, a corrupt deflate stream, a
+#: truncated archive, an unsupported or encrypted entry.
+_ZIP_ERRORS = (zipfile.BadZipFile, zlib.error, EOFError, NotImplementedError, RuntimeError, OSError)
+
+
 class Export:
     """The files of an export given as a folder, a zip archive, or one file; names relative to it.
 
-    A zip whose entries all sit in one top folder is read as that folder.
+    A zip whose entries all sit in one top folder is read as that folder. Every file is read
+    through a regular-file check and :data:`EXPORT_FILE_LIMIT` (:func:`pdr_lib.files.read_limited`;
+    a zip entry by its inflated size, then read no further than the limit).
     """
 
     def __init__(self, path):
@@ -126,8 +140,16 @@ class Export:
             self.names = sorted(str(p.relative_to(self.path)).replace("\\", "/")
                                 for p in self.path.rglob("*") if p.is_file())
             self._prefix = ""
-        elif zipfile.is_zipfile(self.path):
-            self._zip = zipfile.ZipFile(self.path)
+            return
+        try:  # a FIFO or a device is refused before zipfile opens it (a FIFO would block)
+            open_regular(self.path, "export").close()
+        except UnreadableFile as error:
+            raise RecordingError(self.path, f"the {error.what} {error.reason}") from None
+        if zipfile.is_zipfile(self.path):
+            try:
+                self._zip = zipfile.ZipFile(self.path)
+            except _ZIP_ERRORS as error:
+                raise RecordingError(self.path, f"a damaged zip archive ({error})") from None
             entries = [n for n in self._zip.namelist() if not n.endswith("/")]
             tops = {n.split("/", 1)[0] for n in entries}
             self._prefix = next(iter(tops)) + "/" if len(tops) == 1 and all("/" in n for n in entries) else ""
@@ -143,17 +165,36 @@ class Export:
     def read_text(self, name: str) -> str:
         try:
             if self._prefix is None:
-                data = self.path.read_bytes()
+                data = read_limited(self.path, EXPORT_FILE_LIMIT, "export file")
             elif self._zip is not None:
-                data = self._zip.read(self._prefix + name)
+                data = self._read_entry(self._prefix + name)
             else:
-                data = (self.path / name).read_bytes()
+                data = read_limited(self.path / name, EXPORT_FILE_LIMIT, "export file")
         except (KeyError, FileNotFoundError):
             raise RecordingError(self.path, f"the export has no file {name!r}") from None
+        except UnreadableFile as error:
+            raise RecordingError(self.where(name), f"the {error.what} {error.reason}") from None
         try:
             return data.decode("utf-8-sig")
         except UnicodeDecodeError:
             raise RecordingError(self.where(name), "not a UTF-8 text file") from None
+
+    def _read_entry(self, entry: str) -> bytes:
+        """One zip entry, inflated no further than :data:`EXPORT_FILE_LIMIT`; a damaged one is one line."""
+        info = self._zip.getinfo(entry)  # KeyError: no such entry
+        where = f"{self.path}:{entry}"
+        if info.file_size > EXPORT_FILE_LIMIT:
+            raise RecordingError(where, f"the zip entry inflates to {info.file_size:,} bytes, more than the "
+                                        f"{EXPORT_FILE_LIMIT >> 20} MB an export file may hold")
+        try:
+            with self._zip.open(info) as stream:
+                data = stream.read(EXPORT_FILE_LIMIT + 1)
+        except _ZIP_ERRORS as error:
+            raise RecordingError(where, f"a damaged zip entry ({printable(str(error), 120)})") from None
+        if len(data) > EXPORT_FILE_LIMIT:  # a header that understates the size
+            raise RecordingError(where, f"the zip entry inflates to more than the {EXPORT_FILE_LIMIT >> 20} "
+                                        "MB an export file may hold")
+        return data
 
     def where(self, name: str) -> str:
         return str(self.path) if self._prefix is None else f"{self.path}:{name}"

@@ -69,7 +69,8 @@ def read(export: Export) -> Streams:
     name = export.find("Orientation.csv")
     if name:
         header, rows = read_table(export.read_text(name), export.where(name))
-        t = column(header, rows, export.where(name), "seconds_elapsed")
+        t = _finite(column(header, rows, export.where(name), "seconds_elapsed"), export.where(name),
+                    "seconds_elapsed")
         yaw, pitch, roll = (np.degrees(column(header, rows, export.where(name), c))
                             for c in ("yaw", "pitch", "roll"))
         heading = wrap_heading(yaw if platform == "android" else -yaw)
@@ -98,9 +99,15 @@ def _metadata(export: Export) -> dict:
 def _xyz(export: Export, name: str) -> tuple[np.ndarray, np.ndarray]:
     where = export.where(name)
     header, rows = read_table(export.read_text(name), where)
-    t = column(header, rows, where, "seconds_elapsed")
-    values = np.column_stack([column(header, rows, where, axis) for axis in "xyz"])
-    if not np.isfinite(values).all():
-        i = int(np.flatnonzero(~np.isfinite(values).all(axis=1))[0])
-        raise RecordingError(where, "empty or non-finite value", line=i + 2)
+    t = _finite(column(header, rows, where, "seconds_elapsed"), where, "seconds_elapsed")
+    values = np.column_stack([_finite(column(header, rows, where, axis), where, axis) for axis in "xyz"])
     return t, values
+
+
+def _finite(values: np.ndarray, where: str, name: str) -> np.ndarray:
+    """``values`` if every one is a finite number, else one line naming the first empty cell's line
+    (the table's rows start at line 2) and its column."""
+    bad = np.flatnonzero(~np.isfinite(values))
+    if len(bad):
+        raise RecordingError(where, "empty or non-finite value", line=int(bad[0]) + 2, column=name)
+    return values
