@@ -447,3 +447,36 @@ def test_emulate_at_its_slowest_speed_stops_on_sigterm_within_a_second(tmp_path)
             process.wait()
         process.stdout.close()
         process.stderr.close()
+
+
+# ------------------------------------------------------------------ simulate --route: linear in the waypoints
+
+def _zigzag(n, step_m=0.1):
+    points = [(0.0, 0.0)]
+    for i in range(n - 1):
+        points.append((points[-1][0] + (step_m if i % 2 else -step_m), points[-1][1] + step_m))
+    return points
+
+
+def test_route_simulation_work_is_linear_in_the_waypoints(monkeypatch):
+    """The corners' heading blends touch their own windows only: of the smoothstep evaluations, only
+    the step envelope's two cover the whole internal grid, where the old loop evaluated the whole
+    grid twice per corner (7,996 times here)."""
+    from pdr_lib.simulate import core, simulate_walk
+
+    evaluated = []
+    real = core.smoothstep
+    monkeypatch.setattr(core, "smoothstep", lambda x: evaluated.append(np.size(x)) or real(x))
+    simulate_walk(route=_zigzag(4000), seed=1)
+    grid = max(evaluated)
+    assert evaluated.count(grid) == 2, evaluated.count(grid)
+    assert len(evaluated) == 2 + 2 * 3998  # both profiles (course and trunk), each corner once
+    assert max(n for n in evaluated if n != grid) < grid / 100
+
+
+def test_simulate_with_4000_waypoints_finishes_in_seconds(capsys, tmp_path):
+    route = ";".join(f"{x:.2f},{y:.2f}" for x, y in _zigzag(4000))
+    start = time.perf_counter()
+    assert main(["simulate", "--route", route, "--out", str(tmp_path / "zigzag.csv")]) == 0
+    assert time.perf_counter() - start < 10.0
+    assert "zigzag.csv" in capsys.readouterr().out

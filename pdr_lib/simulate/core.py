@@ -65,12 +65,23 @@ def _walker(user) -> Walker:
 
 
 def _turn_profile(t, s, turns, window_s, lead):
-    """Cumulative heading change [deg] at ``t`` for corners passed at distances ``turns``."""
+    """Cumulative heading change [deg] at ``t`` for corners passed at distances ``turns``.
+
+    Each corner's blend touches only its own window (two samples wider, where the smoothstep is
+    exactly 0 before and 1 after); the whole angle is added after it through one cumulative sum,
+    so the work is linear in corners plus samples (4,000 waypoints took 119 s over the whole grid
+    per corner). Where windows do not overlap, the sums are the same floats, added in the same order."""
     change = np.zeros(len(t))
+    passed_whole = np.zeros(len(t) + 1)
     for where, angle in turns:
         passed = t[np.searchsorted(s, where)]
         width = window_s * max(abs(angle) / 90.0, 1.0 / 3.0)
-        change += angle * smoothstep((t - passed + lead * width) / width + 0.5)
+        begin = np.searchsorted(t, passed - (lead + 0.5) * width, side="left") - 2
+        end = np.searchsorted(t, passed + (0.5 - lead) * width, side="right") + 2
+        begin, end = max(begin, 0), min(end, len(t))
+        change[begin:end] += angle * smoothstep((t[begin:end] - passed + lead * width) / width + 0.5)
+        passed_whole[end] += angle
+    change += np.cumsum(passed_whole[:-1])
     return change
 
 

@@ -176,10 +176,13 @@ def plan_steps(walker: Walker, pace: str, route: Polyline, t_start: float, rng) 
     centres = np.cumsum(lengths) - lengths / 2
     centres *= route.length / centres[-1]
     for where, angle in route.turns:
-        near = np.clip(1.0 - np.abs(centres - where) / (1.5 * step), 0.0, 1.0)
+        # only the steps within 1.5 steps of the corner change (elsewhere the factor is 0): linear work
+        first, last = np.searchsorted(centres, [where - 1.5 * step, where + 1.5 * step])
+        first, last = max(first - 1, 0), last + 1
+        near = np.clip(1.0 - np.abs(centres[first:last] - where) / (1.5 * step), 0.0, 1.0)
         factor = walker.turn_shortening * min(abs(angle), 180.0) / 90.0 * near
-        lengths *= 1.0 - factor
-        times *= 1.0 - factor / 2
+        lengths[first:last] *= 1.0 - factor
+        times[first:last] *= 1.0 - factor / 2
     lengths *= route.length / lengths.sum()
     positions = np.concatenate([[0.0], np.cumsum(lengths)])
     positions[-1] = route.length
