@@ -14,6 +14,7 @@ import os
 import pkgutil
 import re
 import sys
+import warnings
 from pathlib import Path
 
 from . import __version__, commands
@@ -246,7 +247,16 @@ def main(argv=None) -> int:
     from .validate import ValidationError
 
     try:
-        return int(args.run(args) or 0)
+        with warnings.catch_warnings():
+            # numpy's overflow and invalid-value warnings mean an input too large for the arithmetic
+            # (1e308 in a start, a fix, a profile): one error line, not warnings around an answer
+            warnings.simplefilter("error", RuntimeWarning)
+            return int(args.run(args) or 0)
+    except RuntimeWarning as warning:
+        print(f"pdr: error: a number in the input is too large for the computation ({one_line(warning)}): "
+              "look for values such as 1e308 in the recording, its sidecar, the profile or the fixes",
+              file=sys.stderr)
+        return 2
     except (RecordingError, InputError, ProfileError, UnreadableFile) as error:
         print(f"pdr: error: {one_line(error)}", file=sys.stderr)
         return 2
@@ -304,9 +314,10 @@ def round_like_python(values, digits: int):
 
     values = np.asarray(values, dtype=float)
     scale = 10.0 ** digits
-    scaled = values * scale
-    out = np.rint(scaled) / scale
-    off_half = np.abs(scaled - np.floor(scaled) - 0.5)
+    with np.errstate(over="ignore", invalid="ignore"):  # 1e308 overflows here; ``round`` redoes it below
+        scaled = values * scale
+        out = np.rint(scaled) / scale
+        off_half = np.abs(scaled - np.floor(scaled) - 0.5)
     doubtful = np.flatnonzero(~(off_half > 1e-6) | ~(np.abs(scaled) < 2.0 ** 52))
     flat_in, flat_out = values.reshape(-1), out.reshape(-1)
     for i in doubtful.tolist():

@@ -45,6 +45,9 @@ import pandas as pd
 from .files import UnreadableFile, read_limited
 from .kalman import KalmanFilter
 
+#: The largest map coordinate of a fix [m]: a quarter of the Earth's circumference; a floor plan's
+#: are thousands of times smaller, and squares of 1e308 overflow the filter.
+MAX_COORDINATE_M = 1e7
 #: χ² with 2 degrees of freedom at 99.9 %: a fix further than this (squared Mahalanobis) is an outlier.
 CHI2_2DOF_999 = 13.82
 
@@ -82,6 +85,9 @@ def validate_fixes(data, where: str = "<fixes>") -> list[dict]:
             value = entry.get(key)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise FixesError(f"{where}: fix {i}: field '{key}' must be a finite number, got {value!r}")
+            if key != "t" and abs(value) > MAX_COORDINATE_M:  # 1e308 overflowed the filter's squares
+                raise FixesError(f"{where}: fix {i}: field '{key}' = {value:g} m is beyond the "
+                                 f"±{MAX_COORDINATE_M:g} m of a floor plan")
             fix[key] = float(value)
         if fix["t"] < last_t:
             raise FixesError(f"{where}: fix {i}: field 't' = {fix['t']} is before the previous fix's"

@@ -480,3 +480,68 @@ def test_simulate_with_4000_waypoints_finishes_in_seconds(capsys, tmp_path):
     assert main(["simulate", "--route", route, "--out", str(tmp_path / "zigzag.csv")]) == 0
     assert time.perf_counter() - start < 10.0
     assert "zigzag.csv" in capsys.readouterr().out
+
+
+# ------------------------------------------------------------------ pdr steps: the detectors in chunks
+
+@pytest.mark.parametrize("method", ["peak", "zero-crossing", "band-peaks-bouts", "combined"])
+def test_detect_in_chunks_gives_the_steps_of_one_chunk(monkeypatch, method):
+    """``detect`` streams a recording in chunks of DETECT_CHUNK samples (memory bounded by the chunk):
+    the events are those of the stream fed the whole projected signal at once, bit for bit."""
+    from pdr_lib.simulate import simulate_walk
+    from pdr_lib.steps import METHODS, base
+    from pdr_lib.steps.base import StepEvents
+    from pdr_lib.vertical import vertical_acceleration
+
+    walk = simulate_walk(seed=2, rate_hz=50.0).recording
+    detector = METHODS[method]()
+    fs = walk.rate_hz
+    vertical = vertical_acceleration(walk.acc, fs, "auto")
+    signal = np.column_stack([walk.acc[:, 0], vertical]) if detector.input_kind == "foot" else vertical
+    stream = detector.stream(fs)
+    whole = StepEvents.from_steps(stream.update(signal) + stream.flush()).at_times(walk.t)
+    monkeypatch.setattr(base, "DETECT_CHUNK", 777)  # many chunks, none a multiple of anything
+    chunked = detector.detect(walk)
+    assert len(chunked) == len(whole) > 50
+    for name in ("times", "index", "a_max", "a_min", "duration"):
+        np.testing.assert_array_equal(getattr(chunked, name), getattr(whole, name))
+
+
+# ------------------------------------------------------------------ RuntimeWarning: one line or none
+
+def test_fixes_at_1e308_are_one_line_not_warnings_and_a_traceback(capsys, tmp_path, walk_file):
+    fixes = tmp_path / "fixes.json"
+    fixes.write_text(json.dumps([{"t": 10.0, "x": 1e308, "y": 0.0}]))
+    refused(capsys, "track", walk_file, "--fixes", fixes, words=(str(fixes), "fix 1", "field 'x'", "1e+308"))
+
+
+def test_a_route_at_1e308_is_one_line_without_warnings(capsys, tmp_path):
+    refused(capsys, "simulate", "--route", "1e308,0;-1e308,0", "--out", tmp_path / "far.csv",
+            words=("route waypoints", "1e+07 m"))
+
+
+def test_an_overflow_inside_a_command_is_one_error_line(capsys, tmp_path, walk_file):
+    """A step-length profile of K = 1e308 overflows the distance: numpy's RuntimeWarning becomes the
+    command's one error line (exit 2), never warnings and then a traceback or an infinite answer."""
+    profile = tmp_path / "me.json"
+    section = {"model": "weinberg", "params": {"K": 1e308}}
+    profile.write_text(json.dumps({"version": 1, "step_length": section}))
+    refused(capsys, "track", walk_file, "--profile", profile, words=("too large", "1e308"))
+
+
+def test_a_start_at_1e308_prints_no_runtime_warning(capsys, tmp_path, walk_file):
+    """The rounding of the text answer handles 1e308 itself (``round`` for the values numpy cannot):
+    the warnings it raised on the way are silenced, the answer is unchanged."""
+    import warnings
+
+    walk_file.with_suffix(".json").write_text(json.dumps({"start": {"x": 1e308, "y": 0.0}}))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        code = main(["track", str(walk_file)])
+    out, err = capsys.readouterr()
+    assert code == 0 and "Traceback" not in err, err
+    assert not [w for w in caught if issubclass(w.category, RuntimeWarning)], [str(w.message) for w in caught]
+    from pdr_lib.cli import round_like_python
+
+    values = np.array([[1e308, -1e308, 1.23456789]])
+    np.testing.assert_array_equal(round_like_python(values, 4), [[1e308, -1e308, 1.2346]])

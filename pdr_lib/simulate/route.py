@@ -21,6 +21,9 @@ from ..conventions import heading_from_east_north, wrap_degrees_signed
 
 #: Table 6.3.1: true coordinates [m] of the five checkpoints of the evaluation route.
 THESIS_CHECKPOINTS = [(49.09, 21.14), (49.09, 46.51), (71.85, 46.51), (71.85, 17.98), (49.09, 17.98)]
+#: The largest waypoint coordinate [m]: a quarter of the Earth's circumference (routes are at most
+#: 10 km long anyway).
+MAX_COORDINATE_M = 1e7
 #: Table 5.2.2: the straight walk's length [m].
 STRAIGHT_LENGTH_M = 75.0
 
@@ -40,6 +43,9 @@ def route_polyline(route="thesis", length_m: float = STRAIGHT_LENGTH_M) -> np.nd
         raise ValueError("a route needs at least two (x, y) waypoints")
     if not np.all(np.isfinite(points)):
         raise ValueError("route waypoints must be finite numbers")
+    if np.max(np.abs(points)) > MAX_COORDINATE_M:  # their differences would overflow (1e308 - -1e308)
+        raise ValueError(f"route waypoints must lie within ±{MAX_COORDINATE_M:g} m, got "
+                         f"{np.max(np.abs(points)):g}")
     if np.any(np.hypot(*np.diff(points, axis=0).T) < 0.01):
         raise ValueError("two consecutive route waypoints coincide (segments must be at least 1 cm)")
     return points

@@ -32,6 +32,9 @@ from ..vertical import VerticalStream, vertical_acceleration
 
 #: Longest step considered when annotating extremes [s]: an isolated step looks back this far.
 MAX_STEP_S = 2.0
+#: ``detect`` feeds its stream this many samples at a time (14 min at 20 Hz): the same steps as one
+#: chunk (the stream's contract), with temporaries bounded by the chunk instead of the recording.
+DETECT_CHUNK = 1 << 14
 
 
 class Step(NamedTuple):
@@ -57,6 +60,12 @@ class StepEvents:
         columns = list(zip(*steps, strict=True)) if steps else [[]] * 5
         return cls(np.asarray(columns[0], float), np.asarray(columns[1], int),
                    *(np.asarray(c, float) for c in columns[2:]))
+
+    @classmethod
+    def concatenate(cls, parts) -> StepEvents:
+        """The events of ``parts`` one after the other (the parts of one stream, in order)."""
+        return cls(*(np.concatenate([getattr(p, name) for p in parts])
+                     for name in ("times", "index", "a_max", "a_min", "duration")))
 
     def __len__(self) -> int:
         return len(self.times)
@@ -166,13 +175,24 @@ class StepDetector:
     def detect(self, data, fs: float | None = None, vertical: str = "auto") -> StepEvents:
         """Steps of a whole recording (:class:`Recording`, any orientation) or of an input array."""
         if isinstance(data, Recording):
-            x, fs, t = self.input_from_recording(data, vertical)
+            # the raw accelerations a chunk at a time, projected in the stream: the whole-file input
+            # and the detectors' temporaries were ~250 bytes a sample (a day at 20 Hz: 630 MB)
+            uniform = ensure_uniform(data)
+            fs, t = float(uniform.rate_hz), uniform.t
+            stream = self.stream(fs, vertical=vertical)
+            axes = [uniform.samples[name].to_numpy(dtype=float) for name in ("ax", "ay", "az")]  # views
+            chunks = (np.column_stack([a[i:i + DETECT_CHUNK] for a in axes])
+                      for i in range(0, len(axes[0]), DETECT_CHUNK))
         else:
             if fs is None:
                 raise ValueError("an array needs its sampling rate fs [Hz]")
             x, t = np.asarray(data, dtype=float), None
-        stream = self.stream(fs)
-        events = StepEvents.from_steps(stream.update(x) + stream.flush())
+            stream = self.stream(fs)
+            chunks = (x[i:i + DETECT_CHUNK] for i in range(0, len(x), DETECT_CHUNK))
+        # each chunk's steps as arrays at once: a day's 155,520 Step tuples were 30 MB more
+        parts = [StepEvents.from_steps(stream.update(chunk)) for chunk in chunks]
+        parts.append(StepEvents.from_steps(stream.flush()))
+        events = StepEvents.concatenate(parts)
         return events.at_times(t) if t is not None else events
 
     def input_from_recording(self, recording: Recording, vertical: str = "auto"):
