@@ -8,9 +8,9 @@ a case about memory runs as its own process whose peak is read with ``os.wait4``
 
 import json
 import os
-import resource
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -54,26 +54,32 @@ def environment():
 
 
 def run_measured(argv, limit_as=None, timeout=60):
-    """(exit status, stderr, peak RSS in MB) of ``python -m pdr_lib ARGV`` as its own process."""
-    def limit():
-        if limit_as is not None:
-            resource.setrlimit(resource.RLIMIT_AS, (limit_as, limit_as))
+    """(exit status, stderr, peak RSS in MB) of the command line ``pdr ARGV`` as its own process.
 
-    process = subprocess.Popen([sys.executable, "-m", "pdr_lib", *map(str, argv)], stdout=subprocess.DEVNULL,
-                               stderr=subprocess.PIPE, env=environment(), preexec_fn=limit)
-    deadline = time.monotonic() + timeout
-    while True:
-        pid, status, usage = os.wait4(process.pid, os.WNOHANG)
-        if pid:
-            break
-        if time.monotonic() > deadline:
-            process.kill()
-            os.wait4(process.pid, 0)
-            pytest.fail(f"pdr {' '.join(map(str, argv))} ran for more than {timeout} s")
-        time.sleep(0.02)
-    error = process.stderr.read().decode("utf-8", "replace")
-    process.stderr.close()
-    return os.waitstatus_to_exitcode(status), error, usage.ru_maxrss / 1024
+    The peak is the child's own VmHWM, written as it ends: ``ru_maxrss`` would count the pages of
+    the (large) test process it was forked from. ``limit_as`` bounds its address space."""
+    peak_file = Path(tempfile.mkstemp(prefix="peak.", suffix=".txt")[1])
+    script = ("import resource, sys\n"
+              f"limit = {limit_as if limit_as is not None else -1}\n"
+              "if limit > 0:\n"
+              "    resource.setrlimit(resource.RLIMIT_AS, (limit, limit))\n"
+              "from pdr_lib.cli import main\n"
+              "try:\n"
+              "    status = main(sys.argv[1:])\n"
+              "finally:\n"
+              "    peak = [line.split()[1] for line in open('/proc/self/status')\n"
+              "            if line.startswith('VmHWM')]\n"
+              f"    open({str(peak_file)!r}, 'w').write(peak[0])\n"
+              "sys.exit(status)\n")
+    try:
+        result = subprocess.run([sys.executable, "-c", script, *map(str, argv)], stdout=subprocess.DEVNULL,
+                                stderr=subprocess.PIPE, env=environment(), timeout=timeout)
+        peak_kb = int(peak_file.read_text() or 0)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"pdr {' '.join(map(str, argv))} ran for more than {timeout} s")
+    finally:
+        peak_file.unlink(missing_ok=True)
+    return result.returncode, result.stderr.decode("utf-8", "replace"), peak_kb / 1024
 
 
 def finishes(function, seconds=10.0):
