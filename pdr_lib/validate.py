@@ -315,12 +315,18 @@ def _first_unheld(value):
     return None
 
 
-def load_json(path):
-    """:func:`parse_json` of the UTF-8 file ``path``; a file that cannot be read is a
+def load_json(path, what: str = "JSON file"):
+    """:func:`parse_json` of the UTF-8 file ``path`` (at most :data:`pdr_lib.files.SMALL_FILE_LIMIT`
+    bytes, a regular file); a file that cannot be read is a
     :class:`ValidationError` too ("no such file", "is a directory", "not UTF-8 text")."""
+    from .files import UnreadableFile, read_limited
+
     path = Path(path)
-    try:
-        text = path.read_bytes().decode("utf-8-sig")
+    try:  # a regular file of a bounded size: a FIFO or /dev/zero is refused, never read for ever
+        text = read_limited(path, what=what).decode("utf-8-sig")
+    except UnreadableFile as error:
+        raise ValidationError(error.reason.replace("is ", f"the {what} is ", 1)
+                              if error.reason.startswith("is ") else f"the {what} {error.reason}") from None
     except FileNotFoundError:
         raise ValidationError("no such file") from None
     except IsADirectoryError:

@@ -211,3 +211,12 @@ def _xyz(export: Export, name: str, clock: _Clock) -> tuple[np.ndarray, np.ndarr
         i = int(np.flatnonzero(~np.isfinite(values).all(axis=1))[0])
         raise RecordingError(where, "empty or non-finite value", line=i + 2)
     return t, values
+
+
+def _finite(values: np.ndarray, where: str, name: str) -> np.ndarray:
+    """``values`` if every one is a finite number, else one line naming the first empty cell's line
+    (the table's rows start at line 2) and its column."""
+    bad = np.flatnonzero(~np.isfinite(values))
+    if len(bad):
+        raise RecordingError(where, "empty or non-finite value", line=int(bad[0]) + 2, column=name)
+    return values
