@@ -56,7 +56,7 @@ def read_fixes(path) -> list[dict]:
     """Fixes from a JSON file: a list of ``{"t": s, "x": m, "y": m}`` in time order (one line errors)."""
     path = Path(path)
     try:
-        data = load_json(path)
+        data = load_json(path, what="fixes file")
     except ValidationError as error:
         raise FixesError(located(path, error)) from None
     return validate_fixes(data, str(path))

@@ -46,7 +46,7 @@ def load_profile(path, must_exist: bool = True) -> dict:
             raise ProfileError(f"{path}: no such profile")
         return {"version": VERSION}
     try:
-        profile = load_json(path)
+        profile = load_json(path, what="profile")
     except ValidationError as error:
         raise ProfileError(located(path, error)) from None
     if not isinstance(profile, dict):

@@ -236,7 +236,7 @@ def test_the_reader_reserves_address_space_for_the_rows_not_for_the_bytes(tmp_pa
     """A 59 MB file of 10 columns (600,000 rows, 48 MB of floats) read within its own size plus
     96 MB of address space beyond what the imports take (the old reader reserved 3× the file)."""
     rng = np.random.default_rng(0)
-    values = rng.normal(0, 1, (1000, 9)) + [0, 0, 9.8, 0, 0, 0, 0, 0, 0]
+    values = rng.normal(0, 1, (1000, 9)) + [0, 0, 9.8, 0, 0, 0, 20, 0, -40]  # a field in µT (D-0.7)
     rest = [",".join(f"{v:.7g}" for v in row) for row in values]
     path = tmp_path / "wide.csv"
     with open(path, "w", encoding="utf-8") as stream:
@@ -527,12 +527,23 @@ def test_a_route_at_1e308_is_one_line_without_warnings(capsys, tmp_path):
 
 
 def test_an_overflow_inside_a_command_is_one_error_line(capsys, tmp_path, walk_file):
-    """A step-length profile of K = 1e308 overflows the distance: numpy's RuntimeWarning becomes the
-    command's one error line (exit 2), never warnings and then a traceback or an infinite answer."""
+    """A step-length profile of K = 1e308 overflowed the distance (warnings, then a traceback or an
+    infinite answer): it is one error line (exit 2) — since D-0.7 the profile's range check names it
+    before any arithmetic; any RuntimeWarning left inside a command is turned into one line too."""
     profile = tmp_path / "me.json"
     section = {"model": "weinberg", "params": {"K": 1e308}}
     profile.write_text(json.dumps({"version": 1, "step_length": section}))
-    refused(capsys, "track", walk_file, "--profile", profile, words=("too large", "1e308"))
+    refused(capsys, "track", walk_file, "--profile", profile, words=("K", "1e+308"))
+
+
+def test_a_runtime_warning_inside_a_command_is_one_error_line(capsys, monkeypatch, walk_file):
+    import pdr_lib.commands.info as info
+
+    def overflowing(args):
+        return int(np.float64(1e308) * 10 > 0)  # numpy warns: overflow in multiply
+
+    monkeypatch.setattr(info, "run", overflowing)
+    refused(capsys, "info", walk_file, words=("too large",))
 
 
 def test_a_start_at_1e308_prints_no_runtime_warning(capsys, tmp_path, walk_file):
@@ -545,7 +556,8 @@ def test_a_start_at_1e308_prints_no_runtime_warning(capsys, tmp_path, walk_file)
         warnings.simplefilter("always")
         code = main(["track", str(walk_file)])
     out, err = capsys.readouterr()
-    assert code == 0 and "Traceback" not in err, err
+    # refused by the sidecar's coordinate range since D-0.7, before any arithmetic warns
+    assert code == 2 and "start.x" in err and "Traceback" not in err, err
     assert not [w for w in caught if issubclass(w.category, RuntimeWarning)], [str(w.message) for w in caught]
     from pdr_lib.cli import round_like_python
 

@@ -59,7 +59,10 @@ def test_a_burst_of_dropped_samples_is_found_and_resampled(capsys, tmp_path, wal
     assert "burst" in info["timing_anomaly"] and "about 200 samples missing" in info["timing_anomaly"]
     out, err = succeeds(capsys, "track", path, "--json")
     assert "about 200 samples missing" in err
-    assert json.loads(out)["n_steps"] == 144  # as the walk itself (139 when used as uniformly sampled)
+    resampled = json.loads(out)["n_steps"]
+    out, _ = succeeds(capsys, "track", walk, "--json")
+    # as the walk itself (144 true steps; with the chapter-6 rules 139 when used as uniformly sampled)
+    assert resampled == json.loads(out)["n_steps"]
 
 
 def test_jitter_without_drift_stays_regular(capsys, tmp_path, walk):
