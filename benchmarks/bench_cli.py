@@ -2,7 +2,7 @@
 
 Input: a synthetic 24-hour recording at 20 Hz (1,728,000 samples; walking bouts at 1.6–2.0 Hz and
 standing, the day of ``bench_tracker.py``) with the columns of a simulated walk (t, ax..az,
-mx..mz, heading, pitch, roll), written by :func:`pdr_lib.recording.write_recording` into a
+mx..mz, heading, pitch, roll), written by :func:`pdr_lib.io.recording.write_recording` into a
 temporary folder (147 MB). ``pdr track FILE --json`` runs as its own process (start-up, imports,
 reading, validation, tracking and JSON output all count), REPEATS times; the figure is the median
 wall time, and the peak resident memory of the process from ``os.wait4``. Also timed: ``pdr --help``
@@ -37,7 +37,7 @@ def write_day(path: Path, hours: float) -> int:
     sys.path.insert(0, str(Path(__file__).parent))
     from bench_tracker import day_of_walking  # the same synthetic day
 
-    from pdr_lib.recording import from_arrays, write_recording
+    from pdr_lib.io.recording import from_arrays, write_recording
 
     chunks = list(day_of_walking(hours, 72_000))
     columns = {k: np.concatenate([c[k] for c in chunks]) for k in chunks[0]}

@@ -29,7 +29,7 @@ import psutil
 from pdr_lib.devices.h48c import AccelFormat
 from pdr_lib.devices.hmr3300 import CompassFormat
 from pdr_lib.devices.recorder import DeviceSpec, record_to_file
-from pdr_lib.recording import write_recording
+from pdr_lib.io.recording import write_recording
 from pdr_lib.simulate import simulate_walk
 
 RATE_HZ = 20.0

@@ -18,10 +18,10 @@ import time
 
 import numpy as np
 
+from pdr_lib.io.recording import read_recording
 from pdr_lib.paths import DATA
-from pdr_lib.recording import read_recording
 from pdr_lib.steps import METHODS
-from pdr_lib.vertical import vertical_acceleration
+from pdr_lib.steps.vertical import vertical_acceleration
 
 BATCH_SAMPLES = 2_000_000
 STREAM_SAMPLES = 300_000

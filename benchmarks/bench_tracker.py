@@ -1,7 +1,7 @@
 """Benchmark of the corrected streaming tracker (thesis ch. 6): throughput and memory.
 
 1. Throughput: a simulated 24-hour recording at 20 Hz (1,728,000 samples), generated chunk by chunk
-   and fed to :class:`pdr_lib.tracker.Tracker`; only the time inside ``update`` counts.
+   and fed to :class:`pdr_lib.track.tracker.Tracker`; only the time inside ``update`` counts.
    Target: at least 200,000 samples/s on one core.
 2. Memory: two such days under ``tracemalloc``, the last hour of each the same stored hour of walking
    (the same samples, 24 h apart), so that the two hours differ only in how long the tracker has run: the
@@ -34,8 +34,8 @@ import tracemalloc
 import numpy as np
 
 from pdr_lib.conventions import STANDARD_GRAVITY
-from pdr_lib.heading import CompassHeading
-from pdr_lib.tracker import Tracker, TrackerParams
+from pdr_lib.heading.sources import CompassHeading
+from pdr_lib.track.tracker import Tracker, TrackerParams
 
 RATE_HZ = 20.0
 TARGET_SAMPLES_PER_S = 200_000

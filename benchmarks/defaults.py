@@ -1,5 +1,5 @@
 """``make defaults``: every candidate default on every data set, beside the plain baselines, and the
-leave-one-data-set-out choice (:mod:`pdr_lib.defaults_study`, DEVIATIONS D-0.8).
+leave-one-data-set-out choice (:mod:`pdr_lib.studies.defaults`, DEVIATIONS D-0.8).
 
 Reads ``data/``, the simulator and ``../shared/data/app-exports`` in place (a line says when it is
 absent); caches nothing; prints the time it took. ``--small``: two recordings a set, one seed.
@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from pdr_lib import defaults_study
+from pdr_lib.studies import defaults as defaults_study
 
 
 def main(argv=None) -> int:

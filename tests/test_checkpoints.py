@@ -1,10 +1,10 @@
-"""Checkpoint files students write (pdr_lib.checkpoints): every accepted form, and one-line errors."""
+"""Checkpoint files students write (pdr_lib.io.checkpoints): every accepted form, and one-line errors."""
 
 import json
 
 import pytest
 
-from pdr_lib.checkpoints import CheckpointError, check_within, from_sidecar, read_checkpoints
+from pdr_lib.io.checkpoints import CheckpointError, check_within, from_sidecar, read_checkpoints
 
 EXPECTED = [{"name": "door", "x": 0.0, "y": 0.0, "t": 1.0}, {"name": "lift", "x": 10.0, "y": 0.0, "t": 12.5},
             {"name": "stairs", "x": 10.0, "y": 8.0, "t": 20.0}]

@@ -7,7 +7,7 @@ import sys
 import pytest
 from conftest import BAD_FILES, shipped_recordings
 
-from pdr_lib.cli import main
+from pdr_lib.cli.main import main
 
 
 def run_pdr(*args):

@@ -7,14 +7,14 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pdr_lib.accuracy import placement_warning, track_placement_warning, worn_on
-from pdr_lib.cli import main
-from pdr_lib.evaluate import score_recording
+from pdr_lib.cli.main import main
+from pdr_lib.evaluation.accuracy import placement_warning, track_placement_warning, worn_on
+from pdr_lib.evaluation.steps import score_recording
+from pdr_lib.io.recording import read_recording
 from pdr_lib.paths import DATA
-from pdr_lib.recording import read_recording
 from pdr_lib.simulate import read_walk, simulate_walk
 from pdr_lib.steps import DETECTORS
-from pdr_lib.thesis import ThesisOptions, run_port
+from pdr_lib.track.thesis_port import ThesisOptions, run_port
 
 FOOT = DATA / "gaitmap" / "left_foot.csv"
 WAIST = DATA / "mobgap" / "HA-001-Test5-Trial1.csv"
@@ -161,7 +161,7 @@ def test_help_shows_defaults(command, capsys):
 def test_no_step_detected_where_the_reference_has_steps_is_said_not_a_traceback(tmp_path, capsys):
     """Band-peaks with bouts of 8 on a foot at 10 Hz finds no step among the 29 reference steps:
     precision is 0 / 0 (null in --json), and the text says so (it once raised a TypeError)."""
-    from pdr_lib.recording import resample_uniform, write_recording
+    from pdr_lib.io.recording import resample_uniform, write_recording
 
     path = tmp_path / "foot10.csv"
     write_recording(resample_uniform(read_recording(DATA / "gaitmap" / "right_foot.csv"), 10.0), path)

@@ -5,10 +5,10 @@ import json
 import numpy as np
 import pytest
 
-from pdr_lib.cli import main
+from pdr_lib.cli.main import main
 from pdr_lib.conventions import STANDARD_GRAVITY, rotation_body_to_map
-from pdr_lib.magcal import distort
-from pdr_lib.recording import from_arrays, write_recording
+from pdr_lib.heading.magcal import distort
+from pdr_lib.io.recording import from_arrays, write_recording
 
 FIELD_MAP = np.array([0.0, 26.5, -37.2])
 OFFSET = np.array([6.0, -5.0, 3.0])
@@ -149,7 +149,7 @@ def test_track_takes_place_and_date_from_the_sidecar(tmp_path, capsys):
     ("uT", False), (None, False)])
 def test_only_a_sidecar_that_says_calibrated_skips_the_self_calibration(tmp_path, capsys, words, calibrated):
     # "uncalibrated" contains "calibrated": the mobgap sidecars were once read as calibrated.
-    from pdr_lib.recording import read_recording
+    from pdr_lib.io.recording import read_recording
 
     recording = read_recording(_turn(tmp_path / "turn.csv"))
     path = tmp_path / "worded.csv"

@@ -6,7 +6,7 @@ import threading
 import numpy as np
 import pytest
 
-from pdr_lib.cli import main
+from pdr_lib.cli.main import main
 from pdr_lib.devices.emulator import Emulator
 from pdr_lib.devices.live import (
     LiveFigure,
@@ -18,10 +18,10 @@ from pdr_lib.devices.live import (
     replay_chunks,
     run,
 )
-from pdr_lib.recording import write_recording
+from pdr_lib.io.recording import write_recording
 from pdr_lib.simulate import simulate_walk
-from pdr_lib.tracker import TrackerParams, track
-from pdr_lib.tracker_defaults import default_config
+from pdr_lib.track.defaults import default_config
+from pdr_lib.track.tracker import TrackerParams, track
 
 
 @pytest.fixture(scope="module")

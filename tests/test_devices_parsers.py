@@ -181,7 +181,7 @@ def test_emulated_compass_from_a_magnetometer_follows_the_conventions(heading_de
     (tilt-compensated with gravity from ax, ay, az), and its sentence reads back as that heading."""
     from pdr_lib.conventions import rotation_body_to_map
     from pdr_lib.devices.emulator import compass_values
-    from pdr_lib.recording import from_arrays
+    from pdr_lib.io.recording import from_arrays
 
     field_map = np.array([0.0, 25.0, -40.0])  # east, north, up [µT]
     rotation = rotation_body_to_map(heading_deg, pitch_deg, roll_deg)

@@ -19,16 +19,16 @@ import numpy as np
 import pytest
 import serial
 
-from pdr_lib.cli import main
+from pdr_lib.cli.main import main
 from pdr_lib.conventions import STANDARD_GRAVITY
 from pdr_lib.devices.emulator import Emulator, FaultError, parse_fault
 from pdr_lib.devices.h48c import G_PER_COUNT, AccelFormat, AccelReading, H48CParser, accel_sentence, counts_of
 from pdr_lib.devices.hmr3300 import CompassFormat, CompassReading
 from pdr_lib.devices.reader import DevicePort, RowMerger, pty_identity
 from pdr_lib.devices.recorder import DeviceSpec, record, record_to_file
-from pdr_lib.recording import read_recording, write_recording
+from pdr_lib.io.recording import read_recording, write_recording
 from pdr_lib.simulate import simulate_walk
-from pdr_lib.tracker import track
+from pdr_lib.track.tracker import track
 
 PDR = [sys.executable, "-m", "pdr_lib"]
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from pdr_lib.evaluate import (
+from pdr_lib.evaluation.steps import (
     count_error_percent,
     estimate_lag,
     inside_bouts,
@@ -12,7 +12,7 @@ from pdr_lib.evaluate import (
     score_in_bouts,
     still_segments,
 )
-from pdr_lib.recording import from_arrays
+from pdr_lib.io.recording import from_arrays
 
 
 def test_constant_lag_is_removed_before_matching():

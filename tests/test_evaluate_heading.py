@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pdr_lib.evaluate_heading import (
+from pdr_lib.evaluation.heading import (
     bearing_errors,
     circular_median_deg,
     floor_rotation,

@@ -5,8 +5,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pdr_lib import filters
-from pdr_lib.thesis import ThesisPort
+from pdr_lib.signal import filters
+from pdr_lib.track.thesis_port import ThesisPort
 
 
 def _chunks(x, sizes):

@@ -1,10 +1,12 @@
-"""The error budget of landmark fixes (pdr_lib.fix_budget) on synthetic walks whose errors are known."""
+"""The error budget of landmark fixes (pdr_lib.studies.fix_budget) on synthetic walks whose errors are
+known."""
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from pdr_lib.fix_budget import (
+from pdr_lib.evaluation.walks import TrackedWalk, steps_track
+from pdr_lib.studies.fix_budget import (
     budget_row,
     leave_one_walk_out,
     leg_errors,
@@ -15,7 +17,6 @@ from pdr_lib.fix_budget import (
     shifted_checkpoints,
     with_oracle,
 )
-from pdr_lib.walks import TrackedWalk, steps_track
 
 #: Legs of 8 steps of 0.7 m (5.6 m), true headings north, east, north, east, north (deg).
 TRUE_HEADINGS = [0.0, 90.0, 0.0, 90.0, 0.0]

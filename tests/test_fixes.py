@@ -1,4 +1,5 @@
-"""Landmark fixes (pdr_lib.fixes): the EKF over position, heading bias and step scale; the snap baseline."""
+"""Landmark fixes (pdr_lib.track.fixes): the EKF over position, heading bias and step scale; the snap
+baseline."""
 
 import json
 
@@ -6,8 +7,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pdr_lib.evaluate_track import position_at
-from pdr_lib.fixes import (
+from pdr_lib.evaluation.walks import steps_track
+from pdr_lib.track.fixes import (
     CHI2_2DOF_999,
     FixesError,
     FixFilterParams,
@@ -17,7 +18,7 @@ from pdr_lib.fixes import (
     snap_to_fixes,
     validate_fixes,
 )
-from pdr_lib.walks import steps_track
+from pdr_lib.track.positions import position_at
 
 
 def square_walk(bias_deg=0.0, scale=1.0, n_side=20, length=0.7, seed=None, heading_noise_deg=0.0):
@@ -138,7 +139,7 @@ def test_read_fixes_reports_bad_json_with_its_line(tmp_path):
 
 
 def test_step_events_or_their_frame_give_the_same_track():
-    from pdr_lib.tracker import StepEvent
+    from pdr_lib.track.tracker import StepEvent
 
     steps, truth = square_walk(bias_deg=8.0)
     events = [StepEvent(t, i, length, heading, 0.0, 0.0, 1.0)

@@ -4,10 +4,10 @@ import json
 
 import numpy as np
 
-from pdr_lib.checkpoints import from_sidecar
-from pdr_lib.cli import main
+from pdr_lib.cli.main import main
+from pdr_lib.io.checkpoints import from_sidecar
+from pdr_lib.io.recording import read_recording
 from pdr_lib.paths import DATA
-from pdr_lib.recording import read_recording
 
 WALK = DATA / "ms-indoor" / "5dd3ac0427889b0006b76db6.csv"
 

@@ -4,8 +4,8 @@ import json
 
 import pytest
 
-from pdr_lib.cli import main
-from pdr_lib.geomag import GeomagError, declination, field_at, parse_date
+from pdr_lib.cli.main import main
+from pdr_lib.heading.geomag import GeomagError, declination, field_at, parse_date
 
 
 def test_new_york_october_2008_is_13_degrees_west():

@@ -1,13 +1,13 @@
-"""The heading error budget (pdr_lib.heading_budget): synthetic walks of known heading and
+"""The heading error budget (pdr_lib.studies.heading_budget): synthetic walks of known heading and
 checkpoints, where each test's outcome is known, and the real walks' budget."""
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from pdr_lib import heading_budget as hb
-from pdr_lib.recording import Recording
-from pdr_lib.walks import TrackedWalk
+from pdr_lib.evaluation.walks import TrackedWalk
+from pdr_lib.io.recording import Recording
+from pdr_lib.studies import heading_budget as hb
 
 RATE = 50.0
 # A rectangle walked at 1 m/s: 12 m east, 8 m north, 12 m west (legs of 12, 8 and 12 s).
@@ -80,9 +80,9 @@ def test_no_fix_budget_true_heading_and_length_is_exact_and_each_error_is_seen()
 
 
 def test_the_real_walks_budget():
-    from pdr_lib.heading_setup import setup_heading
-    from pdr_lib.heading_study import ms_indoor_recordings
-    from pdr_lib.tracker import columns_of
+    from pdr_lib.heading.setup import setup_heading
+    from pdr_lib.studies.heading_corrections import ms_indoor_recordings
+    from pdr_lib.track.tracker import columns_of
 
     recordings = ms_indoor_recordings()
     headings = {n: setup_heading(r).source(r).update(columns_of(r)) for n, r in recordings.items()}
@@ -96,11 +96,11 @@ def test_the_real_walks_budget():
 
 
 def test_step_heading_table_sample_row_is_the_trackers_default():
-    from pdr_lib import step_length as sl
-    from pdr_lib.heading_setup import setup_heading
-    from pdr_lib.heading_study import ms_indoor_recordings
-    from pdr_lib.step_profile import StepConfig
-    from pdr_lib.walks import score_walks, track_walks
+    from pdr_lib.evaluation.walks import score_walks, track_walks
+    from pdr_lib.heading.setup import setup_heading
+    from pdr_lib.length import models as sl
+    from pdr_lib.studies.heading_corrections import ms_indoor_recordings
+    from pdr_lib.track.step_config import StepConfig
 
     recordings = [r for n, r in sorted(ms_indoor_recordings().items())][:4]
     table = hb.step_heading_table(recordings, detectors=("chapter6",), min_route_m=0.0)

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from pdr_lib.conventions import STANDARD_GRAVITY, rotation_body_to_map, wrap_degrees_signed
-from pdr_lib.geomag import Field
-from pdr_lib.heading import (
+from pdr_lib.heading.geomag import Field
+from pdr_lib.heading.sources import (
     FusedHeading,
     MagnetometerHeading,
     azimuth_printed,
@@ -145,8 +145,8 @@ def test_source_names_and_missing_columns_are_errors():
 
 
 def test_scalar_heading_filter_is_the_chapter_3_kalman_filter():
-    from pdr_lib.heading import HeadingKalman
-    from pdr_lib.kalman import KalmanFilter, wrap_angle_residual
+    from pdr_lib.heading.sources import HeadingKalman
+    from pdr_lib.signal.kalman import KalmanFilter, wrap_angle_residual
 
     rng = np.random.default_rng(9)
     T, q = 0.2, (1e-5, 1e-8)

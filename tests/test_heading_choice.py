@@ -8,14 +8,14 @@ import json
 import numpy as np
 import pytest
 
-from pdr_lib import heading_setup
-from pdr_lib.cli import main
+from pdr_lib.cli.main import main
 from pdr_lib.conventions import wrap_degrees_signed
-from pdr_lib.heading_setup import calibration_test, magnetometer_fault, setup_heading
-from pdr_lib.magcal import Calibration
-from pdr_lib.recording import Recording, ensure_uniform, write_recording
-from pdr_lib.studies_heading_defaults import stress_walk, walk_errors
-from pdr_lib.tracker import columns_of, track
+from pdr_lib.heading import setup as heading_setup
+from pdr_lib.heading.magcal import Calibration
+from pdr_lib.heading.setup import calibration_test, magnetometer_fault, setup_heading
+from pdr_lib.io.recording import Recording, ensure_uniform, write_recording
+from pdr_lib.studies.heading_defaults import stress_walk, walk_errors
+from pdr_lib.track.tracker import columns_of, track
 
 
 def _calm_walk(seed=5):
@@ -150,7 +150,7 @@ def test_the_library_track_uses_pdr_tracks_heading(tmp_path, capsys):
     assert main(["track", str(path), "--json", "--no-turn-shortening"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["heading"]["source"] == setup_heading(recording).name == "fused-smoothed"
-    from pdr_lib.commands import track as track_command
+    from pdr_lib.cli.commands import track as track_command
 
     library = track(recording, heading="auto").steps["heading_deg"].to_numpy()
     by_setup = track(recording, heading_source=setup_heading(recording).source(recording))

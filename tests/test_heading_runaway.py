@@ -1,7 +1,7 @@
 """The fused heading cannot run away (D-4.9): a filter that is wrong re-aligns on a clean,
 steady magnetometer instead of gating it out for ever; a short disturbance does not move it.
 
-The walks are :func:`pdr_lib.studies_heading_defaults.stress_walk`'s: a simulated phone walk with a
+The walks are :func:`pdr_lib.studies.heading_defaults.stress_walk`'s: a simulated phone walk with a
 gyroscope (0.5°/s bias), a handled start (bursts to 3 rad/s, |B| over 100 µT for 5 s) and indoor
 disturbances of 15-40 µT; the truth is the sensor's true heading."""
 
@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from pdr_lib.conventions import wrap_degrees_signed
-from pdr_lib.filters import MovingSum, samples_for
-from pdr_lib.heading import FusedHeading, HistogramMedian
-from pdr_lib.recording import ensure_uniform
-from pdr_lib.studies_heading_defaults import rotate_about, stress_walk, walk_errors
-from pdr_lib.tracker import columns_of
+from pdr_lib.heading.sources import FusedHeading, HistogramMedian
+from pdr_lib.io.recording import ensure_uniform
+from pdr_lib.signal.filters import MovingSum, samples_for
+from pdr_lib.studies.heading_defaults import rotate_about, stress_walk, walk_errors
+from pdr_lib.track.tracker import columns_of
 
 
 def _walk(seed, **options):
@@ -94,7 +94,7 @@ def test_histogram_median_streams_the_median_of_everything_so_far():
 
 
 def test_the_study_table_ranks_the_new_default_above_the_old_and_the_magnetometer_on_stress_walks():
-    from pdr_lib.studies_heading_defaults import heading_table, rotation_vector_heading, stress_set_errors
+    from pdr_lib.studies.heading_defaults import heading_table, rotation_vector_heading, stress_set_errors
 
     theta = np.deg2rad(np.array([0.0, 30.0, -100.0]))  # the phone turned counter-clockwise by θ
     quaternion = np.column_stack([np.zeros(3), np.zeros(3), np.sin(theta / 2)])  # w from the unit norm

@@ -8,10 +8,17 @@ import pytest
 from test_heading_ch4 import FIELD, _walk
 
 from pdr_lib.conventions import wrap_degrees_signed
-from pdr_lib.heading import BATCH_ONLY, SOURCES, FusedHeading, SmoothedFusedHeading, _rts_means, source_for
-from pdr_lib.heading_setup import setup_heading
-from pdr_lib.recording import Recording
-from pdr_lib.tracker import track
+from pdr_lib.heading.setup import setup_heading
+from pdr_lib.heading.sources import (
+    BATCH_ONLY,
+    SOURCES,
+    FusedHeading,
+    SmoothedFusedHeading,
+    _rts_means,
+    source_for,
+)
+from pdr_lib.io.recording import Recording
+from pdr_lib.track.tracker import track
 
 STEEL = np.array([15.0, -15.0, 18.0])  # µT, east/north/up: the field's direction pulled ~50°
 

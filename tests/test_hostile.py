@@ -3,7 +3,7 @@ naming the file and the line and column (or the sidecar field / option) — neve
 silent change of units, never a half-written file.
 
 Each case is built in ``tmp_path`` from one simulated walk (144 steps, 20 Hz) or a few lines of CSV,
-and run through ``pdr_lib.cli.main`` in-process (a handful as real processes, where the process is
+and run through ``pdr_lib.cli.main.main`` in-process (a handful as real processes, where the process is
 the point: argparse, start-up imports, concurrency).
 """
 
@@ -17,8 +17,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pdr_lib.cli import main
-from pdr_lib.recording import RecordingError, read_recording, write_recording
+from pdr_lib.cli.main import main
+from pdr_lib.io.recording import RecordingError, read_recording, write_recording
 from pdr_lib.simulate import simulate_walk, truth_path_file, write_walk
 
 
@@ -274,7 +274,8 @@ def test_argparse_errors_are_one_line_as_a_process(tmp_path):
 
 
 def test_help_imports_no_numerics():
-    code = "import sys; from pdr_lib.cli import main\ntry:\n main(['--help'])\nexcept SystemExit: pass\n" \
+    code = "import sys; from pdr_lib.cli.main import main\ntry:\n main(['--help'])\nexcept SystemExit: " \
+           "pass\n" \
            "print(sorted(m for m in ('numpy', 'pandas', 'scipy') if m in sys.modules))"
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert result.stdout.strip().splitlines()[-1] == "[]"
@@ -349,7 +350,7 @@ def test_recording_error_for_a_file_that_vanishes(tmp_path):
 
 def test_batch_tracking_in_chunks_equals_one_update(monkeypatch, walk):
     """track() feeds the tracker in BATCH_CHUNK pieces to bound memory; the steps are the same bits."""
-    from pdr_lib import tracker as tracker_module
+    from pdr_lib.track import tracker as tracker_module
 
     recording = read_recording(walk)
     one = tracker_module.make_tracker(recording)

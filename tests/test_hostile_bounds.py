@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pdr_lib import recording as recording_module
-from pdr_lib.cli import main
+from pdr_lib.cli.main import main
+from pdr_lib.io import recording as recording_module
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -63,7 +63,7 @@ def run_measured(argv, limit_as=None, timeout=60):
               f"limit = {limit_as if limit_as is not None else -1}\n"
               "if limit > 0:\n"
               "    resource.setrlimit(resource.RLIMIT_AS, (limit, limit))\n"
-              "from pdr_lib.cli import main\n"
+              "from pdr_lib.cli.main import main\n"
               "try:\n"
               "    status = main(sys.argv[1:])\n"
               "finally:\n"
@@ -245,7 +245,7 @@ def test_the_reader_reserves_address_space_for_the_rows_not_for_the_bytes(tmp_pa
     script = (
         "import ctypes, resource, sys\n"
         "ctypes.CDLL(None).mallopt(-8, 1)\n"  # as the command line runs (one malloc arena)
-        "from pdr_lib.recording import read_recording\n"
+        "from pdr_lib.io.recording import read_recording\n"
         "import pandas, numpy\n"
         "size = int(open('/proc/self/statm').read().split()[0]) * resource.getpagesize()\n"
         f"limit = size + {path.stat().st_size} + (96 << 20)\n"
@@ -497,7 +497,7 @@ def test_detect_in_chunks_gives_the_steps_of_one_chunk(monkeypatch, method):
     from pdr_lib.simulate import simulate_walk
     from pdr_lib.steps import METHODS, base
     from pdr_lib.steps.base import StepEvents
-    from pdr_lib.vertical import vertical_acceleration
+    from pdr_lib.steps.vertical import vertical_acceleration
 
     walk = simulate_walk(seed=2, rate_hz=50.0).recording
     detector = METHODS[method]()
@@ -537,7 +537,7 @@ def test_an_overflow_inside_a_command_is_one_error_line(capsys, tmp_path, walk_f
 
 
 def test_a_runtime_warning_inside_a_command_is_one_error_line(capsys, monkeypatch, walk_file):
-    import pdr_lib.commands.info as info
+    import pdr_lib.cli.commands.info as info
 
     def overflowing(args):
         return int(np.float64(1e308) * 10 > 0)  # numpy warns: overflow in multiply
@@ -559,7 +559,7 @@ def test_a_start_at_1e308_prints_no_runtime_warning(capsys, tmp_path, walk_file)
     # refused by the sidecar's coordinate range since D-0.7, before any arithmetic warns
     assert code == 2 and "start.x" in err and "Traceback" not in err, err
     assert not [w for w in caught if issubclass(w.category, RuntimeWarning)], [str(w.message) for w in caught]
-    from pdr_lib.cli import round_like_python
+    from pdr_lib.cli.main import round_like_python
 
     values = np.array([[1e308, -1e308, 1.23456789]])
     np.testing.assert_array_equal(round_like_python(values, 4), [[1e308, -1e308, 1.2346]])

@@ -321,7 +321,7 @@ def test_time_in_minutes_is_refused_naming_the_unit(capsys, tmp_path, walk):
 
 
 def test_a_fast_recording_in_seconds_is_not_taken_for_minutes(capsys, tmp_path, walk):
-    from pdr_lib.recording import read_recording, resample_uniform, write_recording
+    from pdr_lib.io.recording import read_recording, resample_uniform, write_recording
 
     recording = read_recording(walk)
     fast = resample_uniform(recording, 400.0)

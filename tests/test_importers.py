@@ -14,11 +14,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pdr_lib.heading import heading_from_magnetometer
-from pdr_lib.importers import detect_format, import_path
-from pdr_lib.importers.getsensordata import EARTH_RADIUS_M
+from pdr_lib.heading.sources import heading_from_magnetometer
+from pdr_lib.io.importers import detect_format, import_path
+from pdr_lib.io.importers.getsensordata import EARTH_RADIUS_M
+from pdr_lib.io.recording import RecordingError, read_recording
 from pdr_lib.paths import DATA
-from pdr_lib.recording import RecordingError, read_recording
 
 SAMPLES = Path(__file__).parent / "samples"
 IPIN = SAMPLES / "getsensordata" / "IPIN2023_T3_TrainingTrial01_repetition01_excerpt.txt"

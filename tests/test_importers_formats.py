@@ -17,10 +17,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pdr_lib.cli import main
-from pdr_lib.heading import heading_from_magnetometer
-from pdr_lib.importers import detect_format, import_path
-from pdr_lib.recording import read_recording
+from pdr_lib.cli.main import main
+from pdr_lib.heading.sources import heading_from_magnetometer
+from pdr_lib.io.importers import detect_format, import_path
+from pdr_lib.io.recording import read_recording
 
 G = 9.80665
 RATE = 100.0

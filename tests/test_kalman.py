@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from pdr_lib.kalman import (
+from pdr_lib.signal.kalman import (
     ConstantVelocityFilter,
     KalmanFilter,
     LocalLevelFilter,

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pdr_lib.conventions import STANDARD_GRAVITY, rotation_body_to_map, wrap_degrees_signed
-from pdr_lib.magcal import (
+from pdr_lib.heading.magcal import (
     Calibration,
     CalibrationError,
     CircleFit,
@@ -105,7 +105,7 @@ def test_ellipsoid_fit_recovers_a_3d_distortion_from_tilted_turns():
     assert np.allclose(calibration.offset, [5.0, -3.0, 8.0], atol=1e-6)
     corrected = calibration.apply(read)
     assert np.ptp(np.linalg.norm(corrected, axis=1)) < 1e-6
-    from pdr_lib.heading import heading_from_magnetometer
+    from pdr_lib.heading.sources import heading_from_magnetometer
 
     gravity = np.array([R.T @ [0, 0, STANDARD_GRAVITY] for R in rotations])
     truth = heading_from_magnetometer(true, gravity)

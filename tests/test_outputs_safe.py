@@ -3,7 +3,7 @@ is atomic (figures in any format matplotlib writes), a profile is updated under 
 failed write names the user's path.
 
 Every case builds its files in ``tmp_path`` (one simulated walk, a few copied or written files) and
-runs ``pdr_lib.cli.main`` in-process; a full disk is simulated by file objects that take a few KB and
+runs ``pdr_lib.cli.main.main`` in-process; a full disk is simulated by file objects that take a few KB and
 then fail with ENOSPC, as a full disk does.
 """
 
@@ -22,8 +22,9 @@ from pathlib import Path
 
 import pytest
 
-from pdr_lib import files, plotting, profile
-from pdr_lib.cli import main
+from pdr_lib.cli.main import main
+from pdr_lib.io import files, profile
+from pdr_lib.plots import style as plotting
 from pdr_lib.simulate import simulate_walk, write_walk
 
 SAMPLES = Path(__file__).parent / "samples"
@@ -359,7 +360,7 @@ def test_the_lock_holds_across_processes(tmp_path):
     """A process that updates the profile waits while another holds its lock, then keeps its section."""
     path = tmp_path / "me.json"
     profile.update_profile(path, "compass", {"offset_uT": [1.0, 2.0]})
-    code = ("import sys; from pdr_lib.profile import update_profile; "
+    code = ("import sys; from pdr_lib.io.profile import update_profile; "
             "update_profile(sys.argv[1], 'step_length', {'model': 'x'})")
     with profile.profile_lock(path):
         child = subprocess.Popen([sys.executable, "-c", code, str(path)], env={**os.environ})
@@ -423,7 +424,7 @@ def test_an_error_in_the_temporary_file_names_the_user_s_path(capsys, walk, monk
 
 
 def test_an_os_error_without_a_file_name_has_no_empty_name(capsys, walk, monkeypatch):
-    from pdr_lib.commands import info
+    from pdr_lib.cli.commands import info
 
     def failing(recording):
         raise OSError(errno.EIO, "Input/output error")

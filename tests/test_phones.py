@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 from conftest import shipped_recordings
 
-from pdr_lib.cli import main
+from pdr_lib.cli.main import main
 from pdr_lib.conventions import rotation_body_to_map
-from pdr_lib.heading import heading_from_magnetometer
+from pdr_lib.heading.sources import heading_from_magnetometer
+from pdr_lib.io.placement import PHONE_TO_BODY, phone_to_body, walking_axis_offset
+from pdr_lib.io.recording import ensure_uniform, from_arrays, read_recording
 from pdr_lib.paths import DATA
-from pdr_lib.placement import PHONE_TO_BODY, phone_to_body, walking_axis_offset
-from pdr_lib.recording import ensure_uniform, from_arrays, read_recording
 from pdr_lib.steps import METHODS, BandPeakDetector
 from pdr_lib.steps.band_peaks import BandPeakBoutDetector, BandPeakShortBoutDetector
 from pdr_lib.steps.selection import DEFAULTS, choose, group_of, method_for, spread
@@ -64,7 +64,7 @@ def test_band_peaks_counts_nothing_on_a_still_phone():
 @pytest.mark.parametrize("path", [DATA / "oxford" / "user1_bag.csv",
                                   DATA / "mobgap" / "HA-001-Test11-Trial1.csv"], ids=lambda p: p.stem)
 def test_band_peaks_batch_equals_stream_in_any_chunking(path, detector):
-    from pdr_lib.step_length_eval import crop
+    from pdr_lib.studies.step_length import crop
 
     whole = ensure_uniform(read_recording(path))
     middle = float(whole.samples["t"].median())

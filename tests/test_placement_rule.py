@@ -8,14 +8,14 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pdr_lib import defaults_study as ds
-from pdr_lib import tracker_defaults
-from pdr_lib.cli import main
+from pdr_lib.cli.main import main
+from pdr_lib.io.placement import infer_placement
+from pdr_lib.io.recording import from_arrays, read_recording, write_recording
 from pdr_lib.paths import DATA
-from pdr_lib.placement import infer_placement
-from pdr_lib.recording import from_arrays, read_recording, write_recording
 from pdr_lib.simulate import simulate_walk
 from pdr_lib.steps.selection import DEFAULTS, placement_of
+from pdr_lib.studies import defaults as ds
+from pdr_lib.track import defaults as tracker_defaults
 
 G = 9.80665
 
@@ -61,7 +61,7 @@ APP_EXPORTS = Path(ds.APP_EXPORTS)
 
 @pytest.mark.skipif(not APP_EXPORTS.is_dir(), reason="../shared/data/app-exports is absent")
 def test_the_sensor_logger_walks_are_hand_held_phones(tmp_path):
-    from pdr_lib.importers import import_path
+    from pdr_lib.io.importers import import_path
 
     for name in ("inhand-20-steps-Cxh.zip", "inhand-20-steps-Zyf.zip"):
         recording = import_path(APP_EXPORTS / name)

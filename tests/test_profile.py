@@ -4,8 +4,8 @@ import json
 
 import pytest
 
-from pdr_lib.files import atomic_write
-from pdr_lib.profile import ProfileError, load_profile, update_profile
+from pdr_lib.io.files import atomic_write
+from pdr_lib.io.profile import ProfileError, load_profile, update_profile
 
 
 def test_sections_are_kept_apart(tmp_path):

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from pdr_lib.recording import (
+from pdr_lib.io.recording import (
     RecordingError,
     ensure_uniform,
     from_arrays,
@@ -120,7 +120,7 @@ SPACED_FILES = {
 
 @pytest.mark.parametrize("name", sorted(SPACED_FILES))
 def test_parse_without_skipping_spaces_gives_the_skipping_parse(tmp_path, name):
-    from pdr_lib import recording
+    from pdr_lib.io import recording
 
     path = tmp_path / "spaced.csv"
     path.write_text(SPACED_FILES[name])
@@ -132,7 +132,7 @@ def test_parse_without_skipping_spaces_gives_the_skipping_parse(tmp_path, name):
 
 
 def test_a_clean_file_is_parsed_once_without_skipping_spaces(tmp_path, monkeypatch):
-    from pdr_lib import recording
+    from pdr_lib.io import recording
 
     path = tmp_path / "clean.csv"
     path.write_text("t,ax,ay,az\n0.0,1.5,2.5,9.8\n0.01,1.0,2.0,9.8\n")
@@ -145,7 +145,7 @@ def test_a_clean_file_is_parsed_once_without_skipping_spaces(tmp_path, monkeypat
 
 
 def test_a_large_file_with_a_spaced_missing_cell_falls_back_in_both_halves(tmp_path):
-    from pdr_lib import recording
+    from pdr_lib.io import recording
 
     rows = 320_000  # > 8 MB: parsed in two halves on two threads
     t = np.arange(rows) / 100.0

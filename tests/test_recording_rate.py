@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from pdr_lib.conventions import STANDARD_GRAVITY
-from pdr_lib.recording import ensure_uniform, from_arrays
+from pdr_lib.io.recording import ensure_uniform, from_arrays
 from pdr_lib.steps import METHODS
-from pdr_lib.tracker import columns_of, events_frame, iter_chunks, make_tracker, track
+from pdr_lib.track.tracker import columns_of, events_frame, iter_chunks, make_tracker, track
 
 
 def _walk(t):

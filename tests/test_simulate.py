@@ -9,10 +9,10 @@ import sys
 import numpy as np
 import pytest
 
-from pdr_lib.cli import main
+from pdr_lib.cli.main import main
 from pdr_lib.conventions import STANDARD_GRAVITY, wrap_degrees_signed
+from pdr_lib.io.recording import read_recording
 from pdr_lib.paths import DATA
-from pdr_lib.recording import read_recording
 from pdr_lib.simulate import (
     THESIS_CHECKPOINTS,
     USERS,
@@ -253,7 +253,7 @@ def test_route_text_and_polyline():
 
 
 def test_read_walk_round_trip(tmp_path):
-    from pdr_lib.recording import RecordingError
+    from pdr_lib.io.recording import RecordingError
     from pdr_lib.simulate import read_walk
 
     walk = simulate_walk(route="straight", length_m=15, seed=6)
@@ -269,7 +269,7 @@ def test_read_walk_round_trip(tmp_path):
 
 def test_vertical_excursion_of_a_known_motion():
     """A sensor bobbing ±2 cm once per step (1.8 Hz) has a 4 cm excursion; Zijlstra & Hof's c inverts."""
-    from pdr_lib.recording import from_arrays
+    from pdr_lib.io.recording import from_arrays
     from pdr_lib.simulate.realism import pendulum_correction, vertical_excursion
 
     rate, f, amplitude = 100.0, 1.8, 0.02

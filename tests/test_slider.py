@@ -9,10 +9,11 @@ import nbformat
 import pytest
 from nbclient import NotebookClient
 
-from pdr_lib import notebook_tools, plotting
+from pdr_lib import notebook_tools
+from pdr_lib.plots import style as plotting
 
 DRAW = '''
-from pdr_lib import plotting
+from pdr_lib.plots import style as plotting
 def draw(n):
     fig, ax = plotting.figure()
     ax.plot(range(n))
@@ -55,7 +56,7 @@ def _images(cell) -> list[bytes]:
 
 def test_in_a_kernel_the_knob_redraws_the_same_picture_and_strip_keeps_only_the_figure(tmp_path):
     path = _execute(tmp_path, 'knob = plotting.slider(draw, [2, 5, 9], 5, "points")',
-                    "knob.value = 9", "from pdr_lib import plotting as p\np.show(draw(9))")
+                    "knob.value = 9", "from pdr_lib.plots import style as p\np.show(draw(9))")
     notebook = json.loads(path.read_text())
     slider_cell, _, reference_cell = notebook["cells"][1:4]
     views = [o for o in slider_cell["outputs"] if notebook_tools.WIDGET_VIEW in o.get("data", {})]

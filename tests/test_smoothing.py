@@ -1,10 +1,12 @@
-"""The lag/noise measurement of the chapter-3 notebook (pdr_lib.smoothing) on signals with known answers."""
+"""The lag/noise measurement of the chapter-3 notebook (pdr_lib.studies.smoothing_lag) on signals with known
+answers."""
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from pdr_lib import filters, smoothing
+from pdr_lib.signal import filters
+from pdr_lib.studies import smoothing_lag as smoothing
 
 
 def _walk_like(fs=20.0, seconds=120.0, seed=0):

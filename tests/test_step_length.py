@@ -5,12 +5,12 @@ import json
 import numpy as np
 import pytest
 
-from pdr_lib import step_length as sl
-from pdr_lib.cli import main
-from pdr_lib.recording import from_arrays, write_recording
+from pdr_lib.cli.main import main
+from pdr_lib.io.recording import from_arrays, write_recording
+from pdr_lib.length import models as sl
 from pdr_lib.simulate import simulate_walk, write_walk
 from pdr_lib.steps import DETECTORS
-from pdr_lib.tracker import TrackerParams, columns_of, events_frame, iter_chunks, make_tracker, track
+from pdr_lib.track.tracker import TrackerParams, columns_of, events_frame, iter_chunks, make_tracker, track
 
 
 def random_features(n, rng):
@@ -63,7 +63,7 @@ def test_zijlstra_hof_is_the_inverted_pendulum_chord():
 
 def test_turn_factor_and_the_stride_turn_across_north():
     assert sl.turn_factor([0.0, 31.0, -62.0]) == pytest.approx([1.0, 0.5, 1 / 3])
-    from pdr_lib.step_length_eval import stride_turn_deg
+    from pdr_lib.studies.step_length import stride_turn_deg
 
     turns = stride_turn_deg([350.0, 10.0, 30.0, 30.0])  # a 20° turn per step, through north
     assert turns == pytest.approx([0.0, 20.0, 20.0, 10.0])
@@ -195,7 +195,7 @@ def test_too_few_steps_to_calibrate_is_exit_2(tmp_path, capsys):
 
 
 def test_delta_a_per_step_raw_and_smoothed_on_a_known_oscillation():
-    from pdr_lib.step_length_eval import delta_a_per_step
+    from pdr_lib.studies.step_length import delta_a_per_step
 
     fs, f, amplitude = 100.0, 2.0, 3.0
     t = np.arange(0, 10, 1 / fs)
@@ -213,7 +213,7 @@ def test_delta_a_per_step_raw_and_smoothed_on_a_known_oscillation():
 def test_fit_turn_half_recovers_a_known_shortening():
     import pandas as pd
 
-    from pdr_lib.step_length_eval import fit_turn_half_deg
+    from pdr_lib.studies.step_length import fit_turn_half_deg
 
     turn = np.concatenate((np.zeros(50), np.linspace(5, 60, 200)))  # straight strides, then turning ones
     table = pd.DataFrame({"turn_per_step_deg": turn, "K": 0.6 * sl.turn_factor(turn, 25.0)})
@@ -225,7 +225,7 @@ def test_fitted_models_lopo_recovers_a_family_that_made_the_strides():
     sizes the third exactly; the default, 10 % long everywhere, is 10 % off, and rescaled it is exact."""
     import pandas as pd
 
-    from pdr_lib.step_length_eval import fitted_models_lopo
+    from pdr_lib.studies.step_length import fitted_models_lopo
 
     rng = np.random.default_rng(3)
     rows, heights = [], {}

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from conftest import shipped_recordings
 
-from pdr_lib.cli import main
+from pdr_lib.cli.main import main
 from pdr_lib.conventions import STANDARD_GRAVITY
-from pdr_lib.evaluate import match_steps, still_segments
+from pdr_lib.evaluation.steps import match_steps, still_segments
+from pdr_lib.io.recording import ensure_uniform, from_arrays, read_recording
 from pdr_lib.paths import DATA
-from pdr_lib.recording import ensure_uniform, from_arrays, read_recording
 from pdr_lib.steps import DETECTORS, StepEvents
 from pdr_lib.steps.pan_tompkins import cutoff_hz_of, printed_lowpass_taps, stage_taps
 from pdr_lib.steps.template import normalised_correlation, printed_correlation
@@ -168,7 +168,7 @@ def test_pdr_steps_bad_input_is_one_line(tmp_path, capsys):
 
 
 def test_the_foot_method_below_twice_its_band_says_what_rate_it_needs(tmp_path, capsys):
-    from pdr_lib.recording import resample_uniform, write_recording
+    from pdr_lib.io.recording import resample_uniform, write_recording
     from pdr_lib.steps.combined import CombinedDetector
 
     with pytest.raises(ValueError, match="more than 16 Hz sampling; this signal is 15 Hz"):
@@ -187,7 +187,7 @@ def test_the_foot_method_below_twice_its_band_says_what_rate_it_needs(tmp_path, 
 def test_every_thesis_waist_method_counts_a_10_hz_recording(name):
     """At 10 Hz Pan-Tompkins' low-pass is one sample (M = 1, the identity); scipy's filter state needs
     two taps, and the method once failed there with scipy's own message. Batch and stream agree."""
-    from pdr_lib.recording import resample_uniform
+    from pdr_lib.io.recording import resample_uniform
 
     recording = resample_uniform(read_recording(DATA / "oxford" / "user2_bag.csv"), 10.0)  # 361 steps
     detector = DETECTORS[name]()

@@ -2,7 +2,8 @@
 
 import pytest
 
-from pdr_lib import paths, plotting, teaching
+from pdr_lib import paths, teaching
+from pdr_lib.plots import style as plotting
 
 
 def _figure():

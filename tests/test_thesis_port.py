@@ -1,13 +1,13 @@
 """The faithful port of appendix P2–P5 (thesis ch. 6.2): constants, buffers, and each printed/intended
-switch changing the result the way notebooks/06_system.ipynb and DEVIATIONS.md D-6.1–D-6.5 say."""
+switch changing the result the way notebooks/06_system.ipynb and docs/deviations/ch6.md D-6.1–D-6.5 say."""
 
 import numpy as np
 import pytest
 from test_tracker import synthetic_walk
 
-from pdr_lib import thesis
 from pdr_lib.conventions import STANDARD_GRAVITY
-from pdr_lib.thesis import PRINTED, ThesisOptions, ThesisPort, run_port
+from pdr_lib.track import thesis_port as thesis
+from pdr_lib.track.thesis_port import PRINTED, ThesisOptions, ThesisPort, run_port
 
 
 def phase_after_trough(steps, truth, cadence_hz):

@@ -18,12 +18,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pdr_lib import magcal
-from pdr_lib import step_length as sl
-from pdr_lib.commands import track as track_command
-from pdr_lib.heading_setup import setup_heading
-from pdr_lib.recording import ensure_uniform, read_recording
-from pdr_lib.tracker import STEP_COLUMNS, TrackerParams, columns_of, has_heading, iter_chunks, make_tracker
+from pdr_lib.cli.commands import track as track_command
+from pdr_lib.heading import magcal
+from pdr_lib.heading.setup import setup_heading
+from pdr_lib.io.recording import ensure_uniform, read_recording
+from pdr_lib.length import models as sl
+from pdr_lib.track.tracker import (
+    STEP_COLUMNS,
+    TrackerParams,
+    columns_of,
+    has_heading,
+    iter_chunks,
+    make_tracker,
+)
 
 DATA = Path(__file__).resolve().parent.parent / "data"
 
@@ -161,7 +168,7 @@ def test_pdr_track_results_on_data_are_pinned(name, options, n_steps, distance_m
 
 
 def _outcome(path, repair=False):
-    from pdr_lib.recording import RecordingError
+    from pdr_lib.io.recording import RecordingError
 
     try:
         recording = read_recording(path, repair=repair)
@@ -176,7 +183,7 @@ BAD_FILES = sorted((Path(__file__).resolve().parent / "bad_files").glob("*.csv")
 @pytest.mark.parametrize("path", BAD_FILES + [DATA / "mobgap" / "HA-001-Test5-Trial1.csv"],
                          ids=lambda p: p.name)
 def test_reading_in_two_halves_gives_what_one_parse_gives(path, monkeypatch):
-    import pdr_lib.recording as recording_module
+    import pdr_lib.io.recording as recording_module
 
     one = _outcome(path), _outcome(path, repair=True)
     monkeypatch.setattr(recording_module, "_PARALLEL_BYTES", 0)  # every file split in two
@@ -191,7 +198,7 @@ def _write_rows(path, rows):
 @pytest.mark.parametrize("damage", ["blank lines", "non-number late", "wide row late", "short row late",
                                     "missing late", "crlf", "no final newline"])
 def test_split_read_of_damaged_files_matches_one_parse(damage, tmp_path, monkeypatch):
-    import pdr_lib.recording as recording_module
+    import pdr_lib.io.recording as recording_module
 
     rows = [f"{k / 20:.6f},0.1,0.2,9.81\n" for k in range(400)]
     if damage == "blank lines":
@@ -223,7 +230,7 @@ def test_split_read_of_damaged_files_matches_one_parse(damage, tmp_path, monkeyp
 def test_print_json_writes_rounded_rows_as_json_dumps_would(capsys):
     import json
 
-    from pdr_lib.cli import RoundedRows, print_json, rounded_rows
+    from pdr_lib.cli.main import RoundedRows, print_json, rounded_rows
 
     rng = np.random.default_rng(8)
     track = rng.normal(0.0, 3000.0, (20_000, 3))  # several blocks of 8192
@@ -237,7 +244,7 @@ def test_print_json_writes_rounded_rows_as_json_dumps_would(capsys):
 
 
 def _features_step_by_step(vertical, fs, index, max_step_s=2.0):
-    """The loop :func:`pdr_lib.step_length.features_from_signal` replaced (its reference)."""
+    """The loop :func:`pdr_lib.length.models.features_from_signal` replaced (its reference)."""
     rows, previous, longest = [], None, int(max_step_s * fs)
     for k in index:
         if previous is None or k - previous > longest:
@@ -262,7 +269,7 @@ def test_features_from_signal_equals_the_step_by_step_loop():
 
 @pytest.mark.parametrize("kind", ["positions", "near halves", "exact halves", "huge", "tiny", "signed zeros"])
 def test_round_like_python_is_round_bit_for_bit(kind):
-    from pdr_lib.cli import round_like_python
+    from pdr_lib.cli.main import round_like_python
 
     rng = np.random.default_rng(10)
     values = {"positions": rng.normal(0.0, 3000.0, 200_000),
@@ -288,7 +295,7 @@ def test_small_fits_keep_their_floats():
 
 def _long_walk(n, rate_hz=20.0, seed=11):
     """A level walk turning round and round with hard and soft iron and a tilted, bouncing sensor."""
-    from pdr_lib.recording import from_arrays
+    from pdr_lib.io.recording import from_arrays
 
     rng = np.random.default_rng(seed)
     t = np.arange(n) / rate_hz
@@ -338,7 +345,7 @@ def wrap_signed(degrees):
 def test_rows_as_json_writes_what_json_dumps_writes(kind, digits):
     import json
 
-    from pdr_lib.cli import round_like_python, rows_as_json
+    from pdr_lib.cli.main import round_like_python, rows_as_json
 
     rng = np.random.default_rng(14)
     values = {"positions": rng.normal(0.0, 3000.0, (30_000, 3)),
@@ -354,7 +361,7 @@ def test_rows_as_json_writes_what_json_dumps_writes(kind, digits):
 
 
 def test_rows_as_json_leaves_what_it_cannot_write_to_json():
-    from pdr_lib.cli import rows_as_json
+    from pdr_lib.cli.main import rows_as_json
 
     assert rows_as_json(np.array([[1.0, np.nan]]), 4) is None
     assert rows_as_json(np.array([[1.0, 1e11]]), 4) is None  # 4 decimals may not be repr's digits
@@ -363,7 +370,7 @@ def test_rows_as_json_leaves_what_it_cannot_write_to_json():
 
 @pytest.mark.parametrize("detector", [None, "peak"])
 def test_chunks_prepared_ahead_give_the_same_steps_bit_for_bit(detector, monkeypatch):
-    import pdr_lib.tracker as tracker_module
+    import pdr_lib.track.tracker as tracker_module
     from pdr_lib.steps import METHODS
 
     recording = ensure_uniform(read_recording(DATA / "ms-indoor" / "5dd3a32544333f00067aa5ab.csv"))
@@ -385,7 +392,7 @@ def test_chunks_prepared_ahead_give_the_same_steps_bit_for_bit(detector, monkeyp
 
 
 def test_an_error_while_preparing_ahead_is_raised_in_the_callers_thread():
-    from pdr_lib.tracker import Tracker, _prepared_ahead
+    from pdr_lib.track.tracker import Tracker, _prepared_ahead
 
     class Broken:
         def reset(self):

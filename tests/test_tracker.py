@@ -8,18 +8,18 @@ import numpy as np
 import pytest
 
 from pdr_lib.conventions import STANDARD_GRAVITY
-from pdr_lib.evaluate_track import (
+from pdr_lib.evaluation.track import (
     THESIS_ERRORS,
     bout_distances,
     checkpoint_errors,
     percentile_of,
-    position_at,
     thesis_tables,
 )
-from pdr_lib.heading import CompassHeading
-from pdr_lib.recording import from_arrays
-from pdr_lib.step_length import convert_K, fit_weinberg_K, weinberg
-from pdr_lib.tracker import (
+from pdr_lib.heading.sources import CompassHeading
+from pdr_lib.io.recording import from_arrays
+from pdr_lib.length.models import convert_K, fit_weinberg_K, weinberg
+from pdr_lib.track.positions import position_at
+from pdr_lib.track.tracker import (
     Tracker,
     TrackerParams,
     calibrate_K,
@@ -239,7 +239,7 @@ def test_calibrated_K_makes_the_known_walk_its_true_length():
 # --- the command line -----------------------------------------------------------------------------
 
 def _write_walk(tmp_path, **kwargs):
-    from pdr_lib.recording import write_recording
+    from pdr_lib.io.recording import write_recording
 
     recording, truth = synthetic_walk(**kwargs)
     recording.meta.update({"declination_deg": 90.0, "start": {"x": 10.0, "y": 20.0, "heading_deg": 0.0}})
@@ -249,7 +249,7 @@ def _write_walk(tmp_path, **kwargs):
 def test_pdr_track_json_uses_the_sidecar_start_and_declination(tmp_path, capsys):
     import json
 
-    from pdr_lib.cli import main
+    from pdr_lib.cli.main import main
 
     path, truth = _write_walk(tmp_path, heading_deg=0.0, noise=0.0)
     assert main(["track", str(path), "--json", "--K", "0.95"]) == 0
@@ -270,7 +270,7 @@ def test_pdr_track_json_uses_the_sidecar_start_and_declination(tmp_path, capsys)
 def test_pdr_track_faithful_and_bad_options(tmp_path, capsys):
     import json
 
-    from pdr_lib.cli import main
+    from pdr_lib.cli.main import main
 
     path, truth = _write_walk(tmp_path, cadence_hz=1.5, heading_deg=0.0, noise=0.0)
     assert main(["track", str(path), "--json", "--faithful", "--heading-offset", "-90"]) == 0
@@ -291,7 +291,7 @@ def test_pdr_track_faithful_and_bad_options(tmp_path, capsys):
 def test_pdr_track_on_a_written_simulated_walk_needs_no_options(tmp_path, capsys):
     import json
 
-    from pdr_lib.cli import main
+    from pdr_lib.cli.main import main
     from pdr_lib.simulate import simulate_walk, write_walk
 
     walk = simulate_walk(route="thesis", user="B", pace="normal", rate_hz=20.0, seed=1)
@@ -303,7 +303,7 @@ def test_pdr_track_on_a_written_simulated_walk_needs_no_options(tmp_path, capsys
     assert out["track"][0][1:] == [49.09, 21.14]  # checkpoint 1, from the sidecar
     assert out["n_steps"] == len(walk.recording.truth["step_times"])
     # The same track as the library with the sidecar's start and declination (CSV rounding aside).
-    from pdr_lib.evaluate_track import IMPLEMENTATIONS, route_run
+    from pdr_lib.evaluation.track import IMPLEMENTATIONS, route_run
 
     expected = route_run(walk=walk)["results"][IMPLEMENTATIONS[1]].track[-1]  # on the compass column
     # The default heading is the self-calibrated magnetometer (ch. 4), the library's default too

@@ -1,17 +1,18 @@
 """pdr track's defaults: the detector by placement, the walker's height from the sidecar, and the
-calibration's plausibility bound (pdr_lib.tracker_defaults, step_profile, commands/track.py)."""
+calibration's plausibility bound (pdr_lib.track.defaults, step_profile, commands/track.py)."""
 
 import json
 
 import numpy as np
 import pytest
 
-from pdr_lib import step_length as sl
-from pdr_lib import step_profile, tracker_defaults
-from pdr_lib.cli import main
+from pdr_lib.cli.main import main
+from pdr_lib.io.recording import Recording, read_recording
+from pdr_lib.length import models as sl
 from pdr_lib.paths import DATA
-from pdr_lib.recording import Recording, read_recording
 from pdr_lib.simulate import USERS, simulate_walk, write_walk
+from pdr_lib.track import defaults as tracker_defaults
+from pdr_lib.track import step_config as step_profile
 
 
 def _with_placement(placement):
@@ -140,7 +141,7 @@ def test_default_config_is_what_pdr_track_uses():
 def test_the_detector_rule_picks_per_group_and_ignores_auto():
     import pandas as pd
 
-    from pdr_lib.step_length_eval import choose_track_detectors
+    from pdr_lib.studies.step_length import choose_track_detectors
 
     grid = pd.DataFrame({"mobgap uncalibrated %": [6.0, 9.0, 1.0, 30.0],
                          "mobgap calibrated %": [3.0, 1.0, 1.0, 30.0],
@@ -156,7 +157,7 @@ def test_the_detector_rule_picks_per_group_and_ignores_auto():
 def test_phones_are_judged_by_positions_among_the_detectors_that_count_within_the_target():
     import pandas as pd
 
-    from pdr_lib.step_length_eval import PHONE_COUNT_TARGET_PCT, choose_track_detectors
+    from pdr_lib.studies.step_length import PHONE_COUNT_TARGET_PCT, choose_track_detectors
 
     grid = pd.DataFrame({"mobgap uncalibrated %": [6.0, 9.0, 9.0, 9.0],
                          "mobgap calibrated %": [3.0, 9.0, 9.0, 9.0],
@@ -173,8 +174,8 @@ def test_phones_are_judged_by_positions_among_the_detectors_that_count_within_th
 
 
 def test_short_bouts_keep_the_legs_of_the_hand_held_walks_and_bouts_of_8_drop_some():
-    from pdr_lib.step_length_eval import indoor_positions
-    from pdr_lib.walks import load_walks
+    from pdr_lib.evaluation.walks import load_walks
+    from pdr_lib.studies.step_length import indoor_positions
 
     walks = load_walks(DATA / "ms-indoor")
     short, long = (indoor_positions(walks, name) for name in ("band-peaks-bouts4", "band-peaks-bouts"))
@@ -186,7 +187,7 @@ def test_short_bouts_keep_the_legs_of_the_hand_held_walks_and_bouts_of_8_drop_so
 
 
 def test_the_error_budget_multiplies_count_and_length():
-    from pdr_lib.step_length_eval import error_budget
+    from pdr_lib.studies.step_length import error_budget
 
     recordings = [read_recording(p) for p in sorted((DATA / "mobgap").glob("*Test5*.csv"))]
     budget = error_budget(recordings, lambda r: step_profile.StepConfig(sl.default_model(), "chapter6"))

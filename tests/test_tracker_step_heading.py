@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from pdr_lib.conventions import STANDARD_GRAVITY, wrap_degrees_signed
-from pdr_lib.evaluate_heading import circular_mean_deg
-from pdr_lib.recording import from_arrays
+from pdr_lib.evaluation.heading import circular_mean_deg
+from pdr_lib.io.recording import from_arrays
 from pdr_lib.steps import METHODS
-from pdr_lib.tracker import (
+from pdr_lib.track.tracker import (
     STEP_HEADINGS,
     Tracker,
     TrackerParams,

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from pdr_lib.conventions import STANDARD_GRAVITY, rotation_body_to_map
-from pdr_lib.vertical import VerticalStream, is_upright, tilt_deg, vertical_acceleration
+from pdr_lib.steps.vertical import VerticalStream, is_upright, tilt_deg, vertical_acceleration
 
 
 def walking_specific_force(fs=100.0, seconds=30.0, cadence_hz=1.8, amplitude=2.0):

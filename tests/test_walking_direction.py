@@ -4,7 +4,7 @@ simulated straight walk with the sensor turned by known angles about the vertica
 import numpy as np
 import pytest
 
-from pdr_lib.placement import walking_direction_offset
+from pdr_lib.io.placement import walking_direction_offset
 from pdr_lib.simulate import simulate_walk
 
 

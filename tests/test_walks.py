@@ -1,4 +1,5 @@
-"""Whole walks scored at checkpoints (pdr_lib.walks) and the `pdr evaluate` / `pdr track --fixes` commands."""
+"""Whole walks scored at checkpoints (pdr_lib.evaluation.walks) and the `pdr evaluate` / `pdr track --fixes`
+commands."""
 
 import json
 import subprocess
@@ -8,12 +9,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pdr_lib.checkpoints import from_sidecar
-from pdr_lib.cli import main
-from pdr_lib.paths import DATA
-from pdr_lib.recording import read_recording
-from pdr_lib.tracker import track
-from pdr_lib.walks import (
+from pdr_lib.cli.main import main
+from pdr_lib.evaluation.walks import (
     anchor,
     evaluate_walk,
     leave_one_out_rotation,
@@ -23,6 +20,10 @@ from pdr_lib.walks import (
     steps_track,
     track_walks,
 )
+from pdr_lib.io.checkpoints import from_sidecar
+from pdr_lib.io.recording import read_recording
+from pdr_lib.paths import DATA
+from pdr_lib.track.tracker import track
 
 WALK = DATA / "ms-indoor" / "5dd3ac0427889b0006b76db6.csv"
 
@@ -93,7 +94,7 @@ def test_pdr_evaluate_json_matches_the_library(capsys):
     assert main(argv) == 0
     report = json.loads(capsys.readouterr().out)
     recording = read_recording(WALK)
-    from pdr_lib.heading_setup import setup_heading
+    from pdr_lib.heading.setup import setup_heading
 
     setup = setup_heading(recording)  # --heading auto, as pdr track: the best source the recording has
     result = track(recording, heading_source=setup.source(recording))
@@ -155,8 +156,8 @@ def test_pdr_track_with_fixes_is_in_the_fixes_frame(tmp_path, capsys):
 
 @pytest.mark.parametrize("up_axis", [2, 1])  # upright, and rolled onto its side (gravity along y)
 def test_relative_yaw_turns_clockwise_for_a_negative_rate_about_up(up_axis):
-    from pdr_lib.recording import Recording
-    from pdr_lib.walks import relative_yaw_deg
+    from pdr_lib.evaluation.walks import relative_yaw_deg
+    from pdr_lib.io.recording import Recording
 
     t = np.arange(0, 10.0001, 0.02)
     columns = {"t": t, **{k: np.zeros_like(t) for k in ("ax", "ay", "az", "gx", "gy", "gz")}}
@@ -167,7 +168,7 @@ def test_relative_yaw_turns_clockwise_for_a_negative_rate_about_up(up_axis):
 
 
 def test_compass_and_gyro_agree_on_the_legs_of_real_walks():
-    from pdr_lib.walks import leg_deviations
+    from pdr_lib.evaluation.walks import leg_deviations
 
     recordings = [read_recording(WALK), read_recording(DATA / "ms-indoor" / "5dd3a32544333f00067aa5ab.csv")]
     legs = leg_deviations(track_walks(recordings), recordings)
@@ -178,7 +179,7 @@ def test_compass_and_gyro_agree_on_the_legs_of_real_walks():
 def test_evaluate_offers_the_heading_options_of_track():
     import argparse
 
-    from pdr_lib.commands import evaluate, track
+    from pdr_lib.cli.commands import evaluate, track
 
     def heading_options(command):
         parser = argparse.ArgumentParser()
@@ -191,7 +192,7 @@ def test_evaluate_offers_the_heading_options_of_track():
 
 
 def test_track_walks_takes_any_heading_source():
-    from pdr_lib.heading import MagnetometerHeading
+    from pdr_lib.heading.sources import MagnetometerHeading
 
     recording = read_recording(WALK)
     plain = track_walks([recording])[0]

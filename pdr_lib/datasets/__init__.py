@@ -10,7 +10,7 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
-from ..recording import Recording, write_recording
+from pdr_lib.io.recording import Recording, write_recording
 
 #: Precision kept in the shipped CSVs: 7 significant digits (the sensors resolve far less).
 CONVERTERS = ("mobgap", "oxford", "gaitmap", "magcal", "ms_indoor")

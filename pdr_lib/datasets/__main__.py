@@ -7,8 +7,8 @@ import importlib
 import sys
 from pathlib import Path
 
-from ..paths import DATA, SHARED_DATA
-from . import CONVERTERS
+from pdr_lib.datasets import CONVERTERS
+from pdr_lib.paths import DATA, SHARED_DATA
 
 
 def main(argv=None) -> int:

@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..recording import Recording
-from . import write_set
+from pdr_lib.datasets import write_set
+from pdr_lib.io.recording import Recording
 
 SOURCE = "mad-lab-fau/gaitmap example_data (commit 05ad9716161cdfeb4ba9fcb28eb796df0420e48d)"
 ATTRIBUTION = ("MaD Lab FAU, gaitmap example data (imu_sample.csv, stride_events_sample.csv), MIT "

@@ -11,7 +11,7 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
-from . import write_set
+from pdr_lib.datasets import write_set
 
 SOURCE = ("bugplus/magnetic-tools, application/calib_*/raw.csv "
           "(commit 0c957a524be1440fcd181ebfdcb47002feda6b4c)")

@@ -19,9 +19,9 @@ import numpy as np
 import pandas as pd
 import scipy.io
 
-from ..conventions import STANDARD_GRAVITY
-from ..recording import Recording
-from . import write_set
+from pdr_lib.conventions import STANDARD_GRAVITY
+from pdr_lib.datasets import write_set
+from pdr_lib.io.recording import Recording
 
 SOURCE = "mobilise-d/mobgap example_data (commit 34aa8aebe62649609679bb450996b8427e3638e6)"
 ATTRIBUTION = ("Mobilise-D consortium / MaD Lab FAU, mobgap example data, Apache License 2.0; "

@@ -4,7 +4,7 @@ Source: github location-competition/indoor-location-competition-20 (MIT), 13 pat
 ``site2/F4``. Each file: tab-separated ``unix_ms  TYPE_*  values``; we keep
 ``TYPE_ACCELEROMETER`` [m/s²], ``TYPE_GYROSCOPE`` [rad/s], ``TYPE_MAGNETIC_FIELD`` (calibrated, µT)
 and the ground-truth ``TYPE_WAYPOINT`` x, y [m] on the floor map. The trace format is read by
-:mod:`pdr_lib.importers.ms_indoor` (the same reader ``pdr import`` uses); this module adds the data
+:mod:`pdr_lib.io.importers.ms_indoor` (the same reader ``pdr import`` uses); this module adds the data
 set's provenance and checks that the three sensors line up row by row.
 
 Axis mapping: Android's device frame (x right, y toward the top of the screen, z out of the
@@ -19,10 +19,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..importers.ms_indoor import parse_trace
-from ..placement import phone_to_body
-from ..recording import Recording
-from . import write_set
+from pdr_lib.datasets import write_set
+from pdr_lib.io.importers.ms_indoor import parse_trace
+from pdr_lib.io.placement import phone_to_body
+from pdr_lib.io.recording import Recording
 
 SOURCE = ("location-competition/indoor-location-competition-20, site2/F4 path_data_files "
           "(commit 8ab177cd7be2700442714b7d13fa452bedc685f5)")

@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..recording import Recording
-from . import write_set
+from pdr_lib.datasets import write_set
+from pdr_lib.io.recording import Recording
 
 SOURCE = "Oxford-step-counter/DataSet, validation/ (commit 922cc0d8511a7189f7a667d173c21e9472729603)"
 ATTRIBUTION = ("Oxford Step Counter DataSet (Salvi, Orphanidou et al., University of Oxford), "

@@ -38,13 +38,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..heading import heading_from_magnetometer
-from ..recording import Recording
-from .h48c import DEFAULT_FORMAT as ACCEL_FORMAT
-from .h48c import AccelFormat, accel_sentence
-from .hmr3300 import DEFAULT_FORMAT as COMPASS_FORMAT
-from .hmr3300 import RATE_HZ as COMPASS_RATE_HZ
-from .hmr3300 import CompassFormat, heading_sentence, magnetometer_sentence
+from pdr_lib.devices.h48c import DEFAULT_FORMAT as ACCEL_FORMAT
+from pdr_lib.devices.h48c import AccelFormat, accel_sentence
+from pdr_lib.devices.hmr3300 import DEFAULT_FORMAT as COMPASS_FORMAT
+from pdr_lib.devices.hmr3300 import RATE_HZ as COMPASS_RATE_HZ
+from pdr_lib.devices.hmr3300 import CompassFormat, heading_sentence, magnetometer_sentence
+from pdr_lib.heading.sources import heading_from_magnetometer
+from pdr_lib.io.recording import Recording
 
 DEVICES = ("compass", "accel")
 FAULT_KINDS = ("drop", "garble", "pause", "disconnect")
@@ -288,7 +288,7 @@ class Emulator:
 
     def specs(self):
         """(accelerometer, compass) :class:`~pdr_lib.devices.recorder.DeviceSpec` for these ports."""
-        from .recorder import DeviceSpec
+        from pdr_lib.devices.recorder import DeviceSpec
 
         return (DeviceSpec(self.ports["accel"].path, self.accel_format),
                 DeviceSpec(self.ports["compass"].path, self.compass.format))

@@ -22,8 +22,8 @@ import re
 from collections import Counter
 from dataclasses import dataclass
 
-from ..conventions import STANDARD_GRAVITY
-from .lines import LineAssembler, LineParser
+from pdr_lib.conventions import STANDARD_GRAVITY
+from pdr_lib.devices.lines import LineAssembler, LineParser
 
 BAUD = 19200
 G_PER_COUNT = 0.0022

@@ -29,7 +29,7 @@ import re
 from collections import Counter, deque
 from dataclasses import dataclass
 
-from .lines import LineAssembler, LineParser
+from pdr_lib.devices.lines import LineAssembler, LineParser
 
 BAUD = 19200
 RATE_HZ = 8.0

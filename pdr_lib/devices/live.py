@@ -1,7 +1,7 @@
 """The live view (the role of the thesis's GUI, Fig 6.3.5): the track, its step marks and the
 current heading, drawn as they grow — from live devices or from a replayed recording.
 
-:class:`LiveTrack` is the model: the streaming tracker (:class:`pdr_lib.tracker.Tracker`) fed chunk
+:class:`LiveTrack` is the model: the streaming tracker (:class:`pdr_lib.track.tracker.Tracker`) fed chunk
 by chunk, plus what a view needs — the steps so far, the latest time and the current heading (the
 same heading source the tracker uses, a second instance, so the arrow also turns while standing).
 The views draw it:
@@ -29,10 +29,10 @@ from collections.abc import Iterable, Iterator
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..heading import source_for
-from ..plotting import PNG_METADATA, figure, use_style, write_figure
-from ..recording import Recording
-from ..tracker import StepEvent, Tracker, TrackerParams, columns_of, iter_chunks
+from pdr_lib.heading.sources import source_for
+from pdr_lib.io.recording import Recording
+from pdr_lib.plots.style import PNG_METADATA, figure, use_style, write_figure
+from pdr_lib.track.tracker import StepEvent, Tracker, TrackerParams, columns_of, iter_chunks
 
 
 class LiveTrack:
@@ -40,7 +40,7 @@ class LiveTrack:
 
     def __init__(self, columns, rate_hz: float, declination_deg: float = 0.0, start=(0.0, 0.0),
                  params: TrackerParams | None = None, heading: str = "compass", detector=None, model=None):
-        """``params``, ``detector``, ``model``: as :class:`pdr_lib.tracker.Tracker` takes them (the
+        """``params``, ``detector``, ``model``: as :class:`pdr_lib.track.tracker.Tracker` takes them (the
         defaults: the chapter-6 step rules and Weinberg with the thesis's K = 0.95)."""
         params = params or TrackerParams()
         params = TrackerParams(**{**params.__dict__, "rate_hz": float(rate_hz),
@@ -244,7 +244,7 @@ class TerminalView(View):
 
 class PngView(View):
     """The figure written to ``path`` at every frame, atomically (a viewer never sees half a file), in
-    the format of its extension (PNG, or any other :func:`pdr_lib.plotting.figure_format` accepts)."""
+    the format of its extension (PNG, or any other :func:`pdr_lib.plots.style.figure_format` accepts)."""
 
     def __init__(self, figure_: LiveFigure, path):
         self.figure, self.path = figure_, path

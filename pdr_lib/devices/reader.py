@@ -10,7 +10,7 @@ number (``/dev/pts/N``) to the next terminal any program opens — reopening the
 someone else's bytes. So a lost pty is reopened only through a link that has been replaced since
 (the emulator's ``--link`` paths, which follow its new port), never by the same name or link.
 
-:class:`RowMerger` turns readings into rows of the recording format (:mod:`pdr_lib.recording`):
+:class:`RowMerger` turns readings into rows of the recording format (:mod:`pdr_lib.io.recording`):
 
 * the accelerometer paces the rows — each of its samples is one row, at the time it was read;
   none is invented (a missing sample is a gap in ``t``, not a copy);
@@ -40,9 +40,9 @@ from dataclasses import dataclass, field
 
 import serial
 
-from .h48c import AccelReading, H48CParser
-from .hmr3300 import BAUD as COMPASS_BAUD
-from .hmr3300 import COMMANDS, CompassReading, HMR3300Parser, MagnetometerReading
+from pdr_lib.devices.h48c import AccelReading, H48CParser
+from pdr_lib.devices.hmr3300 import BAUD as COMPASS_BAUD
+from pdr_lib.devices.hmr3300 import COMMANDS, CompassReading, HMR3300Parser, MagnetometerReading
 
 #: Read timeout [s]: how often a reading thread looks at its stop flag when the line is quiet.
 READ_TIMEOUT_S = 0.05

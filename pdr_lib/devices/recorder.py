@@ -3,7 +3,7 @@
 The sidecar (``OUT.json``) is written first, atomically, with the devices and settings; the CSV
 header follows, then each batch of rows as it is merged, flushed to the operating system at once
 (and ``fsync``-ed at least every second). A recorder that is killed, or whose device disappears,
-leaves a file :func:`pdr_lib.recording.read_recording` reads with every row written so far (at
+leaves a file :func:`pdr_lib.io.recording.read_recording` reads with every row written so far (at
 worst the last row of a batch cut by a power loss). On a normal stop the sidecar is rewritten
 with what happened: why it stopped, rows, and every device's counters (readings and drops).
 
@@ -23,11 +23,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..files import write_text_atomic
-from ..recording import sidecar_path
-from .h48c import G_PER_COUNT, AccelFormat
-from .hmr3300 import CompassFormat
-from .reader import DevicePort, Event, RowMerger, compass_commands, parsers_for
+from pdr_lib.devices.h48c import G_PER_COUNT, AccelFormat
+from pdr_lib.devices.hmr3300 import CompassFormat
+from pdr_lib.devices.reader import DevicePort, Event, RowMerger, compass_commands, parsers_for
+from pdr_lib.io.files import write_text_atomic
+from pdr_lib.io.recording import sidecar_path
 
 FSYNC_EVERY_S = 1.0
 #: Readings waiting for the merger, at most (then the reading threads wait: memory stays bounded).

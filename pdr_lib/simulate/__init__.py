@@ -3,7 +3,7 @@
 ``simulate_walk(route, user, pace, rate_hz, seed, length_m, standing_s, effects)`` returns a
 :class:`Walk` with
 
-* ``recording`` — a :class:`pdr_lib.recording.Recording`: ``t`` [s], ``ax, ay, az`` [m/s², sensor
+* ``recording`` — a :class:`pdr_lib.io.recording.Recording`: ``t`` [s], ``ax, ay, az`` [m/s², sensor
   frame FLU], ``mx, my, mz`` [µT], ``heading`` (HMR3300: *magnetic* heading, true − declination,
   with its errors, held at 8 Hz), ``pitch, roll`` [deg]; sidecar metadata and ``truth``
   (``step_times`` = heel strikes, ``step_lengths``, ``step_feet``, ``checkpoints``, ``distance_m``);
@@ -17,10 +17,10 @@ them back. The modules:
 timing), :mod:`.core` (the pipeline), :mod:`.realism` (comparison with real recordings).
 """
 
-from .core import Walk, read_walk, simulate_walk, truth_path_file, write_walk
-from .route import THESIS_CHECKPOINTS, Polyline, parse_route_text, route_polyline
-from .sensors import ATHENS_FIELD, DEFAULT_EFFECTS
-from .walker import USERS, Walker, nominal_pace
+from pdr_lib.simulate.core import Walk, read_walk, simulate_walk, truth_path_file, write_walk
+from pdr_lib.simulate.route import THESIS_CHECKPOINTS, Polyline, parse_route_text, route_polyline
+from pdr_lib.simulate.sensors import ATHENS_FIELD, DEFAULT_EFFECTS
+from pdr_lib.simulate.walker import USERS, Walker, nominal_pace
 
 __all__ = [
     "ATHENS_FIELD", "DEFAULT_EFFECTS", "THESIS_CHECKPOINTS", "USERS", "Polyline", "Walk", "Walker",

@@ -17,13 +17,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..conventions import STANDARD_GRAVITY, wrap_degrees
-from ..files import atomic_write, directory_lock
-from ..recording import Recording, RecordingError, read_recording, truth_path_file, write_recording
-from ..validate import MIN_RATE_HZ
-from . import sensors
-from .route import Polyline, route_polyline
-from .walker import (
+from pdr_lib.conventions import STANDARD_GRAVITY, wrap_degrees
+from pdr_lib.io.files import atomic_write, directory_lock
+from pdr_lib.io.recording import Recording, RecordingError, read_recording, truth_path_file, write_recording
+from pdr_lib.io.validate import MIN_RATE_HZ
+from pdr_lib.simulate import sensors
+from pdr_lib.simulate.route import Polyline, route_polyline
+from pdr_lib.simulate.walker import (
     USERS,
     Walker,
     com_vertical_velocity,

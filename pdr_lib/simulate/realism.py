@@ -8,7 +8,7 @@ to 20 Hz, then an 8-sample moving average (ch. 2.1, 3.1, 6.2). Per bout: cadence
 time, and the RMS of each axis (sensor frame, all of it and above 2.5 Hz). Spectrum: Welch's power
 spectral density of the vertical acceleration of all bouts.
 
-Units: s, Hz, m/s². Inputs are :class:`pdr_lib.recording.Recording` objects whose ``truth`` has
+Units: s, Hz, m/s². Inputs are :class:`pdr_lib.io.recording.Recording` objects whose ``truth`` has
 ``walking_bouts`` (real) or ``step_times`` (simulated, taken as one bout).
 """
 
@@ -19,8 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
-from ..conventions import STANDARD_GRAVITY
-from ..filters import moving_average_causal
+from pdr_lib.conventions import STANDARD_GRAVITY
+from pdr_lib.signal.filters import moving_average_causal
 
 #: The thesis's sampling rate and moving-average length (ch. 6.2).
 THESIS_RATE_HZ = 20.0

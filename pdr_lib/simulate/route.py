@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..conventions import heading_from_east_north, wrap_degrees_signed
+from pdr_lib.conventions import heading_from_east_north, wrap_degrees_signed
 
 #: Table 6.3.1: true coordinates [m] of the five checkpoints of the evaluation route.
 THESIS_CHECKPOINTS = [(49.09, 21.14), (49.09, 46.51), (71.85, 46.51), (71.85, 17.98), (49.09, 17.98)]

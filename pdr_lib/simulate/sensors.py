@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import signal
 
-from ..conventions import STANDARD_GRAVITY
+from pdr_lib.conventions import STANDARD_GRAVITY
 
 #: H48C: counts per g and full scale (docs/devices.md; Parallax's (axis − vRef)/4095 · 3.3/0.3663).
 H48C_G_PER_COUNT = 0.0022

@@ -36,8 +36,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy import signal
 
-from ..conventions import STANDARD_GRAVITY
-from .route import Polyline
+from pdr_lib.conventions import STANDARD_GRAVITY
+from pdr_lib.simulate.route import Polyline
 
 #: Froude number v²/(g·leg) per pace: ~0.15 is comfortable walking for adults (Alexander 1984 gives
 #: walking up to Fr ≈ 0.5; the three values here make 0.9 / 1.25 / 1.6 m/s for a 1.06 m leg).

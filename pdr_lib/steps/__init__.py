@@ -11,13 +11,13 @@ defaults by ``DETECTORS[name]()`` and configured in physical units (s, Hz, m/s²
 
 from __future__ import annotations
 
-from .band_peaks import BandPeakBoutDetector, BandPeakDetector, BandPeakShortBoutDetector
-from .base import Step, StepDetector, StepEvents, StepStream
-from .combined import CombinedDetector
-from .pan_tompkins import PanTompkinsDetector
-from .peak import PeakDetector
-from .template import TemplateDetector
-from .zero_crossing import ZeroCrossingDetector
+from pdr_lib.steps.band_peaks import BandPeakBoutDetector, BandPeakDetector, BandPeakShortBoutDetector
+from pdr_lib.steps.base import Step, StepDetector, StepEvents, StepStream
+from pdr_lib.steps.combined import CombinedDetector
+from pdr_lib.steps.pan_tompkins import PanTompkinsDetector
+from pdr_lib.steps.peak import PeakDetector
+from pdr_lib.steps.template import TemplateDetector
+from pdr_lib.steps.zero_crossing import ZeroCrossingDetector
 
 #: Command-line name → detector class (thesis sections 2.1–2.5, in order).
 DETECTORS: dict[str, type[StepDetector]] = {

@@ -1,7 +1,7 @@
 """Band-pass peaks with an adaptive prominence rule: a sixth, modern detector (not in the thesis).
 
 Input: the vertical acceleration [m/s²] — the specific force projected on the gravity estimate
-(:mod:`pdr_lib.vertical`), so the phone's pose does not matter. Steps:
+(:mod:`pdr_lib.steps.vertical`), so the phone's pose does not matter. Steps:
 
 1. band-pass ``band_hz`` (Butterworth, order 2, causal): keeps the step frequency (walking
    1.4–2.4 Hz) and removes the slow drift and the impacts' high-frequency ringing;
@@ -37,8 +37,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.lib.stride_tricks import as_strided
 
-from ..filters import SosStream, butter_sos
-from .base import Core, StepDetector
+from pdr_lib.signal.filters import SosStream, butter_sos
+from pdr_lib.steps.base import Core, StepDetector
 
 
 @dataclass(frozen=True)

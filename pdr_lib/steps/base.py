@@ -1,7 +1,7 @@
 """The step-detector interface shared by the five methods of thesis ch. 2.
 
 Units: time s, acceleration m/s², rates Hz. Input is the vertical acceleration with gravity removed
-(:mod:`pdr_lib.vertical`), 1-D and uniformly sampled; the foot method (2.5) takes two columns
+(:mod:`pdr_lib.steps.vertical`), 1-D and uniformly sampled; the foot method (2.5) takes two columns
 (forward, vertical).
 
 A detector is a small frozen dataclass of parameters in physical units. It has two forms that give
@@ -27,8 +27,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..recording import Recording, ensure_uniform
-from ..vertical import VerticalStream, vertical_acceleration
+from pdr_lib.io.recording import Recording, ensure_uniform
+from pdr_lib.steps.vertical import VerticalStream, vertical_acceleration
 
 #: Longest step considered when annotating extremes [s]: an isolated step looks back this far.
 MAX_STEP_S = 2.0

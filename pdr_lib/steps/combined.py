@@ -23,8 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..filters import MovingAverageStream, SosStream, butter_sos, window_samples
-from .base import Core, StepDetector
+from pdr_lib.signal.filters import MovingAverageStream, SosStream, butter_sos, window_samples
+from pdr_lib.steps.base import Core, StepDetector
 
 
 @dataclass(frozen=True)

@@ -1,9 +1,9 @@
 """Every detector on every recording with reference steps: the comparison the thesis never made.
 
 For each (recording, detector): steps detected in the recording's reference scope
-(:func:`pdr_lib.evaluate.reference_scope`: mobgap inside walking bouts, gaitmap between the first
+(:func:`pdr_lib.evaluation.steps.reference_scope`: mobgap inside walking bouts, gaitmap between the first
 and last reference step, Oxford the whole file), the signed step-count error [%], precision, recall
-and F1 of one-to-one matching within :data:`pdr_lib.evaluate.TOLERANCE_S` after removing the
+and F1 of one-to-one matching within :data:`pdr_lib.evaluation.steps.TOLERANCE_S` after removing the
 detector's constant lag, the lag [s], and the detection time [s] (wall clock, this machine; it varies
 between runs and is left out of the saved tables).
 """
@@ -15,9 +15,9 @@ import time
 import numpy as np
 import pandas as pd
 
-from ..evaluate import count_error_percent, match_steps, score_recording
-from ..recording import ensure_uniform
-from . import DETECTORS
+from pdr_lib.evaluation.steps import count_error_percent, match_steps, score_recording
+from pdr_lib.io.recording import ensure_uniform
+from pdr_lib.steps import DETECTORS
 
 
 def compare(recordings, detectors=None) -> pd.DataFrame:

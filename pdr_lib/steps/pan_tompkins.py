@@ -32,8 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..filters import MovingAverageStream, window_samples
-from .base import Core, ExtremaFinder, StepDetector
+from pdr_lib.signal.filters import MovingAverageStream, window_samples
+from pdr_lib.steps.base import Core, ExtremaFinder, StepDetector
 
 #: The printed derivative operator (thesis 2.3), per sample, before the 1/8.
 DERIVATIVE_TAPS = np.array([2.0, 1.0, 0.0, -1.0, -2.0])

@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..filters import MovingAverageStream, window_samples
-from .base import Core, ExtremaFinder, StepDetector
+from pdr_lib.signal.filters import MovingAverageStream, window_samples
+from pdr_lib.steps.base import Core, ExtremaFinder, StepDetector
 
 
 @dataclass(frozen=True)

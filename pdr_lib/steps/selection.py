@@ -21,12 +21,12 @@ from __future__ import annotations
 
 import pandas as pd
 
-from . import METHODS
-from .compare import compare
+from pdr_lib.steps import METHODS
+from pdr_lib.steps.compare import compare
 
 #: The default detector per placement group, of ``pdr steps`` and ``pdr track`` alike (one file, one
 #: count): chosen by leave-one-data-set-out over every set of ``make defaults``, never losing to scipy's
-#: ``find_peaks`` on a phone set (DEVIATIONS D-0.8; :mod:`pdr_lib.defaults_study`). Before: band-peaks-bouts
+#: ``find_peaks`` on a phone set (DEVIATIONS D-0.8; :mod:`pdr_lib.studies.defaults`). Before: band-peaks-bouts
 #: (bouts of 8) on a phone for ``pdr steps`` and band-peaks-bouts4 for ``pdr track`` (D-2.8, D-5.8).
 DEFAULTS = {"phones": "zero-crossing", "waist": "band-peaks", "feet": "combined"}
 GROUPS = {"oxford": "phones", "mobgap": "waist", "gaitmap": "feet"}
@@ -36,11 +36,11 @@ FEET_WORDS = ("foot", "shoe", "ankle")
 
 
 def placement_of(recording):
-    """The recording's :class:`~pdr_lib.placement.PlacementGuess`: from the sidecar's ``placement``
+    """The recording's :class:`~pdr_lib.io.placement.PlacementGuess`: from the sidecar's ``placement``
     (foot words → feet, waist words → waist, any other stated placement → phones), else inferred from
-    the signal (:func:`pdr_lib.placement.infer_placement`) — the one rule of every command and of
-    :func:`pdr_lib.tracker_defaults.default_config` (D-0.8)."""
-    from ..placement import PlacementGuess, infer_placement
+    the signal (:func:`pdr_lib.io.placement.infer_placement`) — the one rule of every command and of
+    :func:`pdr_lib.track.defaults.default_config` (D-0.8)."""
+    from pdr_lib.io.placement import PlacementGuess, infer_placement
 
     stated = str(recording.meta.get("placement", "") or "").strip()
     if not stated:

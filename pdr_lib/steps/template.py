@@ -30,8 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..filters import SosStream, butter_sos
-from .base import Core, StepDetector
+from pdr_lib.signal.filters import SosStream, butter_sos
+from pdr_lib.steps.base import Core, StepDetector
 
 
 def normalised_correlation(x: np.ndarray, template: np.ndarray, min_rms: float = 0.0) -> np.ndarray:

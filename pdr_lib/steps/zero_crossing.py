@@ -1,6 +1,6 @@
 """Zero-crossing detection at the waist (thesis 2.2): the smoothed vertical acceleration rises through 0.
 
-Gravity is removed first (:mod:`pdr_lib.vertical`), so walking makes the signal oscillate about 0.
+Gravity is removed first (:mod:`pdr_lib.steps.vertical`), so walking makes the signal oscillate about 0.
 The signal is smoothed as in 2.1 (causal moving average of ``smoothing_s``). An upward crossing
 (v(t−1) < 0 ≤ v(t)) is a step when checks like those of 2.1 pass: since the previous step the
 signal went at least ``min_swing`` [m/s²] below and above zero (one full oscillation, a hysteresis
@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..filters import MovingAverageStream, window_samples
-from .base import Core, StepDetector
+from pdr_lib.signal.filters import MovingAverageStream, window_samples
+from pdr_lib.steps.base import Core, StepDetector
 
 
 @dataclass(frozen=True)

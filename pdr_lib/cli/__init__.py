@@ -1,0 +1,3 @@
+"""The ``pdr`` command line: ``main`` (parsing, errors, output) and one module per subcommand in
+``commands/``.
+"""

@@ -1,0 +1,116 @@
+"""Drawing helpers for the chapter-5 figures (notebook 05), so the notebook shows the method.
+
+Units: K for ΔA in m/s² unless a label says g; errors in %; heading changes in degrees per step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pdr_lib.length import models as sl
+from pdr_lib.plots import style as plotting
+
+
+def k_by_setup(table, units: str = "m/s2", thesis=(0.50, 0.57)):
+    """Grouped bars: Weinberg's K per walk (rows of ``table``) under each setup (its columns)."""
+    fig, ax = plotting.figure(figsize=(9, 4))
+    setups = [c[0] for c in table.columns if c[1] == units]
+    labels = [f"{i[0]} ({i[-1]:g} Hz)" if isinstance(i, tuple) else str(i) for i in table.index]
+    width = 0.8 / len(setups)
+    x = np.arange(len(labels))
+    for j, setup in enumerate(setups):
+        ax.bar(x + (j - (len(setups) - 1) / 2) * width, table[(setup, units)], width, label=setup)
+    band = f"thesis Table 5.2.1: K {thesis[0]:.2f}–{thesis[1]:.2f}"
+    ax.axhspan(*thesis, color="0.85", zorder=0, label=band)
+    ax.axhline(sl.convert_K(sl.K_CODE, "g", units), color="C3", lw=1,
+               label=f"thesis code K 0.95 (g) in {units}: {sl.convert_K(sl.K_CODE, 'g', units):.3f}")
+    ax.set_xticks(x, labels, rotation=30, ha="right", fontsize=7)
+    ax.set(ylabel=f"K for ΔA in {units}", title="Weinberg's K of the same walks, read four ways")
+    ax.legend(fontsize=7, ncols=2, loc="upper left")
+    ax.set_ylim(0, table[[c for c in table.columns if c[1] == units]].to_numpy().max() * 1.35)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    return fig
+
+
+def model_errors(summary, targets=(5.0, 2.0)):
+    """Bars: mean |distance error| per model, uncalibrated and calibrated, with the two targets."""
+    fig, ax = plotting.figure(figsize=(8, 3.6))
+    x = np.arange(len(summary))
+    ax.bar(x - 0.2, summary["uncalibrated mean |err| %"], 0.4, label="uncalibrated (height only)")
+    ax.bar(x + 0.2, summary["calibrated mean |err| %"], 0.4, label="calibrated on one walk")
+    ax.axhline(targets[0], color="C3", lw=1, ls="--", label=f"target uncalibrated {targets[0]:g} %")
+    ax.axhline(targets[1], color="C2", lw=1, ls="--", label=f"target calibrated {targets[1]:g} %")
+    ax.set_xticks(x, summary.index, rotation=20, ha="right")
+    ax.set(ylabel="mean |distance error| [%]", title="Step-length models on the mobgap walks, end to end")
+    ax.legend(fontsize=7)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    return fig
+
+
+def turn_shortening(table, half_deg: float):
+    """Per stride: K (stride / Weinberg's with K = 1) against the heading change per step, and the
+    fitted ``K₀ / (1 + Δh / half)``."""
+    fig, ax = plotting.figure(figsize=(6.5, 3.8))
+    for name, group in table.groupby("recording"):
+        ax.scatter(group.turn_per_step_deg, group.K, s=10, alpha=0.7, label=name)
+    k0 = float(table.K[table.turn_per_step_deg < 5.0].median())
+    turn = np.linspace(0, table.turn_per_step_deg.max(), 100)
+    ax.plot(turn, k0 * sl.turn_factor(turn, half_deg), color="k", lw=1.5,
+            label=f"{k0:.2f} / (1 + Δh / {half_deg:.0f}°)")
+    ax.set(xlabel="heading change per step (half the stride's) [deg]", ylabel="stride / Weinberg (K = 1)",
+           title="Turning steps are shorter than their acceleration says")
+    ax.legend(fontsize=6, ncols=2)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    return fig
+
+
+#: The panels of :func:`detector_grid`: (title, columns of ``step_length_eval.detector_grid``).
+GRID_PANELS = (("mobgap distance (waist)", ("mobgap uncalibrated %", "mobgap calibrated %")),
+               ("Oxford count (phones)", ("oxford count %",)),
+               ("gaitmap count (feet)", ("gaitmap count %",)),
+               ("ms-indoor stepped distance (phones)", ("ms-indoor distance %",)),
+               ("ms-indoor positions (phones)", ("ms-indoor fix/3 p75 m",)),
+               ("simulated route (waist)", ("simulated distance %", "simulated final % (median)")))
+
+
+def detector_grid(grid, chosen: dict):
+    """One panel per kind of truth: each detector's mean |error| [%] (log scale), the default for
+    that placement group (``chosen``, group → detector) in red."""
+    from matplotlib.patches import Patch
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    fig, axes = plotting.figure(1, len(GRID_PANELS), figsize=(15, 3.8), sharey=True)
+    detectors = [d for d in grid.index if d != "auto"]
+    y = np.arange(len(detectors))
+    picked = {"mobgap": chosen["waist"], "simulated": chosen["waist"], "Oxford": chosen["phones"],
+              "ms-indoor": chosen["phones"], "gaitmap": chosen["feet"]}
+    for ax, (title, columns) in zip(axes, GRID_PANELS):
+        default = picked[title.split()[0]]
+        height = 0.8 / len(columns)
+        for j, column in enumerate(columns):
+            values = grid.loc[detectors, column].clip(lower=0.1)
+            colors = ["C3" if d == default else f"C{j}" for d in detectors]
+            ax.barh(y + (j - (len(columns) - 1) / 2) * height, values, height, color=colors,
+                    alpha=1.0 if j == 0 else 0.55)
+        in_metres = columns[0].endswith(" m")  # a position error: linear from 0
+        if in_metres:
+            ax.set_xlim(0, None)
+        else:
+            ax.set_xscale("log")
+            ax.xaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+            ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+            ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set(title=title, xlabel="75th pct, fix every 3rd point [m]" if in_metres else "mean |error| [%]")
+        ax.title.set_fontsize(9)
+        if not in_metres:
+            ax.axvline(5.0, color="0.4", lw=0.8, ls="--")
+        if len(columns) > 1:
+            handles = [Patch(color=f"C{j}", alpha=1.0 if j == 0 else 0.55, label=c.replace(" %", ""))
+                       for j, c in enumerate(columns)]
+            ax.legend(handles=handles, fontsize=6, loc="upper right")
+    axes[0].set_yticks(y, detectors, fontsize=8)
+    axes[0].invert_yaxis()
+    fig.suptitle("Each detector × the default model on every kind of truth (red: the tracker's default "
+                 "for that placement; dashed: 5 %)", fontsize=10)
+    fig.tight_layout(rect=(0, 0.03, 1, 0.95))
+    return fig

@@ -1,0 +1,465 @@
+"""The table behind the defaults: every candidate on every data set, beside the plain baselines.
+
+``make defaults`` (``benchmarks/defaults.py``) prints one table. Its rows are the candidates of each
+kind of default, each beside the plain baseline of its kind:
+
+* **steps** — every detector ``pdr steps`` or ``pdr track`` offers (:data:`pdr_lib.steps.METHODS`,
+  :data:`pdr_lib.steps.TRACKER_METHODS`, the tracker's ``chapter6`` rules) against scipy's
+  ``find_peaks`` with fixed parameters (:func:`find_peaks_steps`); cell: mean |count error| [%];
+* **length** — every step-length model of :data:`pdr_lib.length.models.MODELS`, uncalibrated and sized
+  by the walker's height when the sidecar gives one (else 1.70 m), on the steps of the default
+  detector, against a constant 0.6 m step (not height-scaled); cell: mean |distance error| [%],
+  chosen per placement group (the trunk's pendulum is not the hand's);
+* **heading** — every source of :data:`pdr_lib.heading.sources.SOURCES` (by name: a source added there is
+  a row here on the next run) with and without self-calibration, against the tilt-compensated
+  magnetometer, uncalibrated; cell: median |bearing error| [deg] of the surveyed segments ≥ 4 m.
+
+Its columns are the data sets (:func:`load_sets`): ``data/`` (mobgap, oxford, gaitmap, ms-indoor),
+the simulator, the Sensor Logger exports of ``../shared/data/app-exports`` (read in place, never
+copied; skipped with a line when absent) and simulated stress sets for the steps (another cadence,
+a slow walker, 50 and 100 Hz, a 10 m – U-turn – 10 m walk). A recording's placement is *not* read
+from its sidecar: every set is run as a file without one would be (the rule of D-0.8 infers it).
+
+:func:`choose` is the rule of D-0.8 (the candidates losing to the baseline on the fewest sets, of
+them the smallest mean, the simulated sets pooled into one source; the baseline itself where it pools
+better); :func:`leave_one_set_out` applies it with each set left out and says whether the choice loses
+on that set; :func:`choices` does so for every default. Nothing is cached: every run tracks every
+recording again (the script prints its time). Sets are added through :data:`EXTRA_SETS`.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from pdr_lib.io.recording import Recording, ensure_uniform, read_recording
+from pdr_lib.length import models as sl
+from pdr_lib.paths import DATA
+
+#: The shared folder of app exports (no licence: read in place, never copied into the project).
+APP_EXPORTS = DATA.parent.parent / "shared" / "data" / "app-exports"
+#: scipy ``find_peaks`` baseline, fixed for every set (not tuned per set): the gravity-projected
+#: vertical acceleration, a 4th-order 3 Hz Butterworth low-pass run forward and back, peaks at least
+#: 0.3 s apart with a prominence of at least 0.5 m/s².
+FIND_PEAKS = {"lowpass_hz": 3.0, "distance_s": 0.3, "prominence_ms2": 0.5}
+#: The constant step of the length baseline [m] (not height-scaled).
+CONSTANT_STEP_M = 0.6
+BASELINE = {"steps": "find_peaks (scipy)", "length": f"constant {CONSTANT_STEP_M} m",
+            "heading": "magnetometer, calibration none"}
+#: Placement groups whose recordings share a step default (D-0.8): the trunk and the phone.
+TRUNK_AND_PHONE = ("waist", "phones")
+
+
+@dataclass
+class Case:
+    """One recording of a set and the truth it carries.
+
+    ``true_steps``: the step count to score against (None: the recording's reference scope is used
+    through :func:`pdr_lib.evaluation.accuracy.steps_accuracy`, or there is no count truth when it has none);
+    ``distance``: ``(windows [(t0, t1), …], true metres)`` or None; ``checkpoints``: surveyed points
+    for the heading, or None."""
+
+    name: str
+    recording: Recording
+    true_steps: int | None = None
+    distance: tuple | None = None
+    checkpoints: list | None = None
+    height_m: float | None = None
+
+    def count_error_pct(self, times) -> float | None:
+        times = np.asarray(times, float)
+        if self.true_steps is not None:
+            return 100.0 * (len(times) / self.true_steps - 1.0)
+        if not self.recording.truth.get("step_times"):
+            return None
+        from pdr_lib.evaluation.accuracy import steps_accuracy
+
+        return float(steps_accuracy(times, self.recording)["count_error_pct"])
+
+    def distance_error_pct(self, t, lengths) -> float | None:
+        if self.distance is None:
+            return None
+        windows, true_m = self.distance
+        t = np.asarray(t, float)
+        inside = np.zeros(len(t), bool)
+        for t0, t1 in windows:
+            inside |= (t > t0) & (t <= t1)
+        return 100.0 * (float(np.sum(np.asarray(lengths, float)[inside])) / true_m - 1.0)
+
+
+@dataclass
+class StudySet:
+    """A data set: its cases, the placement group its recordings belong to (for the step rows), and
+    whether it is simulated (the simulator and its stress sets count as one source in a mean)."""
+
+    name: str
+    cases: list[Case] = field(default_factory=list)
+    note: str = ""
+    group: str = "waist"
+    simulated: bool = False
+
+
+def without_placement(recording: Recording) -> Recording:
+    """The recording as a file without a stated placement (the sidecar's other fields kept)."""
+    meta = {k: v for k, v in recording.meta.items() if k != "placement"}
+    return replace(ensure_uniform(recording), meta=meta)
+
+
+def _route_m(checkpoints) -> float:
+    legs = zip(checkpoints[:-1], checkpoints[1:], strict=True)
+    return float(sum(np.hypot(b["x"] - a["x"], b["y"] - a["y"]) for a, b in legs))
+
+
+#: The placement group of each real set (the sidecars' placements, which the runs do not read).
+SET_GROUPS = {"mobgap": "waist", "oxford": "phones", "gaitmap": "feet", "ms-indoor": "phones",
+              "app-exports": "phones"}
+
+
+def _data_set(name: str, folder: Path) -> StudySet:
+    out = StudySet(name, group=SET_GROUPS[name])
+    for path in sorted(folder.glob("*.csv")):
+        rec = without_placement(read_recording(path))
+        truth = rec.truth
+        distance = checkpoints = None
+        if "walking_bouts" in truth:
+            distance = ([(b["start"], b["end"]) for b in truth["walking_bouts"]],
+                        float(sum(b["length_m"] for b in truth["walking_bouts"])))
+        if truth.get("checkpoints"):
+            checkpoints = truth["checkpoints"]
+            distance = ([(checkpoints[0]["t"], checkpoints[-1]["t"])], _route_m(checkpoints))
+        from pdr_lib.track.defaults import height_of
+
+        out.cases.append(Case(rec.name, rec, None, distance, checkpoints, height_of(rec.meta)[0]))
+    return out
+
+
+def _simulated_case(name: str, route="thesis", user="B", pace="normal", rate_hz=20.0, seed=11) -> Case:
+    from pdr_lib.simulate import simulate_walk
+    from pdr_lib.track.defaults import height_of
+
+    rec = without_placement(simulate_walk(route, user, pace, rate_hz, seed).recording)
+    truth = rec.truth
+    checkpoints = truth.get("checkpoints")
+    return Case(name, rec, len(truth["step_times"]), ([(-np.inf, np.inf)], float(truth["distance_m"])),
+                checkpoints, height_of(rec.meta)[0])
+
+
+#: Simulated step stress sets: name → the simulator's arguments (each walked with seeds 11–12).
+STEP_STRESS = {
+    "stress: slow walker (A, slow)": {"user": "A", "pace": "slow", "rate_hz": 100.0},
+    "stress: fast cadence (C, fast)": {"user": "C", "pace": "fast", "rate_hz": 100.0},
+    "stress: 50 Hz": {"rate_hz": 50.0},
+    "stress: 100 Hz": {"rate_hz": 100.0},
+    "stress: 10 m, U-turn, 10 m": {"route": [(0.0, 0.0), (0.0, 10.0), (0.3, 10.0), (0.3, 0.0)],
+                                   "rate_hz": 100.0},
+}
+
+
+def app_export_set(folder: Path = APP_EXPORTS, log=None) -> StudySet:
+    """The Sensor Logger exports read in place (``inhand-<N>-steps-*.zip``: N true steps, whole file)."""
+    from pdr_lib.io.importers import import_path
+
+    out = StudySet("app-exports", group="phones")
+    if not folder.is_dir():
+        out.note = f"skipped: {folder} is absent"
+        return out
+    for path in sorted(folder.glob("*.zip")):
+        match = re.search(r"-(\d+)-steps", path.name)
+        if not match:
+            continue
+        try:
+            rec = without_placement(import_path(path))
+        except Exception as error:  # an export the importers refuse is reported, not fatal
+            message = f"{path.name} skipped ({type(error).__name__}: {str(error).splitlines()[0][:120]})"
+            out.note = "; ".join(filter(None, [out.note, message]))
+            continue
+        out.cases.append(Case(path.stem, rec, int(match.group(1))))
+    return out
+
+
+#: More sets, each built by a function ``(seeds, small) -> StudySet`` (e.g. heading stress sets):
+#: registered here, they are columns of the next run's table.
+EXTRA_SETS: list = []
+
+
+def load_sets(data: Path = DATA, exports: Path = APP_EXPORTS, simulated_seeds=(11, 12),
+              stress: dict | None = None, small: bool = False) -> list[StudySet]:
+    """Every set the table runs on. ``small``: two recordings a set and one seed (for tests)."""
+    sets = [_data_set(name, data / name) for name in ("mobgap", "oxford", "gaitmap", "ms-indoor")
+            if (data / name).is_dir()]
+    seeds = simulated_seeds[:1] if small else simulated_seeds
+    sets.append(StudySet("simulator", [_simulated_case(f"thesis route, seed {s}", seed=s) for s in seeds],
+                         simulated=True))
+    sets.append(app_export_set(exports))
+    for name, options in (STEP_STRESS if stress is None else stress).items():
+        sets.append(StudySet(name, [_simulated_case(f"seed {s}", seed=s, **options) for s in seeds],
+                             simulated=True))
+    sets.extend(build(seeds, small) for build in EXTRA_SETS)
+    if small:
+        for s in sets:
+            s.cases = s.cases[:2]
+    return sets
+
+
+# --- steps --------------------------------------------------------------------------------------
+
+def find_peaks_steps(recording: Recording) -> np.ndarray:
+    """The baseline: scipy ``find_peaks`` with :data:`FIND_PEAKS` on the vertical acceleration."""
+    from scipy.signal import butter, find_peaks, sosfiltfilt
+
+    from pdr_lib.steps.vertical import vertical_acceleration
+
+    fs = float(recording.rate_hz)
+    vertical = vertical_acceleration(recording.acc, fs, "auto")
+    sos = butter(4, min(FIND_PEAKS["lowpass_hz"], 0.45 * fs), fs=fs, output="sos")
+    distance = max(1, int(round(FIND_PEAKS["distance_s"] * fs)))
+    smooth = sosfiltfilt(sos, vertical)
+    peaks, _ = find_peaks(smooth, distance=distance, prominence=FIND_PEAKS["prominence_ms2"])
+    return recording.t[peaks]
+
+
+def detector_names() -> list[str]:
+    from pdr_lib.steps import METHODS, TRACKER_METHODS
+
+    return ["chapter6", *METHODS, *TRACKER_METHODS]
+
+
+def tracked(case: Case, detector: str):
+    """The recording tracked as ``pdr track`` would with ``detector`` (default heading, every step
+    feature kept so that any model can size the steps afterwards)."""
+    from pdr_lib.heading.setup import setup_heading
+    from pdr_lib.studies.step_length import ALL_FEATURES
+    from pdr_lib.track.step_config import StepConfig
+    from pdr_lib.track.tracker import has_heading
+
+    config = StepConfig(sl.default_model(height_m=case.height_m), detector)
+    rec = case.recording
+    source = setup_heading(rec).source(rec) if has_heading(rec) else None
+    if source is None:
+        return config.track(rec, ALL_FEATURES)
+    return config.track(rec, ALL_FEATURES, heading_source=source)
+
+
+def step_rows(sets: list[StudySet], detectors=None) -> tuple[pd.DataFrame, dict]:
+    """Mean |count error| [%] per detector (and the baseline) per set; also the tracked results
+    (``{(set, case, detector): TrackResult}``) for the length rows."""
+    detectors = detectors or detector_names()
+    cells, results = {}, {}
+    for s in sets:
+        for case in s.cases:
+            errors = {BASELINE["steps"]: case.count_error_pct(find_peaks_steps(case.recording))}
+            for name in detectors:
+                result = tracked(case, name)
+                results[(s.name, case.name, name)] = result
+                errors[name] = case.count_error_pct(result.steps["t"].to_numpy(float))
+            for name, error in errors.items():
+                if error is not None:
+                    cells.setdefault((name, s.name), []).append(abs(error))
+    table = _table(cells, "steps")
+    return table, results
+
+
+# --- step length --------------------------------------------------------------------------------
+
+def step_lengths(model, result, turn_half_deg=sl.TURN_HALF_DEG) -> np.ndarray:
+    from pdr_lib.track.step_config import features_of
+
+    f, turn = features_of(result)
+    lengths = model.lengths_of(f.delta_a, f.duration, f.variance, f.excursion)
+    if turn_half_deg is not None and len(lengths):
+        lengths = lengths * sl.turn_factor(turn, turn_half_deg)
+    return lengths
+
+
+def length_rows(sets: list[StudySet], results: dict, detector_for) -> pd.DataFrame:
+    """Mean |distance error| [%] per model (uncalibrated, the walker's height) on the steps of
+    ``detector_for(case) -> name`` (the default detector), and of the constant step."""
+    cells = {}
+    for s in sets:
+        for case in s.cases:
+            if case.distance is None:
+                continue
+            result = results.get((s.name, case.name, detector_for(case)))
+            if result is None:
+                continue
+            t = result.steps["t"].to_numpy(float)
+            rows = {BASELINE["length"]: np.full(len(t), CONSTANT_STEP_M)}
+            for name in sl.MODELS:
+                rows[name] = step_lengths(sl.default_model(name, case.height_m), result)
+            for name, lengths in rows.items():
+                cells.setdefault((name, s.name), []).append(abs(case.distance_error_pct(t, lengths)))
+    return _table(cells, "length")
+
+
+# --- heading ------------------------------------------------------------------------------------
+
+def heading_rows(sets: list[StudySet], calibrations=("none", "self")) -> pd.DataFrame:
+    """Median |bearing error| [deg] of the surveyed segments ≥ 4 m per source × calibration (the
+    floor's rotation removed per set, each recording's left out of its own, as notebook 04 does)."""
+    from pdr_lib.evaluation.heading import bearing_errors, segment_bearings
+    from pdr_lib.heading.setup import setup_heading
+    from pdr_lib.heading.sources import SOURCES
+    from pdr_lib.track.tracker import columns_of
+
+    cells = {}
+    for s in sets:
+        tables: dict[str, dict] = {}
+        for case in s.cases:
+            if not case.checkpoints:
+                continue
+            rec = case.recording
+            for source in SOURCES:
+                for calibration in calibrations:
+                    try:
+                        setup = setup_heading(rec, source, calibration)
+                        heading = setup.source(rec).update(columns_of(rec))
+                    except ValueError:  # the recording lacks the source's columns
+                        continue
+                    name = f"{source}, calibration {calibration}"
+                    if calibration == "self" and setup.calibration is None:
+                        continue  # refused or not applicable: the same as "none"
+                    table = segment_bearings(rec.t, heading, case.checkpoints, 4.0)
+                    if len(table):
+                        tables.setdefault(name, {})[case.name] = table
+        for name, per_case in tables.items():
+            rotate = s.name == "ms-indoor"  # the floor map's axes are not north (D-6.12)
+            errors = bearing_errors(per_case, map_rotation=rotate)
+            column = "abs_error_deg" if "abs_error_deg" in errors else "error_deg"
+            cells[(name, s.name)] = [float(np.median(np.abs(errors[column])))]
+    return _table(cells, "heading")
+
+
+# --- the table and the rule ---------------------------------------------------------------------
+
+def _table(cells: dict, kind: str) -> pd.DataFrame:
+    rows = {}
+    for (name, set_name), values in cells.items():
+        rows.setdefault(name, {})[set_name] = float(np.mean(values))
+    table = pd.DataFrame.from_dict(rows, orient="index")
+    table.index.name = "candidate"
+    table.insert(0, "kind", kind)
+    baseline = BASELINE[kind]
+    order = [baseline] + [n for n in table.index if n != baseline]
+    return table.loc[[n for n in order if n in table.index]]
+
+
+def loses(table: pd.DataFrame, candidate: str, sets) -> list[str]:
+    """The sets of ``sets`` on which ``candidate`` is worse than its kind's baseline (NaN: no say)."""
+    baseline = table.loc[BASELINE[table["kind"].iloc[0]]]
+    row = table.loc[candidate]
+    return [s for s in sets if s in table.columns and pd.notna(row[s]) and pd.notna(baseline[s])
+            and row[s] > baseline[s]]
+
+
+def pooled_mean(row: pd.Series, sets, simulated=()) -> float:
+    """Mean error over ``sets``, the simulated ones averaged first into one source (five variants of
+    one simulator are not five pieces of evidence)."""
+    real = [row[s] for s in sets if s not in simulated and pd.notna(row[s])]
+    sim = [row[s] for s in sets if s in simulated and pd.notna(row[s])]
+    values = real + ([float(np.mean(sim))] if sim else [])
+    return float(np.mean(values)) if values else float("nan")
+
+
+def choose(table: pd.DataFrame, sets, simulated=(), candidates=None) -> tuple[str, list[str]]:
+    """The rule of D-0.8 on ``sets``: among the candidates with an error on every set, those that lose
+    to the baseline on the fewest sets (ideally none); of them the smallest :func:`pooled_mean`. If
+    that one still loses somewhere and the baseline's pooled mean is smaller, the baseline itself is
+    the choice. Returns the choice and the sets it loses on."""
+    baseline = BASELINE[table["kind"].iloc[0]]
+    sets = [s for s in sets if s in table.columns and pd.notna(table.loc[baseline, s])]
+    names = [n for n in (candidates or table.index) if n != baseline and n in table.index
+             and table.loc[n, sets].notna().all()]
+    if not names or not sets:
+        raise ValueError("no candidate has an error on every set")
+    fewest = min(len(loses(table, n, sets)) for n in names)
+    kept = [n for n in names if len(loses(table, n, sets)) == fewest]
+    chosen = min(kept, key=lambda n: pooled_mean(table.loc[n], sets, simulated))
+    lost = loses(table, chosen, sets)
+    pooled = {n: pooled_mean(table.loc[n], sets, simulated) for n in (baseline, chosen)}
+    if lost and pooled[baseline] < pooled[chosen]:
+        return baseline, []
+    return chosen, lost
+
+
+def leave_one_set_out(table: pd.DataFrame, sets, simulated=(), label: str = "") -> pd.DataFrame:
+    """For each set left out: the :func:`choose` of the other sets, and whether it loses there."""
+    kind = table["kind"].iloc[0]
+    baseline = BASELINE[kind]
+    sets = [s for s in sets if s in table.columns and pd.notna(table.loc[baseline, s])]
+    rows = []
+    for left_out in sets:
+        others = [s for s in sets if s != left_out]
+        if not others:
+            continue
+        chosen, _ = choose(table, others, simulated)
+        rows.append({"default": label or kind, "left out": left_out, "chosen on the others": chosen,
+                     "error there": table.loc[chosen, left_out],
+                     "baseline there": table.loc[baseline, left_out],
+                     "loses there": bool(loses(table, chosen, [left_out]))})
+    chosen, lost = choose(table, sets, simulated)
+    rows.append({"default": label or kind, "left out": "(none: all sets)", "chosen on the others": chosen,
+                 "error there": float("nan"), "baseline there": float("nan"),
+                 "loses there": f"on {', '.join(lost)}" if lost else False})
+    return pd.DataFrame(rows)
+
+
+def choices(table: pd.DataFrame, sets: list[StudySet]) -> pd.DataFrame:
+    """Leave one set out for each default: the step detector per placement group (on that group's
+    sets; the feet have one set, so theirs is :func:`choose` alone), one length model and one heading
+    source over every set with that truth."""
+    simulated = [s.name for s in sets if s.simulated]
+    parts = []
+    steps = table[table.kind == "steps"]
+    for group in ("waist", "phones", "feet"):
+        names = [s.name for s in sets if s.group == group and s.cases]
+        if names:
+            parts.append(leave_one_set_out(steps, names, simulated, f"steps, {group}"))
+    lengths = table[table.kind == "length"]
+    for group in ("waist", "phones"):
+        names = [s.name for s in sets if s.group == group and s.name in _columns_with_values(lengths)]
+        if names:
+            parts.append(leave_one_set_out(lengths, names, simulated, f"length, {group}"))
+    headings = table[table.kind == "heading"]
+    # A source needs its columns (no gyroscope on the simulated belt): judge the sets by what they allow.
+    by_sources: dict[frozenset, list[str]] = {}
+    for column in _columns_with_values(headings):
+        by_sources.setdefault(frozenset(headings.index[headings[column].notna()]), []).append(column)
+    for sources, columns in by_sources.items():
+        part = headings.loc[[n for n in headings.index if n in sources]]
+        parts.append(leave_one_set_out(part, columns, simulated, f"heading ({len(sources)} sources)"))
+    return pd.concat(parts, ignore_index=True)
+
+
+def _columns_with_values(part: pd.DataFrame) -> list[str]:
+    return [c for c in part.columns if c != "kind" and part[c].notna().any()]
+
+
+def run(small: bool = False, stream=None, data: Path = DATA, exports: Path = APP_EXPORTS) -> dict:
+    """Build the sets, every row, the leave-one-set-out choices; print them to ``stream``."""
+    stream = stream or sys.stdout
+    start = time.perf_counter()
+    sets = load_sets(data, exports, small=small)
+    for s in sets:
+        if s.note:
+            print(f"{s.name}: {s.note}", file=stream)
+    from pdr_lib.steps.selection import DEFAULTS, placement_of
+
+    steps, results = step_rows(sets)
+    lengths = length_rows(sets, results, lambda case: DEFAULTS[placement_of(case.recording).group])
+    headings = heading_rows(sets)
+    table = pd.concat([steps, lengths, headings])
+    chosen = choices(table, sets)
+    with pd.option_context("display.max_rows", 200, "display.max_columns", 40, "display.width", 250,
+                           "display.float_format", "{:.2f}".format):
+        print(table.to_string(), file=stream)
+        print("\nleave one set out (the steps per placement group, on that group's sets):", file=stream)
+        print(chosen.to_string(index=False), file=stream)
+    elapsed = time.perf_counter() - start
+    print(f"\n{sum(len(s.cases) for s in sets)} recordings in {len(sets)} sets, {elapsed:.0f} s", file=stream)
+    return {"table": table, "choices": chosen, "sets": sets, "seconds": elapsed}
