@@ -481,14 +481,18 @@ def test_a_recording_of_linear_acceleration_is_named_not_multiplied(tmp_path, ca
     assert "gravity-free (linear) acceleration" in err and "9.80665" not in err and len(err.splitlines()) == 1
 
 
-def test_a_phone_walk_says_its_step_lengths_are_a_waist_model(tmp_path, capsys):
+def test_a_phone_walk_says_its_step_lengths_are_uncalibrated(tmp_path, capsys):
     export = sensor_logger(tmp_path / "export", "android")
     _, _, out = imported(export, tmp_path, capsys)
     assert main(["track", str(out)]) == 0
     warnings = [line for line in capsys.readouterr().err.splitlines() if "pdr: warning" in line]
-    assert len(warnings) == 1 and "model of the trunk's bounce at the waist" in warnings[0]
+    # a phone's default since D-0.8 is one constant length: the caveat says so, and how to calibrate
+    assert len(warnings) == 1 and "one 0.6 m a step, uncalibrated" in warnings[0], warnings
+    assert "pdr calibrate steps" in warnings[0]
+    assert main(["track", str(out), "--model", "zijlstra-hof"]) == 0  # the waist's model: said to be one
+    assert "model of the trunk's bounce at the waist" in capsys.readouterr().err
     assert main(["track", str(out), "--K", "0.5"]) == 0  # calibrated: no caveat
-    assert "trunk's bounce" not in capsys.readouterr().err
+    assert "uncalibrated" not in capsys.readouterr().err
 
 
 @pytest.mark.parametrize(("make", "extra", "words"), [

@@ -71,6 +71,12 @@ def phone_step_length_caveat(recording, sizing: dict | None) -> str | None:
 
     if sizing is None or placement_group(recording) != "phones":
         return None
+    if sizing["model"] == "constant":  # the phone's default since D-0.8: no model, one length
+        length = sizing.get("params", {}).get("length_m", 0.6)
+        return (f"step lengths: one {length:g} m a step, uncalibrated, on a phone "
+                f"({recording.meta.get('placement')}): on the 13 hand-held ms-indoor walks it was 15.4 % "
+                "off (the waist's pendulum model 18.2 %, D-0.8); pdr calibrate steps fits it to this person "
+                "and phone")
     return (f"step lengths by {sizing['model']}, a model of the trunk's bounce at the waist, uncalibrated "
             f"on a phone ({recording.meta.get('placement')}): on 13 hand-held walks it was +9 % (−24…+38 % "
             "per walk); pdr calibrate steps fits it to this person and phone")
