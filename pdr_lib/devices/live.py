@@ -183,12 +183,6 @@ class LiveFigure:
         return buffer.getvalue()
 
 
-def extent_of(xy, margin: float = 4.0):
-    """Fixed axes for a view whose path is known in advance (a replay): x0, x1, y0, y1 [m]."""
-    x, y = np.asarray(xy[0]), np.asarray(xy[1])
-    return (x.min() - margin, x.max() + margin, y.min() - margin, y.max() + margin)
-
-
 def run(live: LiveTrack, chunks: Iterable[dict], views=(), every_s: float = 1.0) -> LiveTrack:
     """Feed ``chunks`` to ``live``; each view's ``step(event)`` per step and ``frame()`` every
     ``every_s`` seconds of *data* time (so a replay gives the same frames however fast it runs)."""

@@ -48,10 +48,6 @@ from pdr_lib.devices.hmr3300 import COMMANDS, CompassReading, HMR3300Parser, Mag
 READ_TIMEOUT_S = 0.05
 
 
-class DeviceError(Exception):
-    """A device that disappeared and did not come back (exit status 1 of ``pdr record``)."""
-
-
 @dataclass(frozen=True)
 class Event:
     """What a reading thread reports: ``kind``: waiting (not yet open), open, data, lost, back, gone."""

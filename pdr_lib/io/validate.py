@@ -620,14 +620,6 @@ def output_csv_path(text: str) -> Path:
     return path
 
 
-def check_work(n_samples: float, what: str, field: str) -> int:
-    """Refuse work whose size follows from an option: more than :data:`MAX_SAMPLES` samples."""
-    if not math.isfinite(n_samples) or n_samples > MAX_SAMPLES:
-        raise ValidationError(f"{what} would need {n_samples:.3g} samples, more than the {MAX_SAMPLES:,} "
-                              "this command makes in one run", field)
-    return int(n_samples)
-
-
 # ---------------------------------------------------------------- messages
 
 _UNPRINTABLE = re.compile(r"[\x00-\x08\x0b-\x1f\x7f]")

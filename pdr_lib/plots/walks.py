@@ -59,15 +59,6 @@ def plot_error_spread(errors, order=None, title="Checkpoint errors over every wa
     return fig
 
 
-def save_plot(fig, path, source: str) -> None:
-    """Write a figure to a path of the user's choosing (``pdr evaluate --plot``), its source stamped:
-    the command line's one figure writer (:func:`pdr_lib.plots.command_line.write_plot`, atomic, any
-    format)."""
-    from pdr_lib.plots.command_line import write_plot
-
-    write_plot(fig, path, source)
-
-
 def plot_leg_offsets(legs, title="How far the compass is off on each leg between checkpoints"):
     """Histogram of each leg's heading offset (true direction − mean measured heading, deg), weighted by
     its length; ``legs`` from :func:`pdr_lib.evaluation.walks.leg_heading_offsets`."""

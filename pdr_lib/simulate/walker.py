@@ -31,7 +31,7 @@ sensor frame is FLU (:mod:`pdr_lib.conventions`). Randomness only from the calle
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import signal
@@ -126,9 +126,6 @@ class Walker:
         if pace in self.paces:
             return tuple(self.paces[pace])
         return nominal_pace(self.leg_m, pace)
-
-    def with_(self, **changes) -> Walker:
-        return replace(self, **changes)
 
 
 #: The three users of Table 5.2.1 (leg lengths 0.94, 1.06, 1.08 m).

@@ -57,10 +57,6 @@ class BandPeakDetector(StepDetector):
     def core(self, fs: float) -> Core:
         return _BandPeakCore(self, fs)
 
-    def bandpassed(self, v, fs: float) -> np.ndarray:
-        """The band-passed signal the peaks are picked on (for figures)."""
-        return _BandPeakCore(self, fs).filter.update(np.asarray(v, float))
-
 
 #: Candidates are decided in batches of this many seconds of signal: the same steps, fewer calls.
 DECIDE_EVERY_S = 0.5

@@ -69,10 +69,3 @@ def is_upright(acc, tolerance_deg: float = UPRIGHT_TOLERANCE_DEG) -> bool:
 def uniform_recording(recording: Recording) -> Recording:
     """The recording on a uniform time grid (resampled, and reported in ``repairs``, if irregular)."""
     return ensure_uniform(recording)
-
-
-def recording_vertical(recording: Recording, mode: str = "auto") -> tuple[np.ndarray, float, np.ndarray]:
-    """``(v, fs, t)`` for a recording: put on a uniform grid, then :func:`vertical_acceleration`."""
-    uniform = uniform_recording(recording)
-    fs = float(uniform.rate_hz)
-    return vertical_acceleration(uniform.acc, fs, mode), fs, uniform.t

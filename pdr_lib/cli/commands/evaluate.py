@@ -153,12 +153,13 @@ def run(args) -> int:
             if method != args.method:
                 compare[method] = evaluate_walk(steps, result.start_t, checkpoints, fixes, method).summary
     if args.plot:
-        from pdr_lib.plots.walks import plot_walk, save_plot
+        from pdr_lib.plots.command_line import write_plot
+        from pdr_lib.plots.walks import plot_walk
 
         tracks = {f"track ({evaluation.method})": evaluation.track}
         fig = plot_walk(checkpoints, tracks, fixes, title=f"Fig 6.3.4 for {recording.path.name}:"
                         f" {len(steps)} steps, {evaluation.method}")
-        save_plot(fig, args.plot, source=f"real: {recording.path.name}")  # a failed write: WriteError
+        write_plot(fig, args.plot, source=f"real: {recording.path.name}")  # a failed write: WriteError
     print_heading(setup)  # after the refusals and the file: an error stays the only line on stderr
     if detector_from_placement(args, profile):
         report_placement(recording)  # once scored and drawn: a refusal stays one line
