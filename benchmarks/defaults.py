@@ -1,7 +1,7 @@
 """``make defaults``: every candidate default on every data set, beside the plain baselines, and the
 leave-one-data-set-out choice (:mod:`pdr_lib.studies.defaults`, DEVIATIONS D-0.8).
 
-Reads ``data/``, the simulator and ``../shared/data/app-exports`` in place (a line says when it is
+Reads ``data/``, the simulator and the app exports of ``PDR_SHARED_DATA`` in place (a line says when they are
 absent); caches nothing; prints the time it took. ``--small``: two recordings a set, one seed.
 """
 

@@ -15,10 +15,11 @@ kind of default, each beside the plain baseline of its kind:
   magnetometer, uncalibrated; cell: median |bearing error| [deg] of the surveyed segments ≥ 4 m.
 
 Its columns are the data sets (:func:`load_sets`): ``data/`` (mobgap, oxford, gaitmap, ms-indoor),
-the simulator, the Sensor Logger exports of ``../shared/data/app-exports`` (read in place, never
-copied; skipped with a line when absent) and simulated stress sets for the steps (another cadence,
-a slow walker, 50 and 100 Hz, a 10 m – U-turn – 10 m walk). A recording's placement is *not* read
-from its sidecar: every set is run as a file without one would be (the rule of D-0.8 infers it).
+the simulator, the Sensor Logger exports in ``app-exports/`` of :data:`pdr_lib.paths.SHARED_DATA`
+(no licence: read in place, never copied; skipped with a line when absent) and simulated stress sets
+for the steps (another cadence, a slow walker, 50 and 100 Hz, a 10 m – U-turn – 10 m walk). A
+recording's placement is *not* read from its sidecar: every set is run as a file without one would
+be (the rule of D-0.8 infers it).
 
 :func:`choose` is the rule of D-0.8 (the candidates losing to the baseline on the fewest sets, of
 them the smallest mean, the simulated sets pooled into one source; the baseline itself where it pools
@@ -40,10 +41,10 @@ import pandas as pd
 
 from pdr_lib.io.recording import Recording, ensure_uniform, read_recording
 from pdr_lib.length import models as sl
-from pdr_lib.paths import DATA
+from pdr_lib.paths import DATA, SHARED_DATA
 
 #: The shared folder of app exports (no licence: read in place, never copied into the project).
-APP_EXPORTS = DATA.parent.parent / "shared" / "data" / "app-exports"
+APP_EXPORTS = SHARED_DATA / "app-exports"
 #: scipy ``find_peaks`` baseline, fixed for every set (not tuned per set): the gravity-projected
 #: vertical acceleration, a 4th-order 3 Hz Butterworth low-pass run forward and back, peaks at least
 #: 0.3 s apart with a prominence of at least 0.5 m/s².

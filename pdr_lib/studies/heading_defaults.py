@@ -16,7 +16,7 @@ The stress sets:
 * **ms-indoor's own streams** (:func:`ms_indoor_streams`): the shipped walks with the trace's
   ``TYPE_ROTATION_VECTOR`` azimuth as their heading column (the phone's own heading), and with
   ``TYPE_MAGNETIC_FIELD_UNCALIBRATED`` (the raw field, hard iron in) as their magnetometer, read from
-  the originals in ``../shared/data`` (MIT) in place. Truth: the surveyed waypoints' bearings.
+  the originals in :data:`pdr_lib.paths.SHARED_DATA` (MIT) in place. Truth: the surveyed waypoints' bearings.
 
 Beside them, the sets as shipped: the simulator's thesis walks (belt, compass column, no gyroscope)
 and ``data/ms-indoor``. :func:`heading_sets` builds every set available here,
@@ -38,6 +38,7 @@ import pandas as pd
 from pdr_lib.conventions import wrap_degrees
 from pdr_lib.evaluation.heading import sample_errors
 from pdr_lib.io.recording import Recording, ensure_uniform
+from pdr_lib.paths import SHARED_DATA
 from pdr_lib.signal.filters import MovingSum, samples_for
 
 #: The handled start of the issue's held-out walks: |gyro| up to 3 rad/s, |B| over 100 µT for 5 s.
@@ -152,7 +153,7 @@ def walk_errors(recording: Recording, truth: pd.DataFrame, heading_deg) -> np.nd
 # ---------------------------------------------------------------- the ms-indoor traces' own streams
 
 #: The originals of ``data/ms-indoor`` (MIT, read in place; the set is skipped when absent).
-MS_INDOOR_ORIGINALS = Path("/work/shared/data/ms-indoor-site2-f4/path_data_files")
+MS_INDOOR_ORIGINALS = SHARED_DATA / "ms-indoor-site2-f4" / "path_data_files"
 
 
 def _trace_rows(path: Path, kinds) -> dict:
