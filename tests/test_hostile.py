@@ -60,7 +60,7 @@ def refused(capsys, *argv, words=()):
     assert out == "" and len(lines) == 1, err
     assert lines[0].startswith("pdr: error:") and "Traceback" not in err and "\x00" not in err
     for word in words:
-        assert word in lines[0], lines[0]
+        assert str(word) in lines[0], lines[0]
     return lines[0]
 
 

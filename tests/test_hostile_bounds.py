@@ -17,27 +17,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from test_hostile import refused  # the one-line-refusal check the hostile tests share
 
 from pdr_lib.cli.main import main
 from pdr_lib.io import recording as recording_module
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def refused(capsys, *argv, words=()):
-    """Run the command line; assert exit 2, nothing on stdout, one line on stderr holding ``words``."""
-    try:
-        code = main([str(a) for a in argv])
-    except SystemExit as stop:  # argparse's own errors
-        code = stop.code
-    out, err = capsys.readouterr()
-    lines = err.strip().splitlines()
-    assert code == 2, err
-    assert out == "" and len(lines) == 1, err
-    assert lines[0].startswith("pdr: error:") and "Traceback" not in err
-    for word in words:
-        assert word in lines[0], lines[0]
-    return lines[0]
 
 
 def good_rows(n=400, rate=20.0):

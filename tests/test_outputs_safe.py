@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 import pytest
+from test_hostile import refused, succeeds  # the one-line-refusal check the hostile tests share
 
 from pdr_lib.cli.main import main
 from pdr_lib.io import files, profile
@@ -55,29 +56,6 @@ def fingerprints(folder: Path) -> dict:
         elif path.is_file():
             out[str(path)] = hashlib.sha256(path.read_bytes()).hexdigest()
     return out
-
-
-def refused(capsys, *argv, words=()):
-    """Run the command line; exit 2, nothing on stdout, one ``pdr: error:`` line holding ``words``."""
-    try:
-        code = main([str(a) for a in argv])
-    except SystemExit as stop:  # argparse's own errors
-        code = stop.code
-    out, err = capsys.readouterr()
-    lines = err.strip().splitlines()
-    assert code == 2, err
-    assert out == "" and len(lines) == 1, err
-    assert lines[0].startswith("pdr: error:") and "Traceback" not in err
-    for word in words:
-        assert str(word) in lines[0], lines[0]
-    return lines[0]
-
-
-def succeeds(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    assert code == 0, err
-    return out, err
 
 
 # ------------------------------------------------------------------ 1. an output never replaces an input
