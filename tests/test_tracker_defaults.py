@@ -182,7 +182,7 @@ def test_short_bouts_keep_the_legs_of_the_hand_held_walks_and_bouts_of_8_drop_so
     # The walkers pause at each surveyed point; legs of 3-7 steps are no bout of 8 (D-5.8). Bouts of 4
     # miss one leg: 1.5 m at the end of 5dd3bbd3, after the walk's last detected step (D-6.20).
     assert short["empty legs"] == 1 and long["empty legs"] == 13
-    assert short["steps"] == 672 and long["steps"] == 610
+    assert short["steps"] == 670 and long["steps"] == 608
     assert short["fix p75 m"] < long["fix p75 m"] - 0.5
 
 

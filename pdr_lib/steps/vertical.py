@@ -2,7 +2,8 @@
 
 The thesis assumes the sensor's z axis is vertical (ch. 2, 6.2). A tilted belt or a phone in a
 pocket breaks that. Here gravity is estimated as the low-passed specific force ĝ(t) = LP(a)(t)
-(causal Butterworth, :data:`GRAVITY_CUTOFF_HZ`) and the vertical acceleration is the projection
+(causal Butterworth, :data:`GRAVITY_CUTOFF_HZ`; for its first time constant the running mean of
+the samples so far, :func:`warm_up_samples`, D-0.8) and the vertical acceleration is the projection
 
     v(t) = a(t) · ĝ(t)/|ĝ(t)| − |ĝ(t)|          [m/s², positive up, zero on average]
 
@@ -19,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from pdr_lib.io.recording import Recording, ensure_uniform
-from pdr_lib.signal.filters import SosStream, butter_sos
+from pdr_lib.signal.filters import butter_sos
 
 #: Gravity low-pass cut-off [Hz]: well below the step frequency (≥ 0.8 Hz), so a step's vertical
 #: oscillation leaks into the gravity estimate by less than 2 % (second-order roll-off).
@@ -30,25 +31,61 @@ MODES = ("auto", "z")
 
 
 class VerticalStream:
-    """Vertical acceleration chunk by chunk: ``update(acc_chunk (n, 3)) -> v (n,)``."""
+    """Vertical acceleration chunk by chunk: ``update(acc_chunk (n, 3)) -> v (n,)``.
+
+    The gravity estimate starts as the running mean of the samples so far, for one time constant of
+    the low-pass (1 / (2π · cut-off): :func:`warm_up_samples`), and the low-pass takes over from
+    there in its steady state at that mean. A low-pass started from the first sample alone carries
+    that sample's error (a phone picked up, a hand still moving) for several seconds.
+    """
 
     def __init__(self, fs: float, mode: str = "auto", cutoff_hz: float = GRAVITY_CUTOFF_HZ):
         if mode not in MODES:
             raise ValueError(f"vertical mode must be one of {MODES}, not {mode!r}")
         self.fs, self.mode = float(fs), mode
-        self._lowpass = SosStream(butter_sos(fs, cutoff_hz, "lowpass", 2))
+        self._sos = butter_sos(fs, cutoff_hz, "lowpass", 2)
+        self._warm_up = warm_up_samples(fs, cutoff_hz)
+        self._zi = None  # the low-pass's state once it has taken over
+        self._n = 0  # samples seen
+        self._sum = None  # their sum (the running mean's numerator)
+
+    def _gravity(self, x: np.ndarray) -> np.ndarray:
+        """The gravity estimate of each row of ``x`` ((n, k)): the running mean, then the low-pass."""
+        from scipy import signal  # lazy: importing scipy takes ~1 s
+
+        if self._sum is None:
+            self._sum = np.zeros(x.shape[1])
+        out = np.empty_like(x)
+        head = max(0, min(len(x), self._warm_up - self._n))
+        if head:
+            sums = self._sum + np.cumsum(x[:head], axis=0)
+            out[:head] = sums / (self._n + 1 + np.arange(head))[:, None]
+            self._sum, self._n = sums[-1], self._n + head
+        if head < len(x):
+            if self._zi is None:
+                mean = self._sum / max(self._n, 1) if self._n else x[head]
+                self._zi = signal.sosfilt_zi(self._sos)[..., None] * mean
+            out[head:], self._zi = signal.sosfilt(self._sos, x[head:], axis=0, zi=self._zi)
+        return out
 
     def update(self, acc_chunk) -> np.ndarray:
         acc = np.asarray(acc_chunk, dtype=float)
         if acc.ndim != 2 or acc.shape[1] != 3:
             raise ValueError(f"acceleration chunks must have shape (n, 3), not {acc.shape}")
+        if len(acc) == 0:
+            return np.empty(0)
         if self.mode == "z":
-            return acc[:, 2] - self._lowpass.update(acc[:, 2:3])[:, 0]
-        gravity = self._lowpass.update(acc)
+            return acc[:, 2] - self._gravity(acc[:, 2:3])[:, 0]
+        gravity = self._gravity(acc)
         norm = np.sqrt(np.einsum("ij,ij->i", gravity, gravity))
         # An all-zero start (some phone exports begin with a zero row) has no direction yet.
         safe = np.where(norm > 1e-9, norm, np.inf)
         return np.einsum("ij,ij->i", acc, gravity) / safe - norm
+
+
+def warm_up_samples(fs: float, cutoff_hz: float = GRAVITY_CUTOFF_HZ) -> int:
+    """Samples during which gravity is the running mean: one time constant 1 / (2π · cut-off)."""
+    return max(1, int(round(float(fs) / (2.0 * np.pi * cutoff_hz))))
 
 
 def vertical_acceleration(acc, fs: float, mode: str = "auto", cutoff_hz: float = GRAVITY_CUTOFF_HZ):

@@ -17,7 +17,8 @@ kind of default, each beside the plain baseline of its kind:
 Its columns are the data sets (:func:`load_sets`): ``data/`` (mobgap, oxford, gaitmap, ms-indoor),
 the simulator, the Sensor Logger exports in ``app-exports/`` of :data:`pdr_lib.paths.SHARED_DATA`
 (no licence: read in place, never copied; skipped with a line when absent) and simulated stress sets
-for the steps (another cadence, a slow walker, 50 and 100 Hz, a 10 m – U-turn – 10 m walk). A
+for the steps (another cadence, a slow walker, 50 and 100 Hz, a 10 m – U-turn – 10 m walk and a
+25 m – U-turn – 25 m walk at 50 Hz, six seeds each). A
 recording's placement is *not* read from its sidecar: every set is run as a file without one would
 be (the rule of D-0.8 infers it).
 
@@ -151,14 +152,20 @@ def _simulated_case(name: str, route="thesis", user="B", pace="normal", rate_hz=
                 checkpoints, height_of(rec.meta)[0])
 
 
-#: Simulated step stress sets: name → the simulator's arguments (each walked with seeds 11–12).
+#: Seeds of the walks that end within seconds of a turn: a short walk has few steps, so one step is
+#: 3 % of it and two seeds would be two steps of evidence.
+TURN_SEEDS = (11, 12, 13, 14, 15, 16)
+#: Simulated step stress sets: name → the simulator's arguments (each walked with seeds 11–12, or
+#: the ``seeds`` given).
 STEP_STRESS = {
     "stress: slow walker (A, slow)": {"user": "A", "pace": "slow", "rate_hz": 100.0},
     "stress: fast cadence (C, fast)": {"user": "C", "pace": "fast", "rate_hz": 100.0},
     "stress: 50 Hz": {"rate_hz": 50.0},
     "stress: 100 Hz": {"rate_hz": 100.0},
     "stress: 10 m, U-turn, 10 m": {"route": [(0.0, 0.0), (0.0, 10.0), (0.3, 10.0), (0.3, 0.0)],
-                                   "rate_hz": 100.0},
+                                   "rate_hz": 100.0, "seeds": TURN_SEEDS},
+    "stress: 25 m, U-turn, 25 m at 50 Hz": {"route": [(0.0, 0.0), (0.0, 25.0), (0.3, 25.0), (0.3, 0.0)],
+                                            "rate_hz": 50.0, "seeds": TURN_SEEDS},
 }
 
 
@@ -199,7 +206,10 @@ def load_sets(data: Path = DATA, exports: Path = APP_EXPORTS, simulated_seeds=(1
                          simulated=True))
     sets.append(app_export_set(exports))
     for name, options in (STEP_STRESS if stress is None else stress).items():
-        sets.append(StudySet(name, [_simulated_case(f"seed {s}", seed=s, **options) for s in seeds],
+        options = dict(options)
+        own = tuple(options.pop("seeds", simulated_seeds))
+        own = own[:1] if small else own
+        sets.append(StudySet(name, [_simulated_case(f"seed {s}", seed=s, **options) for s in own],
                              simulated=True))
     sets.extend(build(seeds, small) for build in EXTRA_SETS)
     if small:

@@ -1,0 +1,83 @@
+"""The step defaults against the plain baseline (D-0.8): the gravity estimate's start, the phone
+default on the real Sensor Logger walks, and what the simulated walks that end after a U-turn show."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pdr_lib.steps import METHODS
+from pdr_lib.steps.selection import DEFAULTS
+from pdr_lib.steps.vertical import VerticalStream, vertical_acceleration, warm_up_samples
+from pdr_lib.studies import defaults as ds
+
+G = 9.80665
+APP_EXPORTS = Path(ds.APP_EXPORTS)
+
+
+def walk_with_a_jolted_start(fs=100.0, seconds=8.0, jolt=(4.7, 0.45, 9.56), seed=3):
+    """A sensor upright, bouncing 1.5 m/s² at 1.8 Hz, whose first sample is off (a phone still
+    moving in the hand when the recording starts: |a| = 10.7 m/s², 26° from the vertical)."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(int(seconds * fs)) / fs
+    bounce = 1.5 * np.sin(2 * np.pi * 1.8 * t)
+    acc = np.column_stack([np.zeros_like(t), np.zeros_like(t), G + bounce])
+    acc += 0.02 * rng.standard_normal(acc.shape)
+    acc[0] = jolt
+    return t, acc, bounce
+
+
+def test_one_jolted_first_sample_does_not_bias_the_first_seconds():
+    t, acc, bounce = walk_with_a_jolted_start()
+    v = vertical_acceleration(acc, 100.0)
+    early = (t >= 0.5) & (t < 2.5)  # whole periods of the bounce
+    # Started from the first sample alone, the low-pass carried its 0.9 m/s² error for seconds.
+    assert abs(np.mean(v[early])) < 0.1
+    assert np.sqrt(np.mean((v[early] - bounce[early]) ** 2)) < 0.3
+
+
+@pytest.mark.parametrize("chunk", [1, 13, 159, 4000])
+def test_the_warm_up_streams_as_it_runs_in_one_go(chunk):
+    _, acc, _ = walk_with_a_jolted_start(seconds=4.0)
+    assert warm_up_samples(100.0) == 159  # one time constant of the 0.1 Hz low-pass
+    for mode in ("auto", "z"):
+        stream = VerticalStream(100.0, mode)
+        got = np.concatenate([stream.update(acc[i:i + chunk]) for i in range(0, len(acc), chunk)])
+        assert np.allclose(got, vertical_acceleration(acc, 100.0, mode), atol=1e-9)
+
+
+@pytest.mark.skipif(not APP_EXPORTS.is_dir(), reason="../shared/data/app-exports is absent")
+def test_the_phone_default_is_not_behind_find_peaks_on_the_sensor_logger_walks():
+    exports = ds.app_export_set(APP_EXPORTS)
+    assert len(exports.cases) == 3, exports.note
+    ours, baseline = [], []
+    for case in exports.cases:
+        ours.append(abs(case.count_error_pct(ds.tracked(case, DEFAULTS["phones"]).steps["t"])))
+        baseline.append(abs(case.count_error_pct(ds.find_peaks_steps(case.recording))))
+    assert np.mean(ours) <= np.mean(baseline)
+    # The 28-step walk starts with the phone still moving: zero crossing counted 26 of its steps.
+    walk = next(c for c in exports.cases if c.true_steps == 28)
+    assert len(ds.tracked(walk, "zero-crossing").steps) >= 27
+
+
+def test_the_simulated_u_turn_walks_lose_only_their_closing_step():
+    """Why band-peaks trails find_peaks on the 10 m – U-turn – 10 m walks: not the turn. The walk's
+    closing step is nearly flat in the simulator (its vertical peak a few per cent of the walk's; in
+    mobgap's bouts about as high as the others), so both miss it; find_peaks' count is made up by a
+    peak at the gait's start, before the first true step."""
+    options = dict(ds.STEP_STRESS["stress: 10 m, U-turn, 10 m"])
+    options.pop("seeds")
+    for seed in (11, 12, 13):
+        case = ds._simulated_case("u-turn", seed=seed, **options)
+        rec = case.recording
+        truth = np.asarray(rec.truth["step_times"])
+        found = METHODS["band-peaks"]().detect(rec).times
+        v = vertical_acceleration(rec.acc, rec.rate_hz)
+
+        peaks = [v[(rec.t >= x - 0.05) & (rec.t <= x + 0.3)].max() for x in truth]
+        assert peaks[-1] < 0.2 * np.median(peaks[1:-1])
+        matched = [np.any((found >= x - 0.05) & (found <= x + 0.3)) for x in truth]
+        assert all(matched[:-1]) and not matched[-1], seed  # the turn's steps are all there
+        assert not np.any(found > truth[-1] - 0.05)  # ... and nothing stands in for the closing one
+        early = ds.find_peaks_steps(rec) < truth[0] - 0.2
+        assert early.sum() <= 1
