@@ -43,7 +43,7 @@ def test_the_warm_up_streams_as_it_runs_in_one_go(chunk):
     for mode in ("auto", "z"):
         stream = VerticalStream(100.0, mode)
         got = np.concatenate([stream.update(acc[i:i + chunk]) for i in range(0, len(acc), chunk)])
-        assert np.allclose(got, vertical_acceleration(acc, 100.0, mode), atol=1e-9)
+        assert np.array_equal(got, vertical_acceleration(acc, 100.0, mode))  # the same floats
 
 
 @pytest.mark.skipif(not APP_EXPORTS.is_dir(), reason="../shared/data/app-exports is absent")

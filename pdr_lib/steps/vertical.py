@@ -58,7 +58,8 @@ class VerticalStream:
         out = np.empty_like(x)
         head = max(0, min(len(x), self._warm_up - self._n))
         if head:
-            sums = self._sum + np.cumsum(x[:head], axis=0)
+            # Summed on from the carried sum, one sample at a time: any chunking gives the same floats.
+            sums = np.cumsum(np.vstack([self._sum, x[:head]]), axis=0)[1:]
             out[:head] = sums / (self._n + 1 + np.arange(head))[:, None]
             self._sum, self._n = sums[-1], self._n + head
         if head < len(x):
