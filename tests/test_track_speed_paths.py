@@ -132,7 +132,10 @@ def test_blocked_normal_equations_agree_with_svd_least_squares(monkeypatch):
 #: ms-indoor/5dd3a325 76.9754762195635, 44.70531765819057, −10.785148261595166; mobgap/MS-001
 #: 42.93677903362892, 12.97650751498386, −12.168860171082367).
 #: The chapter-6 rules are named since D-0.8 (they were the default here; the pins hold the vectorised
-#: chapter-6 path).
+#: chapter-6 path). Re-pinned when the vertical's gravity estimate started from the running mean of its
+#: first 1.6 s instead of the first sample (D-0.8): gaitmap/left_foot with zero crossing, the same 60
+#: steps, its first steps' extremes moved (before: 65.55451585323813, end y 65.55451585323813); the
+#: chapter-6 pins do not use that vertical and did not move.
 CHAPTER6 = ["--detector", "chapter6"]
 PINNED = [
     ("mobgap/HA-001-Test5-Trial1.csv", CHAPTER6, 12, 6.7133209202207045, 4.4242749498660965,
@@ -140,7 +143,7 @@ PINNED = [
     ("oxford/user1_bag.csv", CHAPTER6, 382, 225.25514526463928, 0.0, 225.25514526463914),
     ("ms-indoor/5dd3a32544333f00067aa5ab.csv", CHAPTER6, 105, 76.99882398471446, 44.19112923625822,
      -11.454217914633647),
-    ("gaitmap/left_foot.csv", ["--detector", "zero-crossing"], 60, 65.55451585323813, 0.0, 65.55451585323813),
+    ("gaitmap/left_foot.csv", ["--detector", "zero-crossing"], 60, 65.50984405698742, 0.0, 65.50984405698739),
     ("mobgap/MS-001-Test11-Trial1.csv", ["--model", "ladetto", *CHAPTER6], 121, 42.95236503985816,
      12.942407432210077, -12.541981089775655),
     ("oxford/user2_hand.csv", ["--K", "0.95", *CHAPTER6], 342, 334.3461376445873, 0.0, 334.34613764458743),
