@@ -104,7 +104,38 @@ def test_a_self_calibration_is_kept_only_when_it_passes_its_test(monkeypatch):
     monkeypatch.setattr(heading_setup, "self_calibration", lambda recording: wrong)
     setup = setup_heading(recording)
     assert setup.calibration is None and setup.calibration_from.startswith("none (self-calibration refused")
-    assert setup_heading(recording, calibration="self").calibration is wrong  # asked for: kept
+    # Asked for, it is still tested: --calibration self fits the walk, the test decides (D-4.9).
+    asked = setup_heading(recording, calibration="self")
+    assert asked.calibration is None and "refused" in asked.calibration_from
+
+
+def test_drift_disagreement_sees_a_heading_dependent_error_and_not_the_gyroscope_s_bias():
+    t = np.arange(0.0, 120.0, 0.02)
+    turns = 12.0 * t  # a walker going round four times
+    # The gyroscope's unknown start and constant bias: a line in time, removed.
+    assert heading_setup.drift_disagreement(turns + 40.0 + 0.5 * t, turns, t) < 1e-6
+    # A hard iron's once-per-turn error of 10°: seen whatever the wrap.
+    wrong = (turns + 40.0 + 10.0 * np.sin(np.deg2rad(turns))) % 360.0
+    assert 5.0 < heading_setup.drift_disagreement(wrong, turns, t) < 10.0
+
+
+def test_a_calibration_whose_five_second_turns_agree_but_whose_heading_does_not_is_refused():
+    # Stress walk 12 (handled start, anomalies): the ellipse fit's 5 s turns agree a little better
+    # with the gyroscope's (5.7° -> 5.6°), its heading over the walk much worse (4.6° -> 16.5°): the
+    # fit is refused, and the smoothed fused heading is better for it.
+    recording, truth = stress_walk(12)
+    recording = ensure_uniform(recording)
+    setup = setup_heading(recording)
+    assert setup.calibration is None and "over the walk" in setup.calibration_from
+    evidence = setup.evidence
+    assert evidence["turns_after_deg"] < evidence["turns_before_deg"]
+    assert evidence["gyro_after_deg"] > evidence["gyro_before_deg"] + 5.0
+    cols = columns_of(recording)
+    default = np.median(walk_errors(recording, truth, setup.source(recording).update(cols)))
+    forced = heading_setup.SmoothedFusedHeading(recording.rate_hz, setup.declination_deg,
+                                               calibration=heading_setup.self_calibration(recording))
+    forced_error = np.median(walk_errors(recording, truth, forced.fit(cols).update(cols)))
+    assert default < forced_error - 2.0
 
 
 def test_a_real_hard_iron_is_calibrated_and_kept():
@@ -139,9 +170,36 @@ def test_the_heading_column_is_taken_when_the_magnetometer_is_suspect():
                  heading=(z_truth - declination + rng.normal(0, 1.0, len(z_truth))) % 360.0)
     setup = setup_heading(bent)
     assert setup.calibration is None and "round" in setup.calibration_from
-    assert setup.name == "compass" and "more than 2 ×" in setup.reason
+    assert setup.name == "compass" and "more than 2 ×" in setup.reason and "over the walk" in setup.reason
     error = np.abs(wrap_degrees_signed(setup.source(bent).update(columns_of(bent)) - z_truth))
     assert np.median(error) < 3
+
+
+def test_a_magnetometer_that_wobbles_is_not_suspect_when_its_heading_over_the_walk_is_right():
+    # The field turns ±12° about the vertical every 4 s (a swinging phone's own wobble): its 5 s
+    # changes disagree with the gyroscope's by far more than the heading column's, yet over the walk
+    # it is no worse than the column, which carries a slow 15° once-per-turn error of its own. The
+    # fused filter takes its turns from the gyroscope: it is kept (the 5 s rule took the column).
+    from pdr_lib.signal.filters import MovingSum, samples_for
+    from pdr_lib.studies.heading_defaults import rotate_about
+
+    recording, truth = _calm_walk()
+    t = recording.t
+    acc = recording.samples[["ax", "ay", "az"]].to_numpy(float)
+    gravity, _ = MovingSum(samples_for(1.0, recording.rate_hz), width=3).update(acc)
+    up = gravity / np.linalg.norm(gravity, axis=1, keepdims=True)
+    mag = rotate_about(recording.samples[["mx", "my", "mz"]].to_numpy(float), up,
+                       np.deg2rad(12.0) * np.sin(2 * np.pi * t / 4.0))
+    truth_deg = np.interp(t, truth["t"], np.rad2deg(np.unwrap(np.deg2rad(truth["heading_deg"]))))
+    column = (truth_deg - recording.meta["declination_deg"] + 15.0 * np.sin(np.deg2rad(truth_deg))) % 360.0
+    wobbly = _with(recording, mx=mag[:, 0], my=mag[:, 1], mz=mag[:, 2], heading=column)
+    setup = setup_heading(wobbly, calibration="none")
+    evidence = setup.evidence
+    assert evidence["magnetometer_turns_deg"] > 2 * evidence["compass_turns_deg"]  # the 5 s rule's column
+    assert setup.name == "fused-smoothed" and "heading column passed over" in setup.reason
+    fused = np.abs(wrap_degrees_signed(setup.source(wobbly).update(columns_of(wobbly)) - truth_deg))
+    column_error = np.abs(wrap_degrees_signed(column + recording.meta["declination_deg"] - truth_deg))
+    assert np.percentile(fused, 90) < np.percentile(column_error, 90)  # the column's worst legs
 
 
 def test_the_library_track_uses_pdr_tracks_heading(tmp_path, capsys):

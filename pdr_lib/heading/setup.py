@@ -11,8 +11,10 @@ the command line can report it (one stderr line, and ``--json``):
   262,144 samples from an evenly spaced subset of at most 65,536, docs/deviations/ch6.md D-6.19) unless the
   sidecar says the magnetometer is already calibrated (phones) — and a self-calibration is *kept only
   when it earns its place on the walk* (:func:`calibration_test`): the levelled field's magnitude
-  spread must shrink and, with a gyroscope, the heading's changes must agree better with the
-  gyroscope's turns; otherwise it is refused and the reason is reported;
+  spread must shrink and, with a gyroscope, the heading's changes over 5 s and the heading over the
+  whole walk (the gyroscope's start and bias removed) must both agree better with the gyroscope's;
+  otherwise it is refused and the reason is reported (``calibration="self"`` too: it fits the walk
+  even when the sidecar says the magnetometer is calibrated, and the test still decides);
 * **source** (``heading="auto"``): :data:`pdr_lib.heading.sources.AUTO_ORDER`, moved by the evidence in the
   recording (:func:`choose_source`, docs/deviations/ch4.md D-4.6, D-4.9): with a gyroscope and a magnetometer,
   the recording's own heading column when the magnetometer's heading changes disagree with the
@@ -64,8 +66,9 @@ from pdr_lib.io.recording import Recording, ensure_uniform
 MAX_OFFSET_DEG = 30.0
 #: Heading changes are compared with the gyroscope's turns over windows of this length [s].
 TURN_WINDOW_S = 5.0
-#: The magnetometer is suspect (an uncorrected hard iron, a disturbed walk) when its heading changes
-#: disagree with the gyroscope's turns more than this many times as much as the heading column's.
+#: The magnetometer is suspect (an uncorrected hard iron, a disturbed walk) when both its heading
+#: changes (:func:`turn_disagreement`) and its heading over the walk (:func:`drift_disagreement`)
+#: disagree with the gyroscope's more than this many times as much as the heading column's.
 SUSPECT_FACTOR = 2.0
 #: A self-calibration must shrink the levelled field's magnitude spread (std/mean) by this fraction:
 #: any shrinking (on the simulated walks the spread is mostly disturbances, and a calibration that
@@ -161,6 +164,23 @@ def turn_disagreement(heading_deg, turns_deg, rate_hz: float, window_s: float = 
     return float(np.median(np.abs(np.diff(h[ends]) - np.diff(np.asarray(turns_deg)[ends]))))
 
 
+def drift_disagreement(heading_deg, turns_deg, t) -> float:
+    """The median |``heading_deg`` − gyroscope's ``turns_deg`` − a line in time ``t``| [deg]: how well
+    a heading agrees with the gyroscope's over the whole walk, the gyroscope's unknown start and
+    constant bias removed by the line (least squares on the unwrapped difference; the residual
+    wrapped to ±180°). A calibration's error depends on the heading itself (once per turn for a hard
+    iron, twice for a soft one), so it shows over the walk's turns and not in the changes over a few
+    seconds of straight walking that :func:`turn_disagreement` weighs."""
+    difference = np.asarray(heading_deg, dtype=float) - np.asarray(turns_deg)
+    difference = np.rad2deg(np.unwrap(np.deg2rad(difference)))
+    t = np.asarray(t, dtype=float)
+    if len(t) < 3 or not np.ptp(t) > 0:
+        return float("nan")
+    design = np.column_stack([np.ones_like(t), t - t[0]])
+    line, *_ = np.linalg.lstsq(design, difference, rcond=None)
+    return float(np.median(np.abs(wrap_degrees_signed(difference - design @ line))))
+
+
 def offset_deg(heading_deg, reference_deg) -> float:
     """|circular median of ``heading − reference``| [deg]: how far apart two headings lie over a walk."""
     difference = np.deg2rad(wrap_degrees_signed(np.asarray(heading_deg) - np.asarray(reference_deg)))
@@ -179,9 +199,11 @@ def calibration_test(recording: Recording, calibration: Calibration, columns=Non
     """Whether a self-calibration earns its place on the walk: ``(kept, reason, evidence)``.
 
     The levelled field's magnitude spread (std/mean) must shrink by :data:`MIN_SPREAD_GAIN`, and with
-    a gyroscope (``turns``, :func:`gyro_turns`) the calibrated heading's changes must agree better
-    with the gyroscope's turns than the uncalibrated heading's (:func:`turn_disagreement`). A long
-    walk is judged on the evenly spaced samples its self-calibration was fitted on (D-6.19)."""
+    a gyroscope (``turns``, :func:`gyro_turns`) the calibrated heading must agree better with the
+    gyroscope than the uncalibrated heading does, both in its changes over :data:`TURN_WINDOW_S`
+    windows (:func:`turn_disagreement`) and over the whole walk (:func:`drift_disagreement`: the
+    heading-dependent error a wrong fit leaves, D-4.9). A long walk is judged on the evenly spaced
+    samples its self-calibration was fitted on (D-6.19)."""
     stride = subsample_stride(len(recording.samples))
     points = walk_points(recording, stride=stride)
     corrected = calibration.apply(points) if calibration.dims == 2 else None
@@ -194,12 +216,21 @@ def calibration_test(recording: Recording, calibration: Calibration, columns=Non
                        "does not shrink"), evidence
     if turns is not None:
         turns, rate = np.asarray(turns)[::stride], recording.rate_hz / stride
-        plain = turn_disagreement(heading_of(points), turns, rate)
-        calibrated = turn_disagreement(heading_of(corrected), turns, rate)
+        plain_heading, calibrated_heading = heading_of(points), heading_of(corrected)
+        plain = turn_disagreement(plain_heading, turns, rate)
+        calibrated = turn_disagreement(calibrated_heading, turns, rate)
         evidence.update(turns_before_deg=plain, turns_after_deg=calibrated)
         if calibrated >= plain:  # NaN (a walk shorter than two windows): no turns to judge by
             return False, (f"refused: its heading changes agree worse with the gyroscope's turns "
                            f"({plain:.1f}° -> {calibrated:.1f}° per {TURN_WINDOW_S:g} s)"), evidence
+        t = np.asarray(recording.t, dtype=float)[::stride]
+        plain = drift_disagreement(plain_heading, turns, t)
+        calibrated = drift_disagreement(calibrated_heading, turns, t)
+        evidence.update(gyro_before_deg=plain, gyro_after_deg=calibrated)
+        if not calibrated < plain:
+            return False, (f"refused: its heading agrees worse with the gyroscope's over the walk "
+                           f"({plain:.1f}° -> {calibrated:.1f}°, the gyroscope's start and bias "
+                           "removed)"), evidence
     return True, f"spread {100 * before:.1f} % -> {100 * after:.1f} %", evidence
 
 
@@ -262,10 +293,9 @@ def setup_heading(recording: Recording, heading: str = "auto", calibration: str 
             else:
                 kept, why, evidence = calibration_test(uniform, fitted, cols, turns)
                 setup.evidence.update(evidence)
-                if kept or calibration == "self":  # --calibration self: asked for, kept (and the test said)
+                if kept:  # --calibration self too: asked for, and still tested (D-4.9)
                     setup.calibration = fitted
-                    note = "" if kept else f"; {why}"
-                    setup.calibration_from = f"self ({fitted.method} fit of the walk{note})"
+                    setup.calibration_from = f"self ({fitted.method} fit of the walk)"
                 else:
                     setup.calibration_from = f"none (self-calibration {why})"
                     setup.evidence["calibration_refused"] = f"self-calibration {why}"
@@ -322,12 +352,22 @@ def choose_source(setup: HeadingSetup, uniform, cols, turns, columns, fault) -> 
         compass = CompassHeading(rate, window, declination).update(cols)
         evidence["compass_turns_deg"] = turn_disagreement(compass, turns, rate)
         evidence["compass_offset_deg"] = offset_deg(compass, magnetometer)
-        if evidence["magnetometer_turns_deg"] > SUSPECT_FACTOR * evidence["compass_turns_deg"]:
+        # The fused filter takes its turns from the gyroscope: a magnetometer whose 5 s changes
+        # wobble is not suspect for it unless its heading over the walk (a hard iron's
+        # heading-dependent error) disagrees too, D-4.9.
+        t = np.asarray(uniform.t, dtype=float)
+        evidence["magnetometer_gyro_deg"] = drift_disagreement(magnetometer, turns, t)
+        evidence["compass_gyro_deg"] = drift_disagreement(compass, turns, t)
+        if (evidence["magnetometer_turns_deg"] > SUSPECT_FACTOR * evidence["compass_turns_deg"]
+                and evidence["magnetometer_gyro_deg"] > SUSPECT_FACTOR * evidence["compass_gyro_deg"]):
             setup.name = "compass"
-            setup.reason = (f"the magnetometer's heading changes disagree with the gyroscope's turns "
-                            f"{evidence['magnetometer_turns_deg']:.1f}° per {TURN_WINDOW_S:g} s, more than "
-                            f"{SUSPECT_FACTOR:g} × the recording's heading column's "
-                            f"{evidence['compass_turns_deg']:.1f}°: the heading column")
+            setup.reason = (f"the magnetometer disagrees with the gyroscope more than {SUSPECT_FACTOR:g} × "
+                            f"the recording's heading column, in its heading changes "
+                            f"({evidence['magnetometer_turns_deg']:.1f}° against "
+                            f"{evidence['compass_turns_deg']:.1f}° per {TURN_WINDOW_S:g} s) and over the "
+                            f"walk ({evidence['magnetometer_gyro_deg']:.1f}° against "
+                            f"{evidence['compass_gyro_deg']:.1f}°, the gyroscope's start and bias removed): "
+                            "the heading column")
             return
     fused = SmoothedFusedHeading(rate, declination, calibration=setup.calibration, field=setup.field)
     fused.fit(cols)
@@ -337,9 +377,9 @@ def choose_source(setup: HeadingSetup, uniform, cols, turns, columns, fault) -> 
         setup.reason = (f"gyroscope + magnetometer, smoothed; {evidence['fused_offset_deg']:.0f}° from the "
                         "magnetometer over the walk")
         if has_compass:
-            setup.reason += (f"; the heading column passed over (its turns off by "
-                             f"{evidence['compass_turns_deg']:.1f}° per {TURN_WINDOW_S:g} s, the "
-                             f"magnetometer's {evidence['magnetometer_turns_deg']:.1f}°)")
+            setup.reason += (f"; the heading column passed over (off the gyroscope's over the walk by "
+                             f"{evidence['compass_gyro_deg']:.1f}°, the magnetometer by "
+                             f"{evidence['magnetometer_gyro_deg']:.1f}°)")
         return
     setup.name = "magnetometer"
     setup.reason = (f"the fused heading lies {evidence['fused_offset_deg']:.0f}° from the magnetometer "

@@ -311,6 +311,7 @@ def heading_rows(sets: list[StudySet], calibrations=("none", "self")) -> pd.Data
     cells = {}
     for s in sets:
         tables: dict[str, dict] = {}
+        kept: set[str] = set()  # the "self" rows kept on a walk; a walk that refused it runs uncalibrated
         for case in s.cases:
             if not case.checkpoints:
                 continue
@@ -323,12 +324,14 @@ def heading_rows(sets: list[StudySet], calibrations=("none", "self")) -> pd.Data
                     except ValueError:  # the recording lacks the source's columns
                         continue
                     name = f"{source}, calibration {calibration}"
-                    if calibration == "self" and setup.calibration is None:
-                        continue  # refused or not applicable: the same as "none"
+                    if calibration == "self" and setup.calibration is not None:
+                        kept.add(name)
                     table = segment_bearings(rec.t, heading, case.checkpoints, 4.0)
                     if len(table):
                         tables.setdefault(name, {})[case.name] = table
         for name, per_case in tables.items():
+            if name.endswith("calibration self") and name not in kept:
+                continue  # refused (or not applicable) on every walk of the set: "none"'s row
             rotate = s.name == "ms-indoor"  # the floor map's axes are not north (D-6.12)
             errors = bearing_errors(per_case, map_rotation=rotate)
             column = "abs_error_deg" if "abs_error_deg" in errors else "error_deg"

@@ -49,7 +49,8 @@ def add_heading_options(parser) -> None:
                              "smoothed over the file), magnetometer)")
     parser.add_argument("--calibration", choices=("auto", "self", "profile", "none"), default="auto",
                         help="hard/soft iron: auto = the profile's compass section, else self-calibration "
-                             "from the walk")
+                             "from the walk; self = fit the walk even when the sidecar says calibrated. "
+                             "A self-calibration is kept only when it passes its test on the walk")
     parser.add_argument("--lat", type=float, help="latitude [deg] for the IGRF declination and field")
     parser.add_argument("--lon", type=float, help="longitude [deg] for the IGRF declination and field")
     parser.add_argument("--date", help="date YYYY-MM-DD of the walk, for IGRF")
