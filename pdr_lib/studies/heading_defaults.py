@@ -17,6 +17,10 @@ The stress sets:
   ``TYPE_ROTATION_VECTOR`` azimuth as their heading column (the phone's own heading), and with
   ``TYPE_MAGNETIC_FIELD_UNCALIBRATED`` (the raw field, hard iron in) as their magnetometer, read from
   the originals in :data:`pdr_lib.paths.SHARED_DATA` (MIT) in place. Truth: the surveyed waypoints' bearings.
+* **mobgap's turns** (:func:`mobgap_turns`): the shipped lower-back walks of ``data/mobgap``, scored
+  per INDIP turn — the bearing change over ``Turn_Start``–``Turn_End`` against the reference's own
+  yaw rate integrated, read from the originals in :data:`pdr_lib.paths.SHARED_DATA` (Apache-2.0) in
+  place. Truth: the reference's turn angle (its own gyroscope, not the walk's).
 
 Beside them, the sets as shipped: the simulator's thesis walks (belt, compass column, no gyroscope)
 and ``data/ms-indoor``. :func:`heading_sets` builds every set available here,
@@ -205,6 +209,67 @@ def ms_indoor_streams(recording: Recording, uncalibrated: bool, originals: Path 
     return Recording(samples, meta)
 
 
+# ---------------------------------------------------------------- mobgap's turns
+
+#: The originals of ``data/mobgap`` (Apache-2.0, read in place; the set is skipped when absent).
+MOBGAP_ORIGINALS = SHARED_DATA / "mobgap-lab" / "example_data" / "data" / "lab"
+
+
+def mobgap_turns(name: str, originals: Path = MOBGAP_ORIGINALS) -> list[tuple[float, float, float]] | None:
+    """The INDIP reference's turns of the shipped mobgap walk ``name`` (``HA-001-Test11-Trial1``):
+    ``(start, end, turn)`` with start and end [s from the recording's start] its ``Turn_Start`` and
+    ``Turn_End``, and turn [deg, clockwise from above, the heading's sense] the reference's own yaw
+    rate ``Turn_AngularVelocity`` (deg/s, counterclockwise positive about the vertical, one value per
+    sample at the INDIP's rate, start and end included) integrated by the trapezoid rule. Not
+    ``Turn_Angle``: that field agrees with neither the yaw rate nor the lower-back gyroscope in sign
+    or size (D-4.10). None when the original is not there; [] when the walk has no turn."""
+    import scipy.io
+
+    cohort, person, test, trial = name.split("-")
+    path = originals / cohort / person / "data.mat"
+    if not path.exists():
+        return None
+    data = scipy.io.loadmat(path, squeeze_me=True, struct_as_record=False)["data"]
+    reference = getattr(getattr(data.TimeMeasure1, test), trial).Standards.INDIP
+    rate = float(reference.Fs)
+    turns = []
+    for bout in np.atleast_1d(reference.MicroWB):
+        count = int(np.sum(bout.Turn_Number)) if np.size(bout.Turn_Number) else 0
+        if count == 0:
+            continue
+        rates = bout.Turn_AngularVelocity if count > 1 else [bout.Turn_AngularVelocity]
+        ends = zip(np.atleast_1d(bout.Turn_Start), np.atleast_1d(bout.Turn_End), rates)
+        for start, end, rate_deg_s in ends:
+            v = np.atleast_1d(np.asarray(rate_deg_s, dtype=float))
+            counterclockwise = (v.sum() - 0.5 * (v[0] + v[-1])) / rate
+            turns.append((float(start), float(end), -float(counterclockwise)))
+    return turns
+
+
+def turn_errors(t, heading_deg, turns) -> np.ndarray:
+    """|bearing change of ``heading_deg`` over each turn's start-end − the turn| [deg] (the heading
+    unwrapped, read at the turn's ends by linear interpolation)."""
+    unwrapped = np.rad2deg(np.unwrap(np.deg2rad(np.asarray(heading_deg, dtype=float))))
+    starts, ends, angles = (np.array([turn[k] for turn in turns]) for k in range(3))
+    change = np.interp(ends, t, unwrapped) - np.interp(starts, t, unwrapped)
+    return np.abs(change - angles)
+
+
+def turn_set_errors(recordings: dict) -> tuple[dict, dict]:
+    """{source: {walk: |turn-angle error| per INDIP turn}} on the mobgap walks that have turns (the
+    gyroscope alone from the magnetometer's first second: only its changes count here)."""
+    errors, choices = {}, {}
+    for name, rec in recordings.items():
+        turns = mobgap_turns(name)
+        if not turns:
+            continue
+        rec = ensure_uniform(rec)
+        headings, choices[name] = candidate_headings(rec)
+        for source, heading in headings.items():
+            errors.setdefault(source, {})[name] = turn_errors(rec.t, heading, turns)
+    return errors, choices
+
+
 # ---------------------------------------------------------------- the candidates and the table
 
 def old_default(recording: Recording):
@@ -328,12 +393,19 @@ def heading_sets(stress_seeds=range(20), simulated_seeds=range(11, 16)) -> dict:
         sets["ms-indoor + its rotation-vector heading"] = segment_set_errors(with_column)
         raw = {n: ms_indoor_streams(r, uncalibrated=True) for n, r in shipped.items()}
         sets["ms-indoor, TYPE_MAGNETIC_FIELD_UNCALIBRATED"] = segment_set_errors(raw)
+    if MOBGAP_ORIGINALS.is_dir():
+        from pdr_lib.io.recording import read_recording
+        from pdr_lib.paths import DATA
+
+        mobgap = {p.stem: read_recording(p) for p in sorted((DATA / "mobgap").glob("*.csv"))}
+        sets["mobgap turns (lower back, INDIP yaw rate)"] = turn_set_errors(mobgap)
     return sets
 
 
 def heading_table(sets: dict) -> pd.DataFrame:
     """One row per set and source: walks, median and 90th percentile |error| [deg] (per sample on the
-    simulated sets, per surveyed segment on ms-indoor), walks off by more than 45° as a whole."""
+    simulated sets, per surveyed segment on ms-indoor, per turn on mobgap), walks off by more than 45°
+    as a whole."""
     rows = [_row(set_name, source, per_walk) for set_name, (errors, _) in sets.items()
             for source, per_walk in errors.items()]
     return pd.DataFrame(rows)
