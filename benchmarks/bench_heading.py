@@ -1,7 +1,7 @@
 """Benchmark of the streaming gyro + magnetometer heading (thesis ch. 4): samples per second.
 
 A real phone recording (``data/ms-indoor``, 50 Hz after resampling, accelerometer, gyroscope and
-magnetometer) repeated to ``--samples`` samples is fed to :class:`pdr_lib.heading.sources.FusedHeading`
+magnetometer) repeated to ``--samples`` samples is fed to :class:`pdr_lib.heading.fusion.FusedHeading`
 in chunks of ``--chunk`` samples (100 = 2 s, as a live reader would deliver them) and once whole
 (batch). Only the time inside ``update`` counts; the best of ``--runs`` runs is the figure (the
 machine is shared). The streamed headings must equal the batch ones bit for bit. The smoothed form
@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 
-from pdr_lib.heading.sources import FusedHeading
+from pdr_lib.heading.fusion import FusedHeading
 from pdr_lib.io.recording import ensure_uniform, read_recording
 from pdr_lib.paths import DATA
 from pdr_lib.track.tracker import columns_of

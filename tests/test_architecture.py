@@ -34,12 +34,10 @@ ALLOWED_UPWARD = {
     ("pdr_lib.plots.filters", "pdr_lib.studies.smoothing_lag"),
     # an importer checks the app's own heading column against the magnetometer's (a >45° disagreement
     # drops the column, D-9.3): the tilt-compensated heading belongs in signal/ or conventions.
-    ("pdr_lib.io.importers._common", "pdr_lib.heading.sources"),
+    ("pdr_lib.io.importers._common", "pdr_lib.heading.tilt"),
 }
 #: Known import circles (each a set of modules), dodged today by imports inside functions.
 ALLOWED_CYCLES = {
-    # sources.heading_of_calibrated needs magcal's calibration; magcal draws its headings with sources.
-    frozenset({"pdr_lib.heading.sources", "pdr_lib.heading.magcal"}),
     # StepConfig asks defaults for the "auto" detector; defaults builds the default StepConfig.
     frozenset({"pdr_lib.track.step_config", "pdr_lib.track.defaults"}),
 }

@@ -4,13 +4,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pdr_lib.evaluation.heading import (
-    bearing_errors,
-    circular_median_deg,
-    floor_rotation,
-    segment_bearings,
-    within_walk_errors,
-)
+from pdr_lib.evaluation.heading import bearing_errors, floor_rotation, segment_bearings, within_walk_errors
+from pdr_lib.heading.circular import circular_median_deg
 
 #: A square walked clockwise from the origin: north, east, south, west; 10 m legs, 10 s each.
 CHECKPOINTS = [{"t": t, "x": x, "y": y} for t, x, y in

@@ -5,17 +5,14 @@ import numpy as np
 import pytest
 
 from pdr_lib.conventions import STANDARD_GRAVITY, rotation_body_to_map, wrap_degrees_signed
+from pdr_lib.heading.circular import circular_moving_average, thesis_angle_average
+from pdr_lib.heading.fusion import FusedHeading
 from pdr_lib.heading.geomag import Field
-from pdr_lib.heading.sources import (
-    FusedHeading,
-    MagnetometerHeading,
+from pdr_lib.heading.sources import MagnetometerHeading, best_source_name, source_for
+from pdr_lib.heading.tilt import (
     azimuth_printed,
-    best_source_name,
-    circular_moving_average,
     heading_from_magnetometer,
     heading_from_pitch_roll,
-    source_for,
-    thesis_angle_average,
     tilt_printed,
 )
 
@@ -145,7 +142,7 @@ def test_source_names_and_missing_columns_are_errors():
 
 
 def test_scalar_heading_filter_is_the_chapter_3_kalman_filter():
-    from pdr_lib.heading.sources import HeadingKalman
+    from pdr_lib.heading.fusion import HeadingKalman
     from pdr_lib.signal.kalman import KalmanFilter, wrap_angle_residual
 
     rng = np.random.default_rng(9)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from pdr_lib.conventions import wrap_degrees_signed
-from pdr_lib.heading.sources import FusedHeading, HistogramMedian
+from pdr_lib.heading.fusion import FusedHeading, HistogramMedian
 from pdr_lib.io.recording import ensure_uniform
 from pdr_lib.signal.filters import MovingSum, samples_for
 from pdr_lib.studies.heading_defaults import rotate_about, stress_walk, walk_errors

@@ -8,15 +8,9 @@ import pytest
 from test_heading_ch4 import FIELD, _walk
 
 from pdr_lib.conventions import wrap_degrees_signed
+from pdr_lib.heading.fusion import FusedHeading, SmoothedFusedHeading, rts_means
 from pdr_lib.heading.setup import setup_heading
-from pdr_lib.heading.sources import (
-    BATCH_ONLY,
-    SOURCES,
-    FusedHeading,
-    SmoothedFusedHeading,
-    _rts_means,
-    source_for,
-)
+from pdr_lib.heading.sources import BATCH_ONLY, SOURCES, source_for
 from pdr_lib.io.recording import Recording
 from pdr_lib.track.tracker import track
 
@@ -115,7 +109,7 @@ def test_the_backward_pass_is_the_rauch_tung_striebel_smoother_in_matrix_form():
         for k in range(n):
             P = spd()
             rows[k] = (rng.uniform(-1, 1), rng.normal(0, 0.01), P[0, 0], P[0, 1], P[1, 1])
-    ours = _rts_means(filtered, predicted, T)
+    ours = rts_means(filtered, predicted, T)
     expected = filtered[:, :2].copy()
     for k in range(n - 2, -1, -1):
         a, b, c = filtered[k, 2:]
@@ -126,3 +120,31 @@ def test_the_backward_pass_is_the_rauch_tung_striebel_smoother_in_matrix_form():
         difference[0] = (difference[0] + np.pi) % (2 * np.pi) - np.pi  # the heading residual, wrapped
         expected[k] = filtered[k, :2] + gain @ difference
     assert np.allclose(ours, expected, atol=1e-9)
+
+
+def test_the_backward_pass_is_the_library_s_rts_smoother_when_the_filter_has_no_input():
+    # rts_smooth (pdr_lib.signal.kalman) on the same filtered run: the same means when the predicted
+    # rows are F x⁺ with F P⁺ Fᵀ + Q (no gyroscope turn) and no heading residual crosses ±π.
+    from pdr_lib.signal.kalman import rts_smooth
+
+    rng = np.random.default_rng(11)
+    T, n = 0.2, 40
+    F = np.array([[1.0, -T], [0.0, 1.0]])
+    Q = np.diag([1e-4, 1e-6])
+    states = np.column_stack([rng.uniform(-0.5, 0.5, n), rng.normal(0, 0.01, n)])
+    covariances = []
+    for _ in range(n):
+        a = rng.normal(size=(2, 2))
+        covariances.append(a @ a.T * 0.01 + 1e-3 * np.eye(2))
+    covariances = np.array(covariances)
+    filtered = np.column_stack([states, covariances[:, 0, 0], covariances[:, 0, 1], covariances[:, 1, 1]])
+    predicted = np.full_like(filtered, np.nan)
+    for k in range(1, n):
+        P = F @ covariances[k - 1] @ F.T + Q
+        predicted[k] = (*(F @ states[k - 1]), P[0, 0], P[0, 1], P[1, 1])
+    expected, _ = rts_smooth(states, covariances, F, Q)
+    assert np.allclose(rts_means(filtered, predicted, T), expected, rtol=0, atol=1e-12)
+    # With the gyroscope's turn as a known input (x⁻ = F x⁺ + u) they part: rts_smooth has no input.
+    turned = predicted.copy()
+    turned[1:, 0] += 0.05
+    assert not np.allclose(rts_means(filtered, turned, T), expected, atol=1e-3)

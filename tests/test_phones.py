@@ -12,7 +12,7 @@ from conftest import shipped_recordings
 
 from pdr_lib.cli.main import main
 from pdr_lib.conventions import rotation_body_to_map
-from pdr_lib.heading.sources import heading_from_magnetometer
+from pdr_lib.heading.tilt import heading_from_magnetometer
 from pdr_lib.io.placement import PHONE_TO_BODY, phone_to_body, walking_axis_offset
 from pdr_lib.io.recording import ensure_uniform, from_arrays, read_recording
 from pdr_lib.paths import DATA

@@ -18,18 +18,7 @@ import numpy as np
 import pandas as pd
 
 from pdr_lib.conventions import heading_from_east_north, wrap_degrees_signed
-
-
-def circular_mean_deg(angles_deg) -> float:
-    a = np.deg2rad(np.asarray(angles_deg, dtype=float))
-    return float(np.rad2deg(np.arctan2(np.sin(a).sum(), np.cos(a).sum())) % 360.0)
-
-
-def circular_median_deg(angles_deg) -> float:
-    """The angle minimising the summed absolute circular differences (searched on the data)."""
-    a = np.asarray(angles_deg, dtype=float)
-    cost = [np.abs(wrap_degrees_signed(a - c)).sum() for c in a]
-    return float(a[int(np.argmin(cost))] % 360.0)
+from pdr_lib.heading.circular import circular_mean_deg, circular_median_deg
 
 
 def segment_bearings(t, heading_deg, checkpoints, min_length_m: float = 4.0) -> pd.DataFrame:
@@ -44,7 +33,7 @@ def segment_bearings(t, heading_deg, checkpoints, min_length_m: float = 4.0) -> 
             continue
         rows.append({"t0": a["t"], "t1": b["t"], "length_m": length,
                      "true_deg": float(heading_from_east_north(b["x"] - a["x"], b["y"] - a["y"])),
-                     "estimated_deg": circular_mean_deg(heading_deg[inside])})
+                     "estimated_deg": circular_mean_deg(heading_deg[inside]) % 360.0})
     table = pd.DataFrame(rows, columns=["t0", "t1", "length_m", "true_deg", "estimated_deg"])
     table["error_deg"] = wrap_degrees_signed(table["estimated_deg"] - table["true_deg"])
     return table

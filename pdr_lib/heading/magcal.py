@@ -32,6 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from pdr_lib.conventions import wrap_degrees
+from pdr_lib.heading.tilt import horizontal_components
+from pdr_lib.signal.filters import MovingSum, samples_for
 
 
 class CalibrationError(ValueError):
@@ -381,15 +383,12 @@ def walk_points(recording, gravity_window_s: float = 1.0, stride: int = 1) -> np
 
     ``stride`` k > 1: the points of samples 0, k, 2k, … only (each still levelled with the gravity of
     the ``gravity_window_s`` before it, summed from the samples themselves)."""
-    from pdr_lib.heading.sources import horizontal_components  # heading imports this module
-    from pdr_lib.signal.filters import MovingSum, samples_for
-
     samples = recording.samples
     acc = [samples[c].to_numpy(float) for c in ("ax", "ay", "az")]
     mag = [samples[c].to_numpy(float) for c in ("mx", "my", "mz")]
     n_window = samples_for(gravity_window_s, recording.rate_hz)
     if stride > 1:
-        return _strided_walk_points(acc, mag, n_window, int(stride), horizontal_components)
+        return _strided_walk_points(acc, mag, n_window, int(stride))
     gravity = MovingSum(n_window, width=3)
     points = np.empty((len(samples), 2))
     # Block by block (any chunking gives MovingSum's same bits): temporaries of a block, not of a day.
@@ -400,7 +399,7 @@ def walk_points(recording, gravity_window_s: float = 1.0, stride: int = 1) -> np
     return points
 
 
-def _strided_walk_points(acc, mag, n_window: int, stride: int, horizontal_components) -> np.ndarray:
+def _strided_walk_points(acc, mag, n_window: int, stride: int) -> np.ndarray:
     """:func:`walk_points` at every ``stride``-th sample: the gravity of each is the sum of the
     ``n_window`` accelerations ending at it (fewer at the start), gathered block by block."""
     n = len(acc[0])

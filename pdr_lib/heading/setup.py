@@ -32,7 +32,6 @@ the command line can report it (one stderr line, and ``--json``):
 
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass
 from dataclasses import field as dataclass_field
@@ -40,6 +39,8 @@ from dataclasses import field as dataclass_field
 import numpy as np
 
 from pdr_lib.conventions import wrap_degrees_signed
+from pdr_lib.heading.circular import circular_mean_deg, unwrap_deg
+from pdr_lib.heading.fusion import SmoothedFusedHeading
 from pdr_lib.heading.geomag import Field, field_at, place_of
 from pdr_lib.heading.magcal import (
     Calibration,
@@ -55,7 +56,6 @@ from pdr_lib.heading.sources import (
     CompassHeading,
     GyroHeading,
     MagnetometerHeading,
-    SmoothedFusedHeading,
     check_source_columns,
     source_for,
 )
@@ -147,8 +147,7 @@ def magnetometer_fault(samples) -> str | None:
 
 def gyro_turns(columns, rate_hz: float) -> np.ndarray:
     """The gyroscope's integrated turn [deg, clockwise from above, unwrapped] at each sample."""
-    heading = GyroHeading(rate_hz).update(columns)
-    return np.rad2deg(np.unwrap(np.deg2rad(heading)))
+    return unwrap_deg(GyroHeading(rate_hz).update(columns))
 
 
 def turn_disagreement(heading_deg, turns_deg, rate_hz: float, window_s: float = TURN_WINDOW_S) -> float:
@@ -157,7 +156,7 @@ def turn_disagreement(heading_deg, turns_deg, rate_hz: float, window_s: float = 
     disturbance, a wrong calibration, a heading in another frame all disagree; a gyro bias adds the
     same to every candidate)."""
     step = max(1, int(round(window_s * rate_hz)))
-    h = np.rad2deg(np.unwrap(np.deg2rad(np.asarray(heading_deg, dtype=float))))
+    h = unwrap_deg(heading_deg)
     ends = np.arange(0, len(h), step)
     if len(ends) < 2:
         return float("nan")
@@ -171,8 +170,7 @@ def drift_disagreement(heading_deg, turns_deg, t) -> float:
     wrapped to ±180°). A calibration's error depends on the heading itself (once per turn for a hard
     iron, twice for a soft one), so it shows over the walk's turns and not in the changes over a few
     seconds of straight walking that :func:`turn_disagreement` weighs."""
-    difference = np.asarray(heading_deg, dtype=float) - np.asarray(turns_deg)
-    difference = np.rad2deg(np.unwrap(np.deg2rad(difference)))
+    difference = unwrap_deg(np.asarray(heading_deg, dtype=float) - np.asarray(turns_deg))
     t = np.asarray(t, dtype=float)
     if len(t) < 3 or not np.ptp(t) > 0:
         return float("nan")
@@ -183,11 +181,11 @@ def drift_disagreement(heading_deg, turns_deg, t) -> float:
 
 def offset_deg(heading_deg, reference_deg) -> float:
     """|circular median of ``heading − reference``| [deg]: how far apart two headings lie over a walk."""
-    difference = np.deg2rad(wrap_degrees_signed(np.asarray(heading_deg) - np.asarray(reference_deg)))
-    mean = math.atan2(float(np.sin(difference).mean()), float(np.cos(difference).mean()))
+    difference = wrap_degrees_signed(np.asarray(heading_deg) - np.asarray(reference_deg))
+    mean = circular_mean_deg(difference)
     # The median of the differences around their circular mean (robust to a disturbed stretch).
-    around = wrap_degrees_signed(np.rad2deg(difference - mean))
-    return abs(float(wrap_degrees_signed(np.rad2deg(mean) + np.median(around))))
+    around = wrap_degrees_signed(difference - mean)
+    return abs(float(wrap_degrees_signed(mean + np.median(around))))
 
 
 def _spread(points) -> float:

@@ -32,8 +32,9 @@ import numpy as np
 import pandas as pd
 
 from pdr_lib.conventions import wrap_degrees_signed
-from pdr_lib.evaluation.heading import bearing_errors, circular_mean_deg, segment_bearings, within_walk_errors
-from pdr_lib.heading.sources import dip_deg
+from pdr_lib.evaluation.heading import bearing_errors, segment_bearings, within_walk_errors
+from pdr_lib.heading.circular import circular_mean_deg
+from pdr_lib.heading.tilt import dip_deg
 from pdr_lib.io.placement import walking_direction_offset
 
 
@@ -51,7 +52,7 @@ def segment_errors(recordings: dict, headings: dict, min_length_m: float = 4.0, 
                 t0, t1 = row.t0 + trim_s, row.t1 - trim_s
                 if t1 - t0 >= 0.5:
                     inside = (recording.t >= t0) & (recording.t <= t1)
-                    table.loc[i, "estimated_deg"] = circular_mean_deg(headings[name][inside])
+                    table.loc[i, "estimated_deg"] = circular_mean_deg(headings[name][inside]) % 360.0
             table["error_deg"] = wrap_degrees_signed(table["estimated_deg"] - table["true_deg"])
         tables[name] = table
     errors = bearing_errors({k: v for k, v in tables.items() if len(v)})

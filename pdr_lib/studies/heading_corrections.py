@@ -21,9 +21,10 @@ import pandas as pd
 
 from pdr_lib.conventions import wrap_degrees
 from pdr_lib.evaluation.heading import bearing_errors, sample_errors, segment_bearings
+from pdr_lib.heading.circular import circular_moving_average
 from pdr_lib.heading.magcal import METHODS, Calibration, CalibrationError, fit_robust, heading_of
 from pdr_lib.heading.setup import setup_heading
-from pdr_lib.heading.sources import circular_moving_average, horizontal_components
+from pdr_lib.heading.tilt import horizontal_components
 from pdr_lib.io.recording import ensure_uniform, read_recording
 from pdr_lib.paths import DATA
 from pdr_lib.signal.filters import MovingSum, samples_for

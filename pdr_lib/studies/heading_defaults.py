@@ -41,6 +41,7 @@ import pandas as pd
 
 from pdr_lib.conventions import wrap_degrees
 from pdr_lib.evaluation.heading import sample_errors
+from pdr_lib.heading.circular import circular_mean_deg, unwrap_deg
 from pdr_lib.io.recording import Recording, ensure_uniform
 from pdr_lib.paths import SHARED_DATA
 from pdr_lib.signal.filters import MovingSum, samples_for
@@ -133,7 +134,7 @@ def stress_walk(seed: int, rate_hz: float = 50.0, handled_s: float = HANDLED_S,
     vertical = np.sign(np.median(np.einsum("ij,ij->i", mag[handled], up[handled]))) * up[handled]
     magnet = vertical + 0.3 * rng.standard_normal(3)
     mag[handled] += handled_field_uT * magnet / np.linalg.norm(magnet, axis=1, keepdims=True)
-    heading = np.rad2deg(np.unwrap(np.deg2rad(sensor_heading))) + np.rad2deg(delta)
+    heading = unwrap_deg(sensor_heading) + np.rad2deg(delta)
     # The gyroscope: the true yaw rate about the sensed vertical (clockwise positive is −ω·up).
     yaw_rate = np.gradient(np.deg2rad(heading), t)
     bias = np.deg2rad(gyro_bias_deg_s) * np.array([0.3, -0.2, 1.0]) / np.linalg.norm([0.3, -0.2, 1.0])
@@ -196,7 +197,7 @@ def ms_indoor_streams(recording: Recording, uncalibrated: bool, originals: Path 
     t = recording.t
     samples = recording.samples.copy()
     vector = rows["TYPE_ROTATION_VECTOR"]  # unix_ms, x, y, z, accuracy: the scalar part is computed
-    azimuth = np.rad2deg(np.unwrap(np.deg2rad(rotation_vector_heading(vector[:, 1:4]))))
+    azimuth = unwrap_deg(rotation_vector_heading(vector[:, 1:4]))
     samples["heading"] = wrap_degrees(np.interp(t, (vector[:, 0] - t0) / 1000.0, azimuth))
     meta = dict(recording.meta)
     if uncalibrated:
@@ -249,7 +250,7 @@ def mobgap_turns(name: str, originals: Path = MOBGAP_ORIGINALS) -> list[tuple[fl
 def turn_errors(t, heading_deg, turns) -> np.ndarray:
     """|bearing change of ``heading_deg`` over each turn's start-end − the turn| [deg] (the heading
     unwrapped, read at the turn's ends by linear interpolation)."""
-    unwrapped = np.rad2deg(np.unwrap(np.deg2rad(np.asarray(heading_deg, dtype=float))))
+    unwrapped = unwrap_deg(heading_deg)
     starts, ends, angles = (np.array([turn[k] for turn in turns]) for k in range(3))
     change = np.interp(ends, t, unwrapped) - np.interp(starts, t, unwrapped)
     return np.abs(change - angles)
@@ -277,9 +278,10 @@ def old_default(recording: Recording):
     fused filter of D-4.5 (no re-alignment, its reference field the first block) with the
     self-calibration whenever it fits; without one the self-calibrated magnetometer, else the compass
     column, else the magnetometer. Returns per-sample headings [deg] of the uniform recording."""
+    from pdr_lib.heading.fusion import FusedHeading
     from pdr_lib.heading.magcal import CalibrationError, self_calibration
     from pdr_lib.heading.setup import _precalibrated, setup_heading
-    from pdr_lib.heading.sources import FusedHeading, MagnetometerHeading
+    from pdr_lib.heading.sources import MagnetometerHeading
     from pdr_lib.track.tracker import columns_of
 
     rec = ensure_uniform(recording)
@@ -317,8 +319,7 @@ def candidate_headings(recording: Recording, start_deg: float | None = None) -> 
     out["magnetometer, uncalibrated"] = plain.source(rec).update(cols)
     if rec.has("gx", "gy", "gz"):
         if start_deg is None:
-            first = np.deg2rad(out["magnetometer, uncalibrated"][:max(1, int(rec.rate_hz))])
-            start_deg = float(np.rad2deg(np.arctan2(np.sin(first).mean(), np.cos(first).mean())))
+            start_deg = circular_mean_deg(out["magnetometer, uncalibrated"][:max(1, int(rec.rate_hz))])
         out["gyro only"] = GyroHeading(rec.rate_hz, start_deg).update(cols)
     if rec.has("heading"):
         out["heading column"] = setup_heading(rec, "compass").source(rec).update(cols)

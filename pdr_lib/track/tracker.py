@@ -65,6 +65,7 @@ import numpy as np
 import pandas as pd
 
 from pdr_lib.conventions import wrap_degrees_signed
+from pdr_lib.heading.circular import circular_mean_deg
 from pdr_lib.heading.sources import BATCH_ONLY, THESIS_WINDOW_S, HeadingSource, source_for
 from pdr_lib.io.recording import Recording, ensure_uniform
 from pdr_lib.length.models import StepLengthModel, Weinberg, features_of_segments, turn_factor
@@ -534,11 +535,9 @@ def circular_means_of_segments(heading_deg, begin, end) -> np.ndarray:
     end = np.minimum(np.asarray(end, dtype=np.int64), len(heading_deg))
     size = np.maximum(end - begin, 0)
     out = np.full(len(size), np.nan)
-    radians = np.deg2rad(heading_deg)
     for n in np.unique(size[size > 0]).tolist():
         rows = np.flatnonzero(size == n)
-        block = radians[begin[rows, None] + np.arange(n)]
-        out[rows] = np.rad2deg(np.arctan2(np.sin(block).sum(axis=1), np.cos(block).sum(axis=1)))
+        out[rows] = circular_mean_deg(heading_deg[begin[rows, None] + np.arange(n)], axis=1)
     return out
 
 

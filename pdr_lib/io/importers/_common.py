@@ -334,7 +334,7 @@ def _check_app_heading(columns: dict, meta: dict, repairs: list[str], placement:
     """The app's heading against the tilt-compensated magnetometer of the same export: the median
     difference goes to the sidecar; beyond :data:`MAX_APP_HEADING_DIFF_DEG` the app's column is
     dropped (said), so the tracker uses the magnetometer instead of a rotated compass."""
-    from pdr_lib.heading.sources import heading_from_magnetometer
+    from pdr_lib.heading.tilt import heading_from_magnetometer
 
     acc = np.column_stack([columns[a] for a in ("ax", "ay", "az")])
     mag = np.column_stack([columns[m] for m in ("mx", "my", "mz")])
