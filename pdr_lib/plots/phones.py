@@ -58,3 +58,28 @@ def axis_offsets(offsets: pd.DataFrame):
                  loc="left")
     fig.tight_layout()
     return fig
+
+
+def gravity_window(t, vertical: dict, angle_deg, reference, t0: float, t1: float, title: str = ""):
+    """Left: vertical accelerations (name → (N,) [m/s²]) between ``t0`` and ``t1`` [s], the reference
+    steps dotted; right: the angle [deg] between an estimate of gravity and the library's, over the
+    whole recording (``angle_deg``: (N,))."""
+    t = np.asarray(t, dtype=float)
+    shown = (t >= t0) & (t <= t1)
+    fig, (left, right) = figure(1, 2, figsize=(9.6, 3.4), gridspec_kw={"width_ratios": [1.6, 1.0]})
+    for (name, v), colour in zip(vertical.items(), ("0.55", "C0", "C1"), strict=False):
+        width = 1.6 if colour == "0.55" else 1.0
+        left.plot(t[shown], np.asarray(v)[shown], color=colour, lw=width, label=name)
+    for s in np.asarray(reference, dtype=float):
+        if t0 <= s <= t1:
+            left.axvline(s, color="0.3", ls=":", lw=0.8)
+    left.set_xlabel("t [s] (dotted: reference steps)")
+    left.set_ylabel("vertical acceleration [m/s²]")
+    left.legend(loc="upper right", fontsize=7)
+    right.plot(t, angle_deg, color="C0", lw=0.6)
+    right.set_xlabel("t [s], whole walk")
+    right.set_ylabel("gravity direction: estimate − library [deg]")
+    right.set_ylim(0, max(5.0, float(np.nanpercentile(angle_deg, 99.5)) * 1.1))
+    fig.suptitle(title, x=0.01, ha="left", fontsize=9)
+    fig.tight_layout()
+    return fig
