@@ -14,7 +14,7 @@ NOTEBOOKS = sorted((Path(__file__).parent.parent / "notebooks").glob("[0-9]*.ipy
 EVIDENCE = sorted((Path(__file__).parent.parent / "notebooks" / "evidence").glob("[0-9]*.ipynb"))
 #: Notebooks this template already applies to (others adopt it as they are written).
 FOLLOWING = {"01_overview", "02_step_detection", "03_filtering", "04_heading", "05_step_length",
-             "06_system", "07_simulator", "10_walks_and_fixes"}
+             "06_system", "07_simulator", "09_phones", "10_walks_and_fixes"}
 OUTSIDE = re.compile(r"THESIS\.md|DEVICES\.md|DESIGN\.md|\.\./shared|issue \d|closing note")
 
 

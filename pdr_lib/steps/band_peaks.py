@@ -27,7 +27,8 @@ stream: a candidate is decided once ``max(peak_window_s, prominence_window_s)`` 
 have arrived (in batches of :data:`DECIDE_EVERY_S`, so a step is reported at most ~0.8 s late),
 and batch and streaming give the same steps (the batch form is the stream fed once;
 the end of the input is padded with its last value). Its defaults were chosen by measurement over
-every recording of ``data/`` with reference steps (``notebooks/09_phones.ipynb``, DEVIATIONS D-2.8).
+every recording of ``data/`` with reference steps (``notebooks/evidence/09_step_counters.ipynb``,
+DEVIATIONS D-2.8).
 """
 
 from __future__ import annotations

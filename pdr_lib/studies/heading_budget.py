@@ -1,4 +1,5 @@
-"""What the heading error of the real hand-held phone walks is made of (notebook 04 §7, notebook 10 §2).
+"""What the heading error of the real hand-held phone walks is made of (notebook 04 §7,
+``notebooks/evidence/10_walks_error_budget.ipynb`` §1).
 
 The measure is :mod:`pdr_lib.evaluation.heading`'s: the bearing of each surveyed segment ≥ 4 m
 (circular mean of the heading between two waypoint times) against the direction between the two

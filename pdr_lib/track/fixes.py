@@ -110,11 +110,12 @@ def step_arrays(steps) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 class FixFilterParams:
     """Noise model of :class:`FixKalmanFilter` (SI; angles in degrees here, radians inside).
 
-    Defaults chosen by measurement on every ``data/ms-indoor`` walk, leave one walk out (notebook 10,
-    DEVIATIONS D-6.18). The per-step noise is large because the heading error of a hand-held phone
-    is new on every leg between checkpoints (≈ 19° rms per leg of ≈ 8 steps, uncorrelated from one
-    leg to the next: :func:`pdr_lib.studies.fix_budget.leg_independence`); white noise of 19°·√8 ≈ 54° per
-    step gives a leg that much error, so between two fixes the correction is spread along the way walked.
+    Defaults chosen by measurement on every ``data/ms-indoor`` walk, leave one walk out
+    (``notebooks/evidence/10_walks_error_budget.ipynb``, DEVIATIONS D-6.18). The per-step noise is large
+    because the heading error of a hand-held phone is new on every leg between checkpoints (≈ 19° rms
+    per leg of ≈ 8 steps, uncorrelated from one leg to the next:
+    :func:`pdr_lib.studies.fix_budget.leg_independence`); white noise of 19°·√8 ≈ 54° per step gives a
+    leg that much error, so between two fixes the correction is spread along the way walked.
     A heading source whose error holds still between fixes wants a smaller ``heading_sigma_deg``.
     """
 
