@@ -14,7 +14,8 @@ import pytest
 
 NOTEBOOKS = Path(__file__).resolve().parent.parent / "notebooks"
 #: The notebooks rewritten as lessons so far (the others are still the research log they were).
-LESSONS = ["01_overview", "03_filtering", "07_simulator"]
+LESSONS = ["01_overview", "03_filtering", "07_simulator", "08_devices_live", "09_phones",
+           "10_walks_and_fixes"]
 
 
 def _cells(name):
