@@ -41,6 +41,8 @@ from pdr_lib.paths import FIGURES, figure_path, table_path  # noqa: E402
 WRITE_ENV = "PDR_WRITE_FIGURES"
 _write_override: bool | None = None
 
+#: Figures are at most 8 in wide at 100 dpi, so a notebook (about 800 px wide) shows them at their own size
+#: and text set in 10 pt stays 10 pt on screen; the tight bounding box adds only its 0.1 in pad.
 STYLE = {
     "figure.figsize": (8.0, 3.6),
     "figure.dpi": 100,
@@ -49,8 +51,10 @@ STYLE = {
     "grid.alpha": 0.3,
     "axes.spines.top": False,
     "axes.spines.right": False,
-    "font.size": 9,
-    "legend.fontsize": 8,
+    "font.size": 10,
+    "axes.titlesize": 11,
+    "figure.titlesize": 11,
+    "legend.fontsize": 10,
     "legend.frameon": False,
     "svg.hashsalt": "pdr",
 }
@@ -151,8 +155,16 @@ def write_figure(fig, path, tight: bool = True):
 
 def stamp_source(fig, source: str) -> None:
     """Write the data source ("real: …" / "simulated: …") under the figure."""
-    # Below the axes, outside them: bbox_inches="tight" grows the canvas to include it.
-    fig.text(0.99, -0.01, source, ha="right", va="top", fontsize=7, color="0.35")
+    # Below the axes, outside them: bbox_inches="tight" grows the canvas to include it. A source longer
+    # than the figure is wide (about 11 characters an inch at 10 pt) is broken into lines, at "; " first,
+    # so the stamp never widens the figure (which would shrink all its text on screen).
+    import textwrap
+
+    width = max(20, int(fig.get_figwidth() * 11))
+    lines = []
+    for part in source.split("; ") if len(source) > width else [source]:
+        lines += textwrap.wrap(part, width) or [""]
+    fig.text(0.99, -0.01, "\n".join(lines), ha="right", va="top", fontsize=10, color="0.35")
 
 
 def show(fig) -> None:
