@@ -8,10 +8,13 @@ import importlib
 
 __version__ = "0.1.0"
 __all__ = ["Recording", "RecordingError", "read_recording", "write_recording", "__version__"]
+#: Where each name of ``__all__`` lives (``__version__`` is here).
+_HOMES = {"Recording": ".io.recording", "RecordingError": ".io.format", "read_recording": ".io.recording",
+          "write_recording": ".io.recording"}
 
 
 def __getattr__(name):
     # Loaded on first use, so that `pdr --help` starts without numpy and pandas.
-    if name in __all__:
-        return getattr(importlib.import_module(".io.recording", __name__), name)
+    if name in _HOMES:
+        return getattr(importlib.import_module(_HOMES[name], __name__), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

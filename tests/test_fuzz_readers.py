@@ -17,7 +17,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from pdr_lib.cli.main import main
-from pdr_lib.io.recording import RecordingError, read_recording
+from pdr_lib.io.format import RecordingError
+from pdr_lib.io.recording import read_recording
 
 FUZZ = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 N_ROWS = 80

@@ -18,7 +18,8 @@ import pandas as pd
 import pytest
 
 from pdr_lib.cli.main import main
-from pdr_lib.io.recording import RecordingError, read_recording, write_recording
+from pdr_lib.io.format import RecordingError
+from pdr_lib.io.recording import read_recording, write_recording
 from pdr_lib.simulate import simulate_walk, truth_path_file, write_walk
 
 

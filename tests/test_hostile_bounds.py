@@ -20,7 +20,7 @@ import pytest
 from test_hostile import refused  # the one-line-refusal check the hostile tests share
 
 from pdr_lib.cli.main import main
-from pdr_lib.io import recording as recording_module
+from pdr_lib.io import csv_parser
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -125,11 +125,11 @@ def test_the_split_point_search_stops_at_the_end_of_a_file_that_shrinks(tmp_path
         def read(self, *args):
             return b""
 
-    monkeypatch.setattr(recording_module, "open", Shrunk, raising=False)
+    monkeypatch.setattr(csv_parser, "open", Shrunk, raising=False)
     monkeypatch.setattr(os, "cpu_count", lambda: 2)
     size = path.stat().st_size
-    monkeypatch.setattr(recording_module, "_PARALLEL_BYTES", 0)
-    outcome = finishes(lambda: recording_module._split_point(path, size), seconds=5.0)
+    monkeypatch.setattr(csv_parser, "_PARALLEL_BYTES", 0)
+    outcome = finishes(lambda: csv_parser._split_point(path, size), seconds=5.0)
     assert outcome == {"value": None}
 
 

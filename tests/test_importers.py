@@ -15,9 +15,10 @@ import numpy as np
 import pytest
 
 from pdr_lib.heading.sources import heading_from_magnetometer
+from pdr_lib.io.format import RecordingError
 from pdr_lib.io.importers import detect_format, import_path
 from pdr_lib.io.importers.getsensordata import EARTH_RADIUS_M
-from pdr_lib.io.recording import RecordingError, read_recording
+from pdr_lib.io.recording import read_recording
 from pdr_lib.paths import DATA
 
 SAMPLES = Path(__file__).parent / "samples"

@@ -5,8 +5,8 @@ import json
 import numpy as np
 import pytest
 
+from pdr_lib.io.format import RecordingError
 from pdr_lib.io.recording import (
-    RecordingError,
     ensure_uniform,
     from_arrays,
     read_recording,
@@ -120,32 +120,32 @@ SPACED_FILES = {
 
 @pytest.mark.parametrize("name", sorted(SPACED_FILES))
 def test_parse_without_skipping_spaces_gives_the_skipping_parse(tmp_path, name):
-    from pdr_lib.io import recording
+    from pdr_lib.io import csv_parser
 
     path = tmp_path / "spaced.csv"
     path.write_text(SPACED_FILES[name])
-    header = recording._read_header(path)
-    fast, fast_finite = recording._parse_floats(path, header)
-    skipping, skipping_finite = recording._parse_floats_with(path, header, skip_spaces=True)
+    header = csv_parser._read_header(path)
+    fast, fast_finite = csv_parser._parse_floats(path, header)
+    skipping, skipping_finite = csv_parser._parse_floats_with(path, header, skip_spaces=True)
     assert np.array_equal(fast, skipping, equal_nan=True)
     assert fast_finite == skipping_finite
 
 
 def test_a_clean_file_is_parsed_once_without_skipping_spaces(tmp_path, monkeypatch):
-    from pdr_lib.io import recording
+    from pdr_lib.io import csv_parser
 
     path = tmp_path / "clean.csv"
     path.write_text("t,ax,ay,az\n0.0,1.5,2.5,9.8\n0.01,1.0,2.0,9.8\n")
     calls = []
-    original = recording._parse_floats_with
-    monkeypatch.setattr(recording, "_parse_floats_with",
+    original = csv_parser._parse_floats_with
+    monkeypatch.setattr(csv_parser, "_parse_floats_with",
                         lambda p, h, skip_spaces: calls.append(skip_spaces) or original(p, h, skip_spaces))
-    recording._parse_floats(path, recording._read_header(path))
+    csv_parser._parse_floats(path, csv_parser._read_header(path))
     assert calls == [False]
 
 
 def test_a_large_file_with_a_spaced_missing_cell_falls_back_in_both_halves(tmp_path):
-    from pdr_lib.io import recording
+    from pdr_lib.io import csv_parser
 
     rows = 320_000  # > 8 MB: parsed in two halves on two threads
     t = np.arange(rows) / 100.0
@@ -153,9 +153,9 @@ def test_a_large_file_with_a_spaced_missing_cell_falls_back_in_both_halves(tmp_p
     lines[rows - 10] = f"{t[rows - 10]:.6f}, nan,-0.5,9.81"  # in the second half
     path = tmp_path / "large.csv"
     path.write_text("t,ax,ay,az\n" + "\n".join(lines) + "\n")
-    assert path.stat().st_size >= recording._PARALLEL_BYTES
-    header = recording._read_header(path)
-    fast, fast_finite = recording._parse_floats(path, header)
-    skipping, _ = recording._parse_floats_with(path, header, skip_spaces=True)
+    assert path.stat().st_size >= csv_parser._PARALLEL_BYTES
+    header = csv_parser._read_header(path)
+    fast, fast_finite = csv_parser._parse_floats(path, header)
+    skipping, _ = csv_parser._parse_floats_with(path, header, skip_spaces=True)
     assert not fast_finite and np.isnan(fast[rows - 10, 1])
     assert np.array_equal(fast, skipping, equal_nan=True)

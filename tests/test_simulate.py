@@ -253,7 +253,7 @@ def test_route_text_and_polyline():
 
 
 def test_read_walk_round_trip(tmp_path):
-    from pdr_lib.io.recording import RecordingError
+    from pdr_lib.io.format import RecordingError
     from pdr_lib.simulate import read_walk
 
     walk = simulate_walk(route="straight", length_m=15, seed=6)

@@ -168,7 +168,7 @@ def test_pdr_track_results_on_data_are_pinned(name, options, n_steps, distance_m
 
 
 def _outcome(path, repair=False):
-    from pdr_lib.io.recording import RecordingError
+    from pdr_lib.io.format import RecordingError
 
     try:
         recording = read_recording(path, repair=repair)
@@ -183,10 +183,10 @@ BAD_FILES = sorted((Path(__file__).resolve().parent / "bad_files").glob("*.csv")
 @pytest.mark.parametrize("path", BAD_FILES + [DATA / "mobgap" / "HA-001-Test5-Trial1.csv"],
                          ids=lambda p: p.name)
 def test_reading_in_two_halves_gives_what_one_parse_gives(path, monkeypatch):
-    import pdr_lib.io.recording as recording_module
+    from pdr_lib.io import csv_parser
 
     one = _outcome(path), _outcome(path, repair=True)
-    monkeypatch.setattr(recording_module, "_PARALLEL_BYTES", 0)  # every file split in two
+    monkeypatch.setattr(csv_parser, "_PARALLEL_BYTES", 0)  # every file split in two
     assert (_outcome(path), _outcome(path, repair=True)) == one
 
 
@@ -198,7 +198,7 @@ def _write_rows(path, rows):
 @pytest.mark.parametrize("damage", ["blank lines", "non-number late", "wide row late", "short row late",
                                     "missing late", "crlf", "no final newline"])
 def test_split_read_of_damaged_files_matches_one_parse(damage, tmp_path, monkeypatch):
-    import pdr_lib.io.recording as recording_module
+    from pdr_lib.io import csv_parser
 
     rows = [f"{k / 20:.6f},0.1,0.2,9.81\n" for k in range(400)]
     if damage == "blank lines":
@@ -218,10 +218,10 @@ def test_split_read_of_damaged_files_matches_one_parse(damage, tmp_path, monkeyp
         rows[-1] = rows[-1].rstrip("\n")
     path = _write_rows(tmp_path / "walk.csv", rows)
     one = _outcome(path), _outcome(path, repair=True)
-    monkeypatch.setattr(recording_module, "_PARALLEL_BYTES", 0)
+    monkeypatch.setattr(csv_parser, "_PARALLEL_BYTES", 0)
     halves = []
-    parse_halves = recording_module._parse_halves
-    monkeypatch.setattr(recording_module, "_parse_halves",
+    parse_halves = csv_parser._parse_halves
+    monkeypatch.setattr(csv_parser, "_parse_halves",
                         lambda *a, **k: halves.append(a) or parse_halves(*a, **k))
     assert (_outcome(path), _outcome(path, repair=True)) == one
     assert halves  # the file was read in two halves

@@ -107,7 +107,8 @@ def check_outputs(outputs, inputs=(), exports=(), make_folders: bool = False) ->
 def recording_inputs(*paths) -> list[tuple[str, Path]]:
     """(what, path) for :func:`check_outputs` of each recording a command reads: the CSV, its sidecar
     and its truth (``NAME.truth.csv``, which ``pdr simulate`` writes and ``pdr track --plot`` draws)."""
-    from pdr_lib.io.recording import sidecar_path, truth_path_file
+    from pdr_lib.io.recording import truth_path_file
+    from pdr_lib.io.sidecar import sidecar_path
 
     pairs = []
     for path in paths:
@@ -120,7 +121,8 @@ def recording_inputs(*paths) -> list[tuple[str, Path]]:
 def recording_outputs(option: str, path, truth: bool = False) -> list[tuple[str, Path]]:
     """(option, path) for :func:`check_outputs` of a recording a command writes: the CSV, its sidecar
     and, with ``truth``, its ``NAME.truth.csv`` (``pdr simulate``)."""
-    from pdr_lib.io.recording import sidecar_path, truth_path_file
+    from pdr_lib.io.recording import truth_path_file
+    from pdr_lib.io.sidecar import sidecar_path
 
     if path is None:
         return []
@@ -145,7 +147,7 @@ def check_new_recording(path, force: bool, option: str = "--out") -> None:
     that its sidecar ``NAME.json`` (written first) is another file, and neither existing unless
     ``--force`` (a recording started by mistake would replace a walk, or a profile named NAME.json,
     before its first row)."""
-    from pdr_lib.io.recording import sidecar_path
+    from pdr_lib.io.sidecar import sidecar_path
 
     path = Path(path)
     if path.suffix.lower() != ".csv":
@@ -381,8 +383,8 @@ def main(argv=None) -> int:
         parser.print_help()
         return 0
     from pdr_lib.io.files import UnreadableFile, WriteError
+    from pdr_lib.io.format import RecordingError
     from pdr_lib.io.profile import ProfileError
-    from pdr_lib.io.recording import RecordingError
     from pdr_lib.io.validate import ValidationError
 
     try:

@@ -27,7 +27,7 @@ from pdr_lib.devices.h48c import G_PER_COUNT, AccelFormat
 from pdr_lib.devices.hmr3300 import CompassFormat
 from pdr_lib.devices.reader import DevicePort, Event, RowMerger, compass_commands, parsers_for
 from pdr_lib.io.files import write_text_atomic
-from pdr_lib.io.recording import sidecar_path
+from pdr_lib.io.sidecar import sidecar_path
 
 FSYNC_EVERY_S = 1.0
 #: Readings waiting for the merger, at most (then the reading threads wait: memory stays bounded).

@@ -19,7 +19,8 @@ import pandas as pd
 
 from pdr_lib.conventions import STANDARD_GRAVITY, wrap_degrees
 from pdr_lib.io.files import atomic_write, directory_lock
-from pdr_lib.io.recording import Recording, RecordingError, read_recording, truth_path_file, write_recording
+from pdr_lib.io.format import RecordingError
+from pdr_lib.io.recording import Recording, read_recording, truth_path_file, write_recording
 from pdr_lib.io.validate import MIN_RATE_HZ
 from pdr_lib.simulate import sensors
 from pdr_lib.simulate.route import Polyline, route_polyline

@@ -32,9 +32,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from pdr_lib.io.format import RecordingError
 from pdr_lib.io.importers import generic, getsensordata, ms_indoor, phyphox, sensor_logger
 from pdr_lib.io.importers._common import Export, check_importable, to_recording
-from pdr_lib.io.recording import Recording, RecordingError
+from pdr_lib.io.recording import Recording
 from pdr_lib.io.validate import printable
 
 #: Format name → module (checked in this order when recognising a file).

@@ -36,8 +36,9 @@ import pandas as pd
 
 from pdr_lib.conventions import heading_from_east_north, wrap_degrees
 from pdr_lib.io.files import UnreadableFile, open_regular, read_limited
+from pdr_lib.io.format import RecordingError
 from pdr_lib.io.placement import AXIS_MAPPING, phone_to_body
-from pdr_lib.io.recording import Recording, RecordingError
+from pdr_lib.io.recording import Recording
 from pdr_lib.io.validate import printable
 
 #: Standard gravity [m/s²] (the apps' own "g").

@@ -1,7 +1,7 @@
 """A small, strict reader of the delimited tables app exports write (comma, semicolon or tab).
 
 ``read_table(text, where)`` returns the header (quotes stripped) and a float array, and raises a
-:class:`~pdr_lib.io.recording.RecordingError` naming the file, the line (1 = header) and the column
+:class:`~pdr_lib.io.format.RecordingError` naming the file, the line (1 = header) and the column
 for the first cell that is not a number. A decimal comma is accepted when the delimiter is not a
 comma (phyphox's "semicolon, decimal comma" export). Empty trailing lines are ignored.
 """
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pdr_lib.io.recording import RecordingError
+from pdr_lib.io.format import RecordingError
 
 
 def sniff_delimiter(header_line: str) -> str:

@@ -19,9 +19,9 @@ import re
 
 import numpy as np
 
+from pdr_lib.io.format import RecordingError
 from pdr_lib.io.importers._common import Export, Streams, check_time_axis, seconds_from
 from pdr_lib.io.importers._table import read_table, sniff_delimiter
-from pdr_lib.io.recording import RecordingError
 
 NAME = "generic-csv"
 #: Header names (lower case, letters and digits only) per recording column.

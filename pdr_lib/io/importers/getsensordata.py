@@ -40,8 +40,8 @@ import math
 
 import numpy as np
 
+from pdr_lib.io.format import RecordingError
 from pdr_lib.io.importers._common import Export, Streams, wrap_heading
-from pdr_lib.io.recording import RecordingError
 from pdr_lib.io.validate import parses_as_number
 
 NAME = "getsensordata"

@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from pdr_lib.io.format import RecordingError
 from pdr_lib.io.importers._common import Export, Streams
-from pdr_lib.io.recording import RecordingError
 
 NAME = "ms-indoor"
 SENSORS = {"TYPE_ACCELEROMETER": "acc", "TYPE_GYROSCOPE": "gyr", "TYPE_MAGNETIC_FIELD": "mag"}

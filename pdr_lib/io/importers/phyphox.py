@@ -32,6 +32,7 @@ import re
 
 import numpy as np
 
+from pdr_lib.io.format import RecordingError
 from pdr_lib.io.importers._common import (
     Export,
     GravityFreeError,
@@ -41,7 +42,6 @@ from pdr_lib.io.importers._common import (
     time_unit,
 )
 from pdr_lib.io.importers._table import read_table
-from pdr_lib.io.recording import RecordingError
 
 NAME = "phyphox"
 ACC_NAMES = ("Accelerometer.csv", "Acceleration with g.csv", "Acceleration.csv")

@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from pdr_lib.io.format import RecordingError
 from pdr_lib.io.importers._common import (
     Export,
     Streams,
@@ -44,7 +45,6 @@ from pdr_lib.io.importers._common import (
     wrap_heading,
 )
 from pdr_lib.io.importers._table import column, read_table
-from pdr_lib.io.recording import RecordingError
 
 NAME = "sensor-logger"
 #: Tables holding acceleration, in the order they are preferred.
