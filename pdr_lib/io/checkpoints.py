@@ -25,13 +25,12 @@ import math
 from pathlib import Path
 
 from pdr_lib.io.files import UnreadableFile, read_limited
+from pdr_lib.io.json_files import located, parse_json
 from pdr_lib.io.validate import (
     MAX_COORDINATE_M,
     ValidationError,
     check_passings,
     check_places,
-    located,
-    parse_json,
     parses_as_number,
 )
 

@@ -21,13 +21,12 @@ import json
 from pathlib import Path
 
 from pdr_lib.io.files import lock_beside, write_text_atomic
+from pdr_lib.io.json_files import load_json, located
 from pdr_lib.io.validate import (
     MAX_SOFT_IRON_CONDITION,
     MAX_SOFT_IRON_ENTRY,
     ValidationError,
     check_parameter,
-    load_json,
-    located,
     printable,
 )
 

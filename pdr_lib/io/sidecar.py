@@ -13,7 +13,8 @@ from pathlib import Path
 
 from pdr_lib.io.files import UnreadableFile, read_limited, write_text_atomic
 from pdr_lib.io.format import RecordingError
-from pdr_lib.io.validate import ValidationError, check_sidecar, parse_json
+from pdr_lib.io.json_files import parse_json
+from pdr_lib.io.validate import ValidationError, check_sidecar
 
 
 def sidecar_path(csv_path: Path) -> Path:

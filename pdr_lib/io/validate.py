@@ -1,22 +1,22 @@
-"""Validation shared by every entry point: sidecar schema, time units and rates, physical ranges, options.
+"""Validation shared by every entry point: sidecar schema, parameter ranges, time units and rates,
+times against the recording, physical ranges.
 
 What a recording must satisfy beyond being a CSV of numbers (the format is in
-:mod:`pdr_lib.io.recording`, which calls these checks while reading) and what the command line's
-options must satisfy. Every refusal names the file, and the line and column or sidecar field, and
-says what to change; nothing here guesses a unit or silently changes one. The rules and the
-measurements behind each bound are in ``docs/input-validation.md``.
+:mod:`pdr_lib.io.recording`, which calls these checks while reading), and the one table of the
+ranges of every parameter a user can give. Every refusal names the file, and the line and column or
+sidecar field, and says what to change; nothing here guesses a unit or silently changes one. The
+rules and the measurements behind each bound are in ``docs/input-validation.md``. Reading a JSON
+file is :mod:`pdr_lib.io.json_files`; the command line's argparse types (the same ranges) are
+:mod:`pdr_lib.io.option_types`.
 
 Units: s, Hz, m/s², rad/s, µT, degrees (headings, declination). Nothing is converted here.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
 import re
 from numbers import Real
-from pathlib import Path
 
 import numpy as np
 
@@ -47,9 +47,6 @@ RESAMPLE_GROWTH = 4
 RESAMPLE_SLACK = 72_000
 #: Simulated or resampled sample counts above this are refused (a 24 h walk at 100 Hz is 8.6 M).
 MAX_SAMPLES = 20_000_000
-#: A JSON integer with more digits is refused as it is read: past 308 digits no float holds it, and
-#: Python's own int-string limit (4,300 digits) would stop the reader with a traceback.
-MAX_JSON_INT_DIGITS = 300
 #: Earth's field is 25–65 µT; a magnetometer column whose median |m| is below this is not in µT
 #: (gauss reads 0.25–0.65) or holds no field. The shipped data's medians are 19.5–263 µT.
 MIN_FIELD_UT = 2.0
@@ -235,7 +232,8 @@ def _geomagnetic_field(field) -> None:
 
 def check_parameter(name: str, value, field: str | None = None) -> float:
     """``value`` checked against :data:`PARAMETER_RANGES` ``[name]`` (a file's value; the command line
-    uses :func:`option_in` of the same row); raises :class:`ValidationError` naming ``field``."""
+    uses :func:`pdr_lib.io.option_types.option_in` of the same row); raises :class:`ValidationError`
+    naming ``field``."""
     low, high, low_open, unit = PARAMETER_RANGES[name]
     field = field or name
     if not _is_number(value):
@@ -245,107 +243,6 @@ def check_parameter(name: str, value, field: str | None = None) -> float:
         raise ValidationError(f"must be in {'(' if low_open else '['}{low:g}, {high:g}]{unit}, "
                               f"got {value:g}", field)
     return value
-
-
-def option_in(name: str):
-    """argparse type for the option whose range is :data:`PARAMETER_RANGES` ``[name]``."""
-    low, high, low_open, unit = PARAMETER_RANGES[name]
-    return float_in(low, high, low_open=low_open, unit=unit)
-
-
-# ---------------------------------------------------------------- JSON files
-
-class _Unheld:
-    """A JSON number no float holds (1e400, an integer of 5,000 digits, NaN), kept until its field is
-    known."""
-
-    def __init__(self, literal: str, message: str):
-        self.literal, self.message = literal, message
-
-
-def parse_json(text: str):
-    """The JSON value of ``text``, or :class:`ValidationError` (with ``line``, and ``field`` when a
-    value is at fault) for every problem: bad syntax, ``NaN``/``Infinity``, a number no float holds,
-    an integer past :data:`MAX_JSON_INT_DIGITS` digits, nesting too deep for the parser. Every JSON
-    file the library reads (sidecar, profile, checkpoints, taps, fixes) goes through here."""
-    def line_of(literal: str):
-        at = text.find(literal)
-        return text.count("\n", 0, at) + 1 if at >= 0 else None
-
-    def integer(literal: str):
-        digits = len(literal.lstrip("-"))
-        if digits > MAX_JSON_INT_DIGITS:
-            return _Unheld(literal[:40], f"must be a finite number, got an integer of {digits} digits")
-        return int(literal)
-
-    def number(literal: str):
-        value = float(literal)
-        if not math.isfinite(value):
-            shown = printable(literal, 30)
-            return _Unheld(literal, f"must be a finite number, got {shown} (beyond ±1.8e308)")
-        return value
-
-    def constant(name: str):
-        return _Unheld(name, f"{name} is not a JSON number (NaN and Infinity are not allowed)")
-
-    try:
-        value = json.loads(text, parse_int=integer, parse_float=number, parse_constant=constant)
-    except json.JSONDecodeError as error:
-        raise ValidationError(f"not valid JSON ({error.msg})", line=error.lineno) from None
-    except RecursionError:
-        raise ValidationError("not valid JSON (nested too deeply)") from None
-    unheld = _first_unheld(value)
-    if unheld is not None:
-        field, bad = unheld
-        raise ValidationError(bad.message, field or None, line=line_of(bad.literal))
-    return value
-
-
-def _first_unheld(value):
-    """(field path, :class:`_Unheld`) of the first number no float holds, or None; without recursion."""
-    stack = [("", value)]
-    while stack:
-        field, item = stack.pop()
-        if isinstance(item, _Unheld):
-            return field, item
-        if isinstance(item, dict):
-            stack.extend((f"{field}.{key}" if field else str(key), v) for key, v in reversed(item.items()))
-        elif isinstance(item, list):
-            stack.extend((f"{field}[{i}]", v) for i, v in reversed(list(enumerate(item))))
-    return None
-
-
-def load_json(path, what: str = "JSON file"):
-    """:func:`parse_json` of the UTF-8 file ``path`` (at most :data:`pdr_lib.io.files.SMALL_FILE_LIMIT`
-    bytes, a regular file); a file that cannot be read is a
-    :class:`ValidationError` too ("no such file", "is a directory", "not UTF-8 text")."""
-    from pdr_lib.io.files import UnreadableFile, read_limited
-
-    path = Path(path)
-    try:  # a regular file of a bounded size: a FIFO or /dev/zero is refused, never read for ever
-        text = read_limited(path, what=what).decode("utf-8-sig")
-    except UnreadableFile as error:
-        raise ValidationError(error.reason.replace("is ", f"the {what} is ", 1)
-                              if error.reason.startswith("is ") else f"the {what} {error.reason}") from None
-    except FileNotFoundError:
-        raise ValidationError("no such file") from None
-    except IsADirectoryError:
-        raise ValidationError("is a directory, not a JSON file") from None
-    except UnicodeDecodeError as error:
-        raise ValidationError(f"not UTF-8 text ({error.reason})") from None
-    except OSError as error:
-        raise ValidationError(f"cannot read: {error.strerror or error}") from None
-    return parse_json(text)
-
-
-def located(path, error: ValidationError) -> str:
-    """``"PATH: line N: field 'F': message"`` (the parts known) — how a JSON file's problem is said."""
-    where = str(path)
-    if error.line is not None:
-        where += f": line {error.line}"
-    if error.field:
-        where += f": field '{error.field}'"
-    return f"{where}: {error}"
 
 
 def check_structure(value, field: str, kind, what: str):
@@ -571,53 +468,6 @@ def check_heading(heading: np.ndarray, meta: dict) -> None:
         raise ValidationError(f"heading spans {bottom:.3g}…{top:.3g}: it looks like radians, the format "
                               "wants degrees (multiply by 57.2958; or state \"units\": {\"heading\": "
                               "\"deg\"} in the sidecar)", "heading")
-
-
-# ---------------------------------------------------------------- options (argparse types)
-
-def finite_float(text: str) -> float:
-    """argparse type: a finite number (``nan``, ``inf`` and ``1e999`` refused)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
-    return value
-
-
-def float_in(low: float, high: float, *, low_open: bool = False, unit: str = ""):
-    """argparse type factory: a finite number in [low, high] (or (low, high] with ``low_open``)."""
-    def parse(text: str) -> float:
-        value = finite_float(text)
-        if value < low or value > high or (low_open and value == low):
-            bracket = "(" if low_open else "["
-            raise argparse.ArgumentTypeError(
-                f"expected a number in {bracket}{low:g}, {high:g}]{unit}, got {text!r}")
-        return value
-    parse.__name__ = "number"  # argparse names the type in its messages
-    return parse
-
-
-def output_csv_path(text: str) -> Path:
-    """argparse type for an output recording: a ``.csv`` path whose folder exists or can be made,
-    that is not a directory or a device (``/dev/full`` would be replaced by the rename)."""
-    if not text.strip():
-        raise argparse.ArgumentTypeError("expected a file name, got ''")
-    path = Path(text)
-    if path.suffix.lower() != ".csv":
-        raise argparse.ArgumentTypeError(f"{text!r} must end in .csv (the .json sidecar and .truth.csv "
-                                         "are written beside it)")
-    if path.is_dir():
-        raise argparse.ArgumentTypeError(f"{text!r} is a directory")
-    if path.exists() and not path.is_file():
-        raise argparse.ArgumentTypeError(f"{text!r} exists and is not a regular file")
-    for parent in path.parents:
-        if parent.exists():
-            if not parent.is_dir():
-                raise argparse.ArgumentTypeError(f"{text!r}: {str(parent)!r} is a file, not a folder")
-            break
-    return path
 
 
 # ---------------------------------------------------------------- messages

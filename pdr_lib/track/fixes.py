@@ -41,7 +41,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from pdr_lib.io.validate import MAX_COORDINATE_M, ValidationError, load_json, located
+from pdr_lib.io.json_files import load_json, located
+from pdr_lib.io.validate import MAX_COORDINATE_M, ValidationError
 from pdr_lib.signal.kalman import KalmanFilter
 
 #: χ² with 2 degrees of freedom at 99.9 %: a fix further than this (squared Mahalanobis) is an outlier.

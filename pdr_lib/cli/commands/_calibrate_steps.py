@@ -20,9 +20,9 @@ import math
 import sys
 
 from pdr_lib.cli.main import InputError, check_outputs, recording_inputs, report_repairs
+from pdr_lib.io.option_types import option_in
 from pdr_lib.io.profile import load_profile, profile_lock, update_profile
 from pdr_lib.io.recording import read_recording
-from pdr_lib.io.validate import option_in
 from pdr_lib.length import models as sl
 from pdr_lib.track import defaults as tracker_defaults
 from pdr_lib.track import step_config as step_profile

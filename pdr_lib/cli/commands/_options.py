@@ -7,7 +7,7 @@ One definition, so both commands size steps and turn headings the same way from 
 from __future__ import annotations
 
 from pdr_lib.heading.sources import SOURCES
-from pdr_lib.io.validate import option_in
+from pdr_lib.io.option_types import option_in
 from pdr_lib.length import models as sl
 from pdr_lib.length.models import UNITS
 from pdr_lib.track.step_config import DETECTOR_NAMES

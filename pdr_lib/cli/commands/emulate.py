@@ -15,8 +15,8 @@ import sys
 from pathlib import Path
 
 from pdr_lib.cli.main import InputError, check_outputs, recording_inputs
+from pdr_lib.io.option_types import float_in
 from pdr_lib.io.recording import read_recording
-from pdr_lib.io.validate import float_in
 
 NAME = "emulate"
 HELP = "Emulate the compass and accelerometer on pseudo-terminals, replaying a recording (no hardware)."

@@ -23,8 +23,8 @@ from pdr_lib.cli.main import (
     recording_inputs,
     recording_outputs,
 )
+from pdr_lib.io.option_types import option_in
 from pdr_lib.io.recording import read_recording
-from pdr_lib.io.validate import option_in
 from pdr_lib.length import models as sl
 
 NAME = "live"

@@ -21,7 +21,7 @@ from pdr_lib.cli.main import (
     print_json,
     recording_outputs,
 )
-from pdr_lib.io.validate import option_in
+from pdr_lib.io.option_types import option_in
 
 NAME = "record"
 HELP = "Record the HMR3300 compass and the H48C accelerometer from serial ports (or emulators) to a file."

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from pdr_lib.cli.main import InputError, check_outputs, print_json, recording_outputs
-from pdr_lib.io.validate import finite_float, output_csv_path
+from pdr_lib.io.option_types import finite_float, output_csv_path
 from pdr_lib.simulate import (
     DEFAULT_EFFECTS,
     USERS,
