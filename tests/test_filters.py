@@ -192,3 +192,52 @@ def test_signed_gain_inverts_the_step_rhythm_beyond_the_first_zero():
     # Delay removed (7.5 samples), the output is −0.22 × the input.
     expected = -0.220 * np.sin(2 * np.pi * 1.8 * (t - 7.5 / 20.0))
     assert np.allclose(y[40:], expected[40:], atol=0.002)
+
+
+def _pasted_boxcar(acc, n):
+    """The gravity window as placement, the heading budget, the walks' yaw and the importers' heading
+    check each computed it before :func:`filters.gravity_estimate`."""
+    kernel = np.ones(n) / n
+    return np.column_stack([np.convolve(acc[:, i], kernel, mode="same") for i in range(acc.shape[1])])
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 8, 20, 21, 100, 499, 500])
+def test_moving_mean_same_is_numpys_same_convolution(n):
+    rng = np.random.default_rng(n)
+    x = rng.normal(0.0, 3.0, (500, 3)) + [0.0, 0.0, 9.81]
+    old = _pasted_boxcar(x, n)
+    assert np.allclose(filters.moving_mean_same(x, n), old, rtol=1e-12, atol=1e-12)
+    assert filters.moving_mean_same(x[:, 0], n).shape == (500,)
+    assert np.allclose(filters.moving_mean_same(x[:, 0], n), old[:, 0], rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("fs, window_s", [(20.0, 1.0), (100.0, 1.0), (50.5, 0.75), (8.0, 4.0), (1000.0, 0.5)])
+def test_gravity_estimate_equals_the_pasted_boxcar(fs, window_s):
+    rng = np.random.default_rng(int(fs * 10))
+    acc = rng.normal(0.0, 2.0, (4000, 3)) + [1.0, -2.0, 9.5]
+    n = max(1, int(round(window_s * fs)))
+    new = filters.gravity_estimate(acc, fs, window_s)
+    assert np.allclose(new, _pasted_boxcar(acc, n), rtol=1e-12, atol=1e-12)
+
+
+def test_moving_mean_same_window_and_ends():
+    impulse = np.zeros(11)
+    impulse[5] = 1.0
+    # odd n centred on the sample; even n half a sample early (i − n/2 … i + n/2 − 1), as np.convolve
+    assert np.flatnonzero(filters.moving_mean_same(impulse, 5)).tolist() == [3, 4, 5, 6, 7]
+    assert np.flatnonzero(filters.moving_mean_same(impulse, 4)).tolist() == [4, 5, 6, 7]
+    # beyond the ends count as zeros, still divided by n
+    ones = filters.moving_mean_same(np.ones(10), 4)
+    assert np.allclose(ones, [0.5, 0.75] + [1.0] * 7 + [0.75])
+    # a window longer than the signal is cut to its length (np.convolve would return 10 values)
+    assert np.allclose(filters.moving_mean_same(np.ones(3), 10), [2 / 3, 1.0, 2 / 3])
+    assert filters.moving_mean_same(np.zeros((0, 3)), 5).shape == (0, 3)
+
+
+@pytest.mark.parametrize("block", [1, 7, 64])
+def test_moving_mean_same_in_blocks_gives_the_same_bits(block, monkeypatch):
+    x = np.random.default_rng(block).normal(0.0, 1.0, (300, 2))
+    whole = {n: filters.moving_mean_same(x, n) for n in (1, 4, 9, 100)}
+    monkeypatch.setattr(filters, "_MEAN_BLOCK", block)  # blocks shorter than half the window too
+    for n, expected in whole.items():
+        assert np.array_equal(filters.moving_mean_same(x, n), expected)

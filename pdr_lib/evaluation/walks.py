@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 
 from pdr_lib.evaluation.track import checkpoint_errors
+from pdr_lib.signal.filters import gravity_estimate
 from pdr_lib.track.fixes import FixFilterParams, apply_fixes, every_nth, snap_to_fixes
 from pdr_lib.track.positions import position_at
 
@@ -283,9 +284,7 @@ def relative_yaw_deg(recording, at_t, gravity_window_s: float = 1.0) -> np.ndarr
     samples = recording.samples
     t = samples["t"].to_numpy(float)
     acc = samples[["ax", "ay", "az"]].to_numpy(float)
-    n = max(1, int(round(gravity_window_s * recording.rate_hz)))
-    kernel = np.ones(n) / n
-    up = np.column_stack([np.convolve(acc[:, i], kernel, mode="same") for i in range(3)])
+    up = gravity_estimate(acc, recording.rate_hz, gravity_window_s)
     up /= np.linalg.norm(up, axis=1, keepdims=True)
     rate_up = np.sum(samples[["gx", "gy", "gz"]].to_numpy(float) * up, axis=1)
     yaw = -np.rad2deg(np.concatenate(([0.0], np.cumsum(0.5 * (rate_up[1:] + rate_up[:-1]) * np.diff(t)))))

@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pdr_lib.signal.filters import bandpass, lowpass
+from pdr_lib.signal.filters import bandpass, gravity_estimate, lowpass, moving_mean_same, window_samples
 
 #: The placements an importer knows: "front" maps the phone to the body frame, "other" keeps it.
 PLACEMENTS = ("front", "other")
@@ -108,11 +108,9 @@ def walking_direction_offset(acc, fs: float, band_hz=(1.3, 4.0), gravity_window_
     over ``gravity_window_s``. NaN when the stretch is shorter than two steps' worth of samples.
     """
     acc = np.asarray(acc, dtype=float)
-    n = max(1, int(round(gravity_window_s * fs)))
-    if len(acc) < max(2 * n, int(fs)):
+    if len(acc) < max(2 * window_samples(gravity_window_s, fs), int(fs)):
         return float("nan")
-    kernel = np.ones(n) / n
-    up = np.column_stack([np.convolve(acc[:, i], kernel, mode="same") for i in range(3)])
+    up = gravity_estimate(acc, fs, gravity_window_s)
     up /= np.linalg.norm(up, axis=1, keepdims=True)
     forward = np.array([1.0, 0.0, 0.0]) - up[:, :1] * up  # the sensor's x axis, levelled
     forward /= np.linalg.norm(forward, axis=1, keepdims=True)
@@ -187,8 +185,7 @@ def placement_features(acc, fs: float, gyr=None) -> dict:
     band = bandpass(acc, fs, FEATURE_BAND_HZ[0], min(FEATURE_BAND_HZ[1], 0.45 * fs), zero_phase=True)
     vertical = np.sum(band * up, axis=1)
     horizontal = band - vertical[:, None] * up
-    window = max(1, int(round(fs)))
-    energy = np.convolve(vertical ** 2 + np.sum(horizontal ** 2, axis=1), np.ones(window) / window, "same")
+    energy = moving_mean_same(vertical ** 2 + np.sum(horizontal ** 2, axis=1), window_samples(1.0, fs))
     walking = np.sqrt(energy) > WALKING_RMS_MS2
     walking_s = float(walking.sum() / fs)
     if walking.sum() < 2 * fs:

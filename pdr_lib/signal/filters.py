@@ -5,11 +5,12 @@ in Hz, cut-offs in Hz, windows in samples (``n``) or seconds (converted by :func
 
 **One moving window.** :class:`MovingSum` is the only moving-window code in the library; every
 moving average (the detectors of ch. 2, the tracker and the heading sources of ch. 6, the variants
-below) is built on it. It is fed chunk by chunk and gives the *same bits* for any chunking, so a
-streaming run equals a batch run exactly: each window sum is formed from blocks of 1, 2, 4, …
-samples (the binary digits of n), always grouped the same way whatever the chunk boundaries — a
-running ``cumsum`` would round differently at every boundary, and adding the n lags one by one
-costs n passes instead of log₂ n. Memory: the last ``n − 1 + lag`` rows.
+below, the gravity estimate :func:`gravity_estimate`) is built on it. It is fed chunk by chunk and
+gives the *same bits* for any chunking, so a streaming run equals a batch run exactly: each window
+sum is formed from blocks of 1, 2, 4, … samples (the binary digits of n), always grouped the same
+way whatever the chunk boundaries — a running ``cumsum`` would round differently at every boundary,
+and adding the n lags one by one costs n passes instead of log₂ n. Memory: the last ``n − 1 + lag``
+rows.
 
 **The moving averages of the thesis** (one class, :class:`MovingAverage`, with a ``variant``):
 
@@ -210,6 +211,53 @@ def moving_average_centred(x, n: int = THESIS_N) -> np.ndarray:
     shift = n // 2
     extended = np.concatenate([x, np.repeat(x[-1:], shift, axis=0)])
     return moving_average_causal(extended, n)[shift:]
+
+
+#: Rows :func:`moving_mean_same` feeds its moving sum at a time.
+_MEAN_BLOCK = 1 << 16
+
+
+def moving_mean_same(x, n: int) -> np.ndarray:
+    """The mean of the ``n`` samples around each, as ``np.convolve(x, np.ones(n) / n, "same")`` gives
+    it (column by column), built on :class:`MovingSum`.
+
+    The window of sample i is i − n + 1 + (n − 1)//2 … i + (n − 1)//2: centred for odd n, half a
+    sample early for even n. Samples beyond the ends count as zeros and the sum is still divided
+    by n, so the output shrinks towards zero within n/2 of each end. A window longer than ``x`` is
+    cut to ``len(x)`` (``np.convolve`` would return ``n`` values). Both the edges and the even-n lean
+    differ from :func:`moving_average_centred` (ends repeated, even n half a sample late): this is the
+    batch boxcar whose output only its *direction* is used from, :func:`gravity_estimate`.
+    """
+    x = np.asarray(x, dtype=float)
+    if len(x) == 0:
+        return x.copy()
+    rows = x.reshape(len(x), -1)
+    m, width = rows.shape
+    n = max(1, min(int(n), m))
+    ahead = (n - 1) // 2  # samples after i in its window: the sum for i is complete at row i + ahead
+    sums = MovingSum(n, width, start="zeros")
+    out = np.empty(rows.shape)
+    # fed in blocks (the same bits as one block): the temporaries stay a few MB for a day's samples
+    for first in range(0, m + ahead, _MEAN_BLOCK):
+        stop = min(first + _MEAN_BLOCK, m + ahead)
+        block = rows[first:min(stop, m)]
+        if stop > m:  # the zeros beyond the end
+            block = np.concatenate((block, np.zeros((stop - max(first, m), width))))
+        total, _ = sums.update(block)
+        done = max(first, ahead)  # rows of the output this block completes: done − ahead … stop − ahead
+        if stop > done:
+            out[done - ahead:stop - ahead] = total[done - first:] / n
+    return out.reshape(x.shape)
+
+
+def gravity_estimate(acc, fs: float, window_s: float = 1.0) -> np.ndarray:
+    """Gravity in the sensor's frame, (N, 3) [m/s²]: the specific force ``acc`` (N, 3) sampled at
+    ``fs`` [Hz] averaged over ``window_s`` [s] (:func:`window_samples`), centred
+    (:func:`moving_mean_same`). Within half a window of either end the vector is shorter (the
+    missing samples count as zeros); its direction is that of the samples present, and the direction
+    ("up") is what the callers use: placement's walking direction, the importers' check of an app's
+    heading, the walks' yaw about gravity, the heading budget's dip."""
+    return moving_mean_same(np.asarray(acc, dtype=float), window_samples(window_s, fs))
 
 
 class MovingAverageStream(MovingAverage):

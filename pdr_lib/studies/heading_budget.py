@@ -35,6 +35,7 @@ from pdr_lib.conventions import wrap_degrees_signed
 from pdr_lib.evaluation.heading import bearing_errors, circular_mean_deg, segment_bearings, within_walk_errors
 from pdr_lib.heading.sources import dip_deg
 from pdr_lib.io.placement import walking_direction_offset
+from pdr_lib.signal.filters import gravity_estimate
 
 
 def segment_errors(recordings: dict, headings: dict, min_length_m: float = 4.0, shift_s: float = 0.0,
@@ -110,9 +111,7 @@ def field_table(recordings, segments: pd.DataFrame, gravity_window_s: float = 1.
         recording = recordings[row.recording]
         inside = _samples_of(recording, row)
         mag = recording.samples[["mx", "my", "mz"]].to_numpy(float)
-        n = max(1, int(round(gravity_window_s * recording.rate_hz)))
-        kernel = np.ones(n) / n
-        up = np.column_stack([np.convolve(recording.acc[:, i], kernel, mode="same") for i in range(3)])
+        up = gravity_estimate(recording.acc, recording.rate_hz, gravity_window_s)
         rows.append({"recording": row.recording, "abs_error_deg": row.abs_error_deg,
                      "intensity_uT": float(np.linalg.norm(mag[inside], axis=1).mean()),
                      "dip_deg": float(dip_deg(mag[inside], up[inside]).mean())})

@@ -40,6 +40,7 @@ from pdr_lib.io.format import RecordingError
 from pdr_lib.io.placement import AXIS_MAPPING, phone_to_body
 from pdr_lib.io.recording import Recording
 from pdr_lib.io.validate import printable
+from pdr_lib.signal.filters import gravity_estimate
 
 #: Standard gravity [m/s²] (the apps' own "g").
 G = 9.80665
@@ -341,9 +342,8 @@ def _check_app_heading(columns: dict, meta: dict, repairs: list[str], placement:
     mag = np.column_stack([columns[m] for m in ("mx", "my", "mz")])
     if placement != "front":  # the app's heading is the top edge's: compare with the top edge's
         acc, mag = phone_to_body(acc, "front"), phone_to_body(mag, "front")
-    n = max(1, min(len(acc), int(round(1.0 / max(np.median(np.diff(columns["t"])), 1e-3)))))
-    kernel = np.ones(n) / n  # gravity: a 1 s moving mean of the specific force
-    gravity = np.column_stack([np.convolve(acc[:, i], kernel, mode="same") for i in range(3)])
+    fs = 1.0 / max(np.median(np.diff(columns["t"])), 1e-3)
+    gravity = gravity_estimate(acc, fs, 1.0)  # a 1 s moving mean of the specific force
     difference = np.radians(columns["heading"] - heading_from_magnetometer(mag, gravity))
     median = float(np.degrees(np.angle(np.median(np.cos(difference)) + 1j * np.median(np.sin(difference)))))
     meta["app_heading_minus_magnetometer_deg"] = round(median, 1)
