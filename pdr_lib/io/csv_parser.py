@@ -252,8 +252,8 @@ def _parse_floats(path: Path, header: list[str]) -> tuple[np.ndarray, bool]:
     """All cells as float64 (missing text as NaN) in one array filled chunk by chunk, and whether
     every cell is finite.
 
-    First parsed without skipping the spaces after each comma (a fifth less CPU on a 24 h file,
-    measured, D-6.19): a number's own spaces are skipped by the float conversion, so where this
+    First parsed without skipping the spaces after each comma (less CPU on a 24 h file: D-6.19): a
+    number's own spaces are skipped by the float conversion, so where this
     parse succeeds its floats are those of the parse that skips them. Any cell it cannot read
     (`` nan``, a line of spaces, a quoted field after a space) makes the file parse again with
     ``skipinitialspace``, which is what the errors and line numbers of a bad file come from.
@@ -323,7 +323,7 @@ def _parse_halves(path: Path, header: list[str], size: int, data: int, middle: i
 
 def _release_free_memory() -> None:
     """Give the parser threads' freed heap back to the system (glibc's ``malloc_trim``): their malloc
-    arenas keep it otherwise, ~20 MB of a 24 h file's peak memory. Elsewhere a no-op."""
+    arenas keep it otherwise (what that costs a 24 h file's peak memory: D-6.19). Elsewhere a no-op."""
     import ctypes
 
     try:

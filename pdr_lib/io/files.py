@@ -107,9 +107,8 @@ def write_text_atomic(path, text: str) -> None:
 
 
 #: The most a small input file may hold — a sidecar, a profile, a fixes, checkpoints or taps file:
-#: 16 MB. The largest the project writes is a sidecar of a 10 km simulated walk (about 0.4 MB: the
-#: 99 m walk's is 6.5 KB, 28 bytes a step of truth); a 16 MB sidecar (1.3 M step times) costs
-#: ``pdr info`` 1.6 CPU s and 64 MB more than a small one (measured with /usr/bin/time).
+#: 16 MB, far above the largest the project writes (a 10 km simulated walk's sidecar); what the
+#: largest the project writes holds, and what a 16 MB sidecar costs ``pdr info``: D-0.9.
 SMALL_FILE_LIMIT = 16 << 20
 
 

@@ -24,10 +24,10 @@ Heading does: the tracker's heading is that of the recording's x axis (compass c
 tilt-compensated magnetometer, :mod:`pdr_lib.heading.sources`), i.e. where the *device* points. In a
 pocket or a swinging hand that differs from where the walker goes; :func:`walking_axis_offset`
 measures by how much, from the accelerometer alone (the principal horizontal axis of the
-acceleration, an estimate of the walking line), and notebook 09 reports it per placement. Measured
-there, that estimate is too unstable to correct the heading with (on hand-held walks, where the
-true offset is 0°, it scatters by tens of degrees), so the tracker applies no correction: for
-tracking, hold the phone in front; in other placements only the step count is reliable.
+acceleration, an estimate of the walking line), and notebook 09 reports it per placement. That
+estimate is too unstable to correct the heading with (measured on hand-held walks, where the true
+offset is 0°: D-9.2), so the tracker applies no correction: for tracking, hold the phone in front;
+in other placements only the step count is reliable.
 """
 
 from __future__ import annotations
@@ -134,17 +134,16 @@ GROUPS = ("phones", "waist", "feet")
 #: second counts as walking for the features below.
 FEATURE_BAND_HZ = (0.6, 3.0)
 WALKING_RMS_MS2 = 0.5
-#: A foot: its swing turns the sensor faster than any trunk or hand does (gaitmap 8.9–10.0 rad/s at
-#: the 99th percentile; trunk and hand ≤ 4.2) and, without a gyroscope, its heel strikes exceed 30 m/s²
-#: (gaitmap 34–38; the Oxford pockets at most 27.6).
+#: A foot: its swing turns the sensor faster than any trunk or hand does (the 99th percentile of |ω|)
+#: and, without a gyroscope, its heel strikes harder than any pocket (of | |a| − g |); the values of
+#: each data set, with the placement removed: D-0.8.
 FOOT_GYRO_RADS = 6.0
 FOOT_IMPACT_MS2 = 30.0
 #: The trunk (belt, lower back): the step band moves the sensor about as much horizontally as
-#: vertically (mobgap 0.62–1.08, the simulated belt 0.93–1.50), with soft impacts (99th percentile of
-#: | |a| − g |: mobgap ≤ 6.8 m/s², the simulated fast walkers ≤ 9.4) and a vertical bounce of at
-#: least 0.5 m/s² RMS; a phone in the hand is mostly vertical (ms-indoor 3.2–5.5; Oxford hands
-#: 1.7–1.8) or barely moving (the Sensor Logger walks, 0.37–0.40 m/s²), a pocket or a bag strikes
-#: harder (10.3–28 m/s²).
+#: vertically (the vertical/horizontal RMS ratio), with soft impacts (99th percentile of | |a| − g |)
+#: and a vertical bounce of at least 0.5 m/s² RMS; a phone in the hand is mostly vertical or barely
+#: moving, a pocket or a bag strikes harder. The values of each data set, and the narrowest margins
+#: (the Sensor Logger walks' bounce, the simulated fast walkers' impacts): D-0.8.
 WAIST_MAX_RATIO = 1.55
 WAIST_MAX_IMPACT_MS2 = 10.0
 WAIST_MIN_VERTICAL_MS2 = 0.5

@@ -70,8 +70,8 @@ IRREGULAR_JITTER = 0.05
 GAP_FACTOR = 3.0
 #: A regular recording is used as it is, sample i at t[0] + i / (mean rate): when some sample's own
 #: time lies further than this from that, the index misplaces it (a rate change, a burst of dropped
-#: samples) and the recording is resampled instead. 0.2 s is the step-scoring tolerance; the shipped
-#: regular recordings stay within 0.14 s (oxford user1_frontpocket, measured).
+#: samples) and the recording is resampled instead. 0.2 s is the step-scoring tolerance; how far the
+#: shipped regular recordings drift: D-0.7.
 MAX_INDEX_DRIFT_S = 0.2
 #: An interval this far from the median (relative) is off the rate; a stretch where most intervals
 #: of :data:`_STRETCH` in a row are off is where the rate changed or samples were dropped.
@@ -140,8 +140,8 @@ class Recording:
     def timing(self) -> dict:
         """Interval statistics: median interval, jitter (MAD/median), gaps, regularity.
 
-        Computed once per ``t`` column (``pdr track`` asks three times; a day's two medians cost
-        30 ms): a new ``samples`` frame or a reassigned ``t`` column is measured afresh."""
+        Computed once per ``t`` column (``pdr track`` asks three times; what that saved: D-6.19): a
+        new ``samples`` frame or a reassigned ``t`` column is measured afresh."""
         t = self.t
         key = (id(self.samples), t.__array_interface__["data"][0], t.shape, t.strides)
         if self._timing is None or self._timing[0] != key:

@@ -26,17 +26,16 @@ MIN_RATE_HZ = 5.0
 #: Faster than this is no body-worn IMU on record; such a rate means ``t`` is not in seconds.
 MAX_RATE_HZ = 10_000.0
 #: A sidecar ``rate_hz`` must match the timestamps' median interval within this relative
-#: tolerance (the shipped data sets agree within 4e-5).
+#: tolerance (how closely the shipped data sets agree: D-0.5).
 RATE_TOLERANCE = 0.01
 #: Measured rates are rounded to this many significant digits, so that 1 / median(Δt) of a
 #: 20 Hz file (20.00000000000007) is 20.0 with or without a sidecar.
 RATE_DIGITS = 9
-#: Median |a| of a recording in m/s², which is specific force with gravity: the shipped data sets
-#: span 7.25–11.22; in g it would be ≈ 1, in mg or cm/s² ≈ 1000, without gravity ≈ 0.
+#: Median |a| of a recording in m/s², which is specific force with gravity (the span of the shipped
+#: data sets: D-0.5); in g it would be ≈ 1, in mg or cm/s² ≈ 1000, without gravity ≈ 0.
 GRAVITY_MEDIAN_RANGE = (4.0, 20.0)
 #: Physical bounds of each column's absolute value (saturation of the widest sensors made, with
-#: margin): 50 g, 50 rad/s (2900 °/s), 5000 µT (the shipped data reach 158 m/s² on one axis,
-#: 12.6 rad/s, 208 µT).
+#: margin): 50 g, 50 rad/s (2900 °/s), 5000 µT (what the shipped data reach: D-0.5).
 COLUMN_LIMITS = {"ax": 490.0, "ay": 490.0, "az": 490.0, "gx": 50.0, "gy": 50.0, "gz": 50.0,
                  "mx": 5000.0, "my": 5000.0, "mz": 5000.0, "pitch": 360.0, "roll": 360.0}
 #: Compass heading: degrees in [-360, 720] (wrapped or not).
@@ -48,12 +47,12 @@ RESAMPLE_SLACK = 72_000
 #: Simulated or resampled sample counts above this are refused (a 24 h walk at 100 Hz is 8.6 M).
 MAX_SAMPLES = 20_000_000
 #: Earth's field is 25–65 µT; a magnetometer column whose median |m| is below this is not in µT
-#: (gauss reads 0.25–0.65) or holds no field. The shipped data's medians are 19.5–263 µT.
+#: (gauss reads 0.25–0.65) or holds no field (the shipped data's medians: D-0.5).
 MIN_FIELD_UT = 2.0
 #: Below this median |m| [µT] the magnetometer is off (reads 0), not in gauss: not a unit to refuse.
 DEAD_FIELD_UT = 0.1
 #: Above this median |m| [µT] the field looks like mG (Earth's 250–650 mG) unless the sidecar states
-#: ``"units": {"mag": "uT"}``: the shipped data reach 263 µT (mobgap MS-001, uncalibrated).
+#: ``"units": {"mag": "uT"}``: an uncalibrated µT sensor of the shipped data comes close (D-0.7).
 MAX_FIELD_UT = 300.0
 
 #: Map coordinates [m] (start, checkpoints, fixes) must lie within this of the origin: 10,000 km
@@ -78,8 +77,8 @@ PARAMETER_RANGES = {
 #: only when it gives the typical steps positive lengths, step_length.fit_model_from_sums).
 MAX_TYPICAL_STEP_M = 3.0
 #: A soft-iron matrix must be finite, entries at most this large, and no more ill-conditioned than
-#: :data:`MAX_SOFT_IRON_CONDITION` (measured on 86 fits — every method on the data/magcal turns, the
-#: self-calibration of every shipped walk with a magnetometer: condition ≤ 2.46, entries ≤ 2.27).
+#: :data:`MAX_SOFT_IRON_CONDITION` (what every method's fit on the data/magcal turns and the
+#: self-calibration of every shipped walk with a magnetometer reach: D-0.5).
 MAX_SOFT_IRON_ENTRY = 100.0
 MAX_SOFT_IRON_CONDITION = 20.0
 

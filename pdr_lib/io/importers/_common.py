@@ -57,17 +57,16 @@ ACC_UNITS = (("m/s²", (4.0, 20.0), 1.0), ("g", (0.4, 2.0), G), ("mg", (400.0, 2
 #: mean vector of a walk stays near g: 0.97-0.99 of the median |a| on the real exports).
 GRAVITY_FREE_SHARE = 0.3
 #: A 99th percentile of |ω| above this [rad/s] is not a walk in rad/s (1150°/s): the rates are deg/s.
-#: Measured on data/'s 22 recordings with a gyroscope: 0.93-4.2 rad/s at the waist and on hand-held
-#: phones, 8.9 and 9.9 on gaitmap's feet; in deg/s the same walks give 53-569. (A phone lying still is
-#: not told apart: its rates are small in either unit.)
+#: What data/'s recordings with a gyroscope give, in rad/s and in deg/s: D-9.4. (A phone lying still
+#: is not told apart: its rates are small in either unit.)
 MAX_WALK_RATE = 20.0
 #: Median |B| ranges [unit's own numbers] of the Earth's field (25-65 µT, indoors 5-200), per unit.
 MAG_UNITS = (("µT", (5.0, 200.0), 1.0), ("gauss", (0.05, 2.0), 100.0), ("mG", (200.0, 2000.0), 0.1),
              ("nT", (5000.0, 200000.0), 1e-3))
 
 
-#: The app's heading further than this from the magnetometer's [deg] is not used (27° is the
-#: largest seen on a real export, GetSensorData's; the iOS yaw read in the wrong frame was 87° off).
+#: The app's heading further than this from the magnetometer's [deg] is not used: above the largest
+#: offset seen on a real export, below the iOS yaw read in the wrong frame (D-9.3).
 MAX_APP_HEADING_DIFF_DEG = 45.0
 
 

@@ -21,12 +21,11 @@ sample.
 
 Frame: Android's phone frame (x right, y top, z out of the screen, specific force). AHRS is the
 app's orientation from Android's rotation vector. ``YawZ`` increases *counter-clockwise*: on the
-shipped excerpt of a real log (its first and last half second, 231 s apart) the tilt-compensated
-magnetometer heading moves by −26° and YawZ by +17°. So ``heading = −YawZ`` wrapped to [0, 360)
-(clockwise from north; it then stays 20–29° from the magnetometer's on that walk, an offset of the
-app's fusion or of the indoor field that this importer does not guess at —
-``tests/test_importers.py`` pins these numbers). ``PitchX`` → ``pitch``, ``RollY`` → ``roll`` as
-given.
+shipped excerpt of a real log the tilt-compensated magnetometer heading and YawZ turn opposite ways
+(D-9.1). So ``heading = −YawZ`` wrapped to [0, 360) (clockwise from north; it then keeps a roughly
+steady offset from the magnetometer's on that walk, D-9.1, an offset of the app's fusion or of the
+indoor field that this importer does not guess at — ``tests/test_importers.py`` pins the numbers).
+``PitchX`` → ``pitch``, ``RollY`` → ``roll`` as given.
 
 POSI lines are the surveyed ground-truth positions the walker marked while passing them; they become
 ``truth.checkpoints`` with ``x`` east and ``y`` north in metres from the first POSI (a local

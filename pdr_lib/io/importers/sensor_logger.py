@@ -24,8 +24,8 @@ clockwise from magnetic north. iOS's is CoreMotion's ``xTrueNorthZVertical`` att
 the phone's *x axis* (right edge) from true north, counter-clockwise; the top edge is 90°
 counter-clockwise of it, so ``heading = −yaw − 90°``. With ``standardisation`` the iOS yaw turns
 clockwise like Android's but keeps its x-axis reference: ``heading = yaw − 90°``. (Reading iOS yaw
-as the top edge's heading, ``−yaw``, put the iPhone export 87° from its own magnetometer; with
-``−yaw − 90°`` the median difference is −2.7°.) iOS's north is true north, Android's magnetic:
+as the top edge's heading, ``−yaw``, put the iPhone export a quarter turn from its own
+magnetometer; ``−yaw − 90°`` agrees with it: D-9.3.) iOS's north is true north, Android's magnetic:
 the sidecar says which (``heading_north``). ``pitch`` and ``roll`` are kept in degrees as the app
 gives them. Units that the magnitudes contradict (yaw in degrees, a field in gauss) are converted
 and said (:mod:`pdr_lib.io.importers._common`).
