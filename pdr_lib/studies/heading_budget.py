@@ -37,6 +37,7 @@ from pdr_lib.evaluation.heading import bearing_errors, segment_bearings, within_
 from pdr_lib.heading.circular import circular_mean_deg
 from pdr_lib.heading.tilt import dip_deg
 from pdr_lib.io.placement import walking_direction_offset
+from pdr_lib.signal.filters import gravity_estimate
 
 
 def segment_errors(recordings: dict, headings: dict, min_length_m: float = 4.0, shift_s: float = 0.0,
@@ -112,9 +113,7 @@ def field_table(recordings, segments: pd.DataFrame, gravity_window_s: float = 1.
         recording = recordings[row.recording]
         inside = _samples_of(recording, row)
         mag = recording.samples[["mx", "my", "mz"]].to_numpy(float)
-        n = max(1, int(round(gravity_window_s * recording.rate_hz)))
-        kernel = np.ones(n) / n
-        up = np.column_stack([np.convolve(recording.acc[:, i], kernel, mode="same") for i in range(3)])
+        up = gravity_estimate(recording.acc, recording.rate_hz, gravity_window_s)
         rows.append({"recording": row.recording, "abs_error_deg": row.abs_error_deg,
                      "intensity_uT": float(np.linalg.norm(mag[inside], axis=1).mean()),
                      "dip_deg": float(dip_deg(mag[inside], up[inside]).mean())})
