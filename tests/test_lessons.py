@@ -14,7 +14,7 @@ import pytest
 
 NOTEBOOKS = Path(__file__).resolve().parent.parent / "notebooks"
 #: The notebooks rewritten as lessons so far (the others are still the research log they were).
-LESSONS = ["01_overview", "03_filtering", "07_simulator"]
+LESSONS = ["01_overview", "03_filtering", "05_step_length", "06_system", "07_simulator"]
 
 
 def _cells(name):

@@ -97,7 +97,7 @@ def test_pdr_track_on_a_phone_uses_zero_crossing_and_any_detector_can_be_named(c
     assert out["step_length"]["model"] == "constant" and out["step_length"]["params"] == {"length_m": 0.6}
     assert out["step_length"]["detector_from"] == "auto: phones placement"
     assert abs(out["n_steps"] - 361) <= 7  # the foot switch counts 361 (chapter6 alone: 361 too, but 172
-    # of 335 on user1's armband: notebook 05 §5)
+    # of 335 on user1's armband: notebooks/evidence/06_tracker_detectors)
     for name in ("band-peaks", "band-peaks-bouts", "chapter6", "template"):
         assert main(["track", str(path), "--json", "--detector", name]) == 0
         assert json.loads(capsys.readouterr().out)["step_length"]["detector"] == name

@@ -529,7 +529,8 @@ _TYPICAL = StepFeatures(np.array([1.0, 10.0]), np.array([1 / 1.2, 1 / 2.4]), np.
 
 
 #: Heading change over one step [deg] that halves its length: fitted on the 172 mobgap reference
-#: strides (notebook 05 §6, ``step_length_eval.fit_turn_half_deg``): stride / Weinberg's (K = 1)
+#: strides (``notebooks/evidence/05_step_length_models.ipynb`` §5,
+#: ``step_length_eval.fit_turn_half_deg``): stride / Weinberg's (K = 1)
 #: is 0.61 below 5° of turn per step and 0.48 / 0.39 / 0.29 at 10 / 22 / 36°.
 TURN_HALF_DEG = 31.0
 

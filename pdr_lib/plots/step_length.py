@@ -114,3 +114,51 @@ def detector_grid(grid, chosen: dict):
                  "for that placement; dashed: 5 %)", fontsize=10)
     fig.tight_layout(rect=(0, 0.03, 1, 0.95))
     return fig
+
+
+def weinberg_walks(walks: dict, K: float, K_calibrated: float, thesis: dict | None = None):
+    """Weinberg's ``L = K·(ΔA/g)^¼`` on walks of known length, for one K (the slider's).
+
+    ``walks``: pace → (ΔA per step [m/s²], true length per step [m]). Left: every step's length
+    against its true length; right: each walk's distance against the truth, beside ``thesis``
+    (pace → the distance the thesis printed, Table 5.2.2) where given. ``K_calibrated`` is marked in
+    the title: the K a calibration walk gave.
+    """
+    empty = [pace for pace, (delta, _) in walks.items() if np.size(delta) == 0]
+    if not walks or empty:
+        raise ValueError(f"weinberg_walks: no steps to draw (walks without a step: {empty or 'all'})")
+    fig, (steps, totals) = plotting.figure(1, 2, figsize=(10, 4.0),
+                                           gridspec_kw={"width_ratios": [1, 1.2]})
+    paces = list(walks)
+    top = 0.0
+    for i, pace in enumerate(paces):
+        delta, true = (np.asarray(v, float) for v in walks[pace])
+        estimate = sl.weinberg(delta, K, "g")
+        steps.scatter(true, estimate, s=9, alpha=0.6, color=f"C{i}", label=pace)
+        top = max(top, float(np.nanmax(true)), float(np.nanmax(estimate)))
+    line = np.array([0.0, top * 1.05])
+    steps.plot(line, line, color="0.3", lw=0.8, ls="--", label="estimate = truth")
+    steps.set(xlim=(0.3, top * 1.05), ylim=(0.3, top * 1.05), xlabel="true step length [m]",
+              ylabel="K·(ΔA/g)^¼ [m]", title="each step")
+    steps.legend(fontsize=7, loc="upper left")
+    x = np.arange(len(paces))
+    estimated = [float(sl.weinberg(np.asarray(walks[p][0], float), K, "g").sum()) for p in paces]
+    true_m = [float(np.sum(walks[p][1])) for p in paces]
+    totals.bar(x - 0.2, true_m, 0.4, color="0.75", label="true distance")
+    totals.bar(x + 0.2, estimated, 0.4, color=[f"C{i}" for i in range(len(paces))],
+               label=f"Weinberg, K = {K:.3g}")
+    for xi, e, t in zip(x, estimated, true_m):
+        totals.annotate(f"{100 * (e / t - 1):+.1f} %", (xi + 0.2, e), textcoords="offset points",
+                        xytext=(0, 3), ha="center", fontsize=8)
+    if thesis:
+        shown = [p in thesis for p in paces]
+        totals.plot(x[shown] + 0.2, [thesis[p] for p in paces if p in thesis], "r_", ms=22, mew=2,
+                    label="thesis, Table 5.2.2 (its own K)")
+    totals.set_xticks(x, paces)
+    totals.set(ylabel="distance [m]", ylim=(0, max(max(estimated), max(true_m)) * 1.25),
+               title=f"each walk (a calibration walk gave K = {K_calibrated:.3f})")
+    totals.legend(fontsize=7, loc="upper right", ncols=3)
+    fig.suptitle(f"Weinberg's step length with K = {K:.3g} (ΔA in g), 75 m walked at three paces",
+                 fontsize=10)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    return fig

@@ -2,7 +2,7 @@
 
 The tracker is a composition, step detector × step-length model × heading source
 (:mod:`pdr_lib.track.tracker`). Its defaults, chosen by measurement over every recording of ``data/``
-with truth (``notebooks/05_step_length.ipynb`` §5, DEVIATIONS D-5.8):
+with truth (``notebooks/evidence/06_tracker_detectors.ipynb``, DEVIATIONS D-5.8):
 
 * **detector** by the placement (:data:`TRACK_DETECTORS`, the same table as ``pdr steps --method
   auto``: one file, one count): band-peaks at the waist, zero crossing on a phone, the thesis's
