@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 
 from pdr_lib.evaluation.track import checkpoint_errors
+from pdr_lib.signal.yaw import yaw_about_up_deg
 from pdr_lib.track.fixes import FixFilterParams, apply_fixes, every_nth, snap_to_fixes
 from pdr_lib.track.positions import position_at
 
@@ -272,7 +273,8 @@ def spread(errors: pd.DataFrame, min_route_m: float = 0.0) -> dict:
 
 def relative_yaw_deg(recording, at_t, gravity_window_s: float = 1.0) -> np.ndarray:
     """The device's turn since the start [deg, clockwise] at times ``at_t``: the angular rate about
-    gravity (accelerometer averaged over ``gravity_window_s``) integrated — a heading up to a constant.
+    gravity (accelerometer averaged over ``gravity_window_s``) integrated by the trapezoid rule
+(:func:`pdr_lib.signal.yaw.yaw_about_up_deg`) — a heading up to a constant.
 
     A cross-check of the compass, independent of the magnetic field; not a heading source (chapter 4's
     fusion belongs in :mod:`pdr_lib.heading.sources`). Clockwise seen from above is a negative rate about up.
@@ -287,8 +289,7 @@ def relative_yaw_deg(recording, at_t, gravity_window_s: float = 1.0) -> np.ndarr
     kernel = np.ones(n) / n
     up = np.column_stack([np.convolve(acc[:, i], kernel, mode="same") for i in range(3)])
     up /= np.linalg.norm(up, axis=1, keepdims=True)
-    rate_up = np.sum(samples[["gx", "gy", "gz"]].to_numpy(float) * up, axis=1)
-    yaw = -np.rad2deg(np.concatenate(([0.0], np.cumsum(0.5 * (rate_up[1:] + rate_up[:-1]) * np.diff(t)))))
+    yaw = yaw_about_up_deg(samples[["gx", "gy", "gz"]].to_numpy(float), up, t, rule="trapezoid")
     return np.interp(np.asarray(at_t, dtype=float), t, yaw)
 
 

@@ -24,6 +24,7 @@ from scipy import signal
 from pdr_lib.io.recording import Recording
 from pdr_lib.length import models as sl
 from pdr_lib.signal.filters import moving_average_causal
+from pdr_lib.signal.yaw import yaw_about_up_deg
 from pdr_lib.steps.vertical import vertical_acceleration
 from pdr_lib.track.tracker import TrackerParams
 
@@ -51,13 +52,14 @@ class Walk:
 
 
 def yaw_deg(recording: Recording) -> np.ndarray:
-    """Heading change [deg, cumulative, clockwise positive] from the gyroscope about the vertical."""
+    """Heading change [deg, cumulative, clockwise positive] from the gyroscope about the vertical
+    (gravity: the accelerometer low-passed at :data:`GRAVITY_LOWPASS_HZ`, zero phase), by the
+    rectangle rule of :func:`pdr_lib.signal.yaw.yaw_about_up_deg`."""
     fs = recording.rate_hz
     sos = signal.butter(2, GRAVITY_LOWPASS_HZ, fs=fs, output="sos")
     up = signal.sosfiltfilt(sos, recording.acc, axis=0)
     up /= np.linalg.norm(up, axis=1, keepdims=True)
-    rate = (recording.samples[["gx", "gy", "gz"]].to_numpy() * up).sum(axis=1)  # rad/s about up
-    return -np.rad2deg(np.cumsum(rate) / fs)  # counter-clockwise about up is a heading decrease
+    return yaw_about_up_deg(recording.samples[["gx", "gy", "gz"]].to_numpy(), up, rule="rectangle", fs=fs)
 
 
 def mobgap_walks(recordings, min_steps: int = 4) -> list[Walk]:
