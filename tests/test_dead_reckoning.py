@@ -1,11 +1,10 @@
 """The step-by-step loop: conventions on synthetic headings, and the tracker's own positions."""
 
 import numpy as np
-import pytest
 
 from pdr_lib.io.recording import read_recording
 from pdr_lib.paths import DATA
-from pdr_lib.track.dead_reckoning import map_rotation_from_first_leg, step_by_step
+from pdr_lib.track.dead_reckoning import step_by_step
 from pdr_lib.track.tracker import TrackerParams, track
 
 
@@ -20,11 +19,3 @@ def test_loop_equals_the_tracker_on_a_real_walk():
     path = step_by_step(steps.length_m, steps.heading_deg, start=(3.0, -2.0))
     assert len(path) == len(steps) > 50
     assert np.allclose(path.x, steps.x, atol=1e-9) and np.allclose(path.y, steps.y, atol=1e-9)
-
-
-def test_map_rotation_turns_the_first_leg_onto_the_survey():
-    checkpoints = [{"t": 0.0, "x": 0.0, "y": 0.0}, {"t": 10.0, "x": 10.0, "y": 0.0}]  # the leg goes east
-    rotation = map_rotation_from_first_leg([1.0, 2.0, 3.0, 20.0], [350.0, 10.0, 0.0, 120.0], checkpoints)
-    assert rotation == pytest.approx(90.0, abs=1e-9)
-    with pytest.raises(ValueError):
-        map_rotation_from_first_leg([20.0], [0.0], checkpoints)

@@ -7,7 +7,7 @@ import pytest
 from pdr_lib.evaluation.heading import (
     bearing_errors,
     circular_median_deg,
-    floor_rotation,
+    floor_bearing_error,
     segment_bearings,
     within_walk_errors,
 )
@@ -31,11 +31,11 @@ def test_segment_bearings_are_clockwise_from_north_and_short_ones_are_dropped():
     assert np.all(np.abs(table.error_deg) < 3.0)
 
 
-def test_floor_rotation_is_learned_from_the_other_walks_only():
+def test_floor_bearing_error_is_learned_from_the_other_walks_only():
     t, h = _headings()
     tables = {name: segment_bearings(t, (h + offset) % 360, CHECKPOINTS)
               for name, offset in (("a", 20.0), ("b", 20.0), ("c", 50.0))}
-    assert floor_rotation(tables, leave_out="c") == pytest.approx(20.0, abs=3.0)
+    assert floor_bearing_error(tables, leave_out="c") == pytest.approx(20.0, abs=3.0)
     errors = bearing_errors(tables)
     c = errors[errors.recording == "c"]
     assert np.all(np.abs(c.abs_error_deg - 30.0) < 3.0)  # c's own 30° extra is not absorbed

@@ -54,6 +54,36 @@ def test_map_rotation_recovers_a_known_turn():
     assert map_rotation([(steps, checkpoints)]) == pytest.approx(20.0)
 
 
+@pytest.mark.parametrize("rotation", [-170.0, -35.0, 0.0, 20.0, 90.0, 179.0])
+def test_map_rotation_turns_a_rotated_track_back_onto_the_map(rotation):
+    """An L-shaped walk (east 10 m, then north 6 m) whose headings are all off by −rotation: the
+    rotation is recovered from both legs, from the first leg alone, and by the floor's bearing error
+    with the opposite sign; adding it puts the track's corners on the checkpoints."""
+    from pdr_lib.evaluation.heading import floor_bearing_error, segment_bearings
+
+    rng = np.random.default_rng(7)
+    checkpoints = [{"t": 0.0, "x": 0.0, "y": 0.0}, {"t": 10.0, "x": 10.0, "y": 0.0},
+                   {"t": 16.0, "x": 10.0, "y": 6.0}]
+    true = np.where(np.arange(1.0, 17.0) <= 10.0, 90.0, 0.0)
+    sway = rng.normal(0.0, 3.0, true.size)
+    sway -= np.where(true == 90.0, sway[true == 90.0].mean(), sway[true == 0.0].mean())  # each leg's mean 0
+    steps = pd.DataFrame({"t": np.arange(1.0, 17.0), "length_m": 1.0,
+                          "heading_deg": (true - rotation + sway) % 360})
+    assert map_rotation([(steps, checkpoints)]) == pytest.approx(rotation, abs=0.2)
+    assert map_rotation([(steps, checkpoints[:2])]) == pytest.approx(rotation, abs=0.2)
+    track_ = steps_track(steps, 0.0, heading_offset_deg=map_rotation([(steps, checkpoints)]))
+    np.testing.assert_allclose(track_[[10, 16], 1:], [[10.0, 0.0], [10.0, 6.0]], atol=0.3)
+    segments = segment_bearings(steps["t"], steps["heading_deg"], checkpoints, min_length_m=1.0)
+    error = floor_bearing_error({"walk": segments})
+    assert (error + rotation + 180.0) % 360.0 - 180.0 == pytest.approx(0.0, abs=3.0)
+
+
+def test_map_rotation_needs_a_step_on_a_leg():
+    checkpoints = [{"t": 0.0, "x": 0.0, "y": 0.0}, {"t": 10.0, "x": 10.0, "y": 0.0}]
+    with pytest.raises(ValueError, match="no legs with steps"):
+        map_rotation([(straight_steps(0.0).assign(t=20.0), checkpoints)])
+
+
 def test_dead_reckoning_table_roles_and_errors():
     checkpoints = [{"name": "a", "t": 0.0, "x": 0.0, "y": 0.0}, {"name": "b", "t": 10.0, "x": 10.0, "y": 0.0},
                    {"name": "c", "t": 10.5, "x": 10.0, "y": 3.0}]

@@ -7,9 +7,9 @@ samples walked between them. Segments shorter than ``min_length_m`` are left out
 more about sway than about heading).
 
 When the map's axes are not east/north (``data/ms-indoor``: the floor plan's own axes), one
-rotation per floor is unknown. :func:`floor_rotation` estimates it as the circular median of the
-errors of *other* recordings (leave-one-out), so a recording is never scored with an angle learned
-from itself.
+rotation per floor is unknown. :func:`floor_bearing_error` estimates it, as the constant bearing
+error it causes, from the circular median of the errors of *other* recordings (leave-one-out), so a
+recording is never scored with an angle learned from itself.
 """
 
 from __future__ import annotations
@@ -50,20 +50,27 @@ def segment_bearings(t, heading_deg, checkpoints, min_length_m: float = 4.0) -> 
     return table
 
 
-def floor_rotation(tables: dict[str, pd.DataFrame], leave_out: str | None = None) -> float:
-    """The map's rotation [deg] (estimated − true bearing) from the segments of every recording
-    but ``leave_out``: the circular median of their errors."""
+def floor_bearing_error(tables: dict[str, pd.DataFrame], leave_out: str | None = None) -> float:
+    """A heading source's constant bearing error on a floor [deg, estimated − true, in [0, 360)]: the
+    circular median of the segment errors of every recording but ``leave_out``.
+
+    It is the floor map's rotation with the opposite sign (the convention is
+    :func:`pdr_lib.evaluation.walks.map_rotation`'s, which turns a track onto the map with a
+    length-weighted mean over legs); here a median over segments, because it scores a heading source
+    and one bad segment must not move the angle every other segment is judged with.
+    """
     errors = np.concatenate([tab["error_deg"].to_numpy() for name, tab in tables.items()
                              if name != leave_out])
     return circular_median_deg(errors)
 
 
 def bearing_errors(tables: dict[str, pd.DataFrame], map_rotation: bool = True) -> pd.DataFrame:
-    """All segments of all recordings, ``abs_error_deg`` after removing the floor's rotation
-    estimated without the recording itself (``map_rotation``; False when the map is east/north)."""
+    """All segments of all recordings, ``abs_error_deg`` after removing the floor's constant bearing
+    error estimated without the recording itself (:func:`floor_bearing_error`, in ``rotation_deg``;
+    ``map_rotation`` False when the map is east/north)."""
     frames = []
     for name, table in tables.items():
-        rotation = floor_rotation(tables, leave_out=name) if map_rotation else 0.0
+        rotation = floor_bearing_error(tables, leave_out=name) if map_rotation else 0.0
         frame = table.copy()
         frame.insert(0, "recording", name)
         frame["rotation_deg"] = rotation

@@ -147,7 +147,10 @@ def evaluate_every_nth(steps, start_t, checkpoints, n: int = 3, method: str = "f
 
 def leg_heading_offsets(steps: pd.DataFrame, checkpoints: list[dict]) -> pd.DataFrame:
     """Per leg between checkpoints: its true direction, the steps' mean measured heading, their
-    difference (true − measured, deg, signed) and the leg's length — the map's rotation seen by one leg."""
+    difference (true − measured, deg, signed) and the leg's length — the map's rotation seen by one
+    leg (the convention of :func:`map_rotation`). A leg's steps are those completed after its first
+    checkpoint was passed, up to and including its second (``a.t < t ≤ b.t``); a leg without a step,
+    or of zero length, has no row."""
     t = steps["t"].to_numpy(float)
     heading = np.deg2rad(steps["heading_deg"].to_numpy(float))
     rows = []
@@ -165,10 +168,23 @@ def leg_heading_offsets(steps: pd.DataFrame, checkpoints: list[dict]) -> pd.Data
 
 
 def map_rotation(walks) -> float:
-    """The heading offset [deg] from measured headings to a floor map's frame, from walks on that floor.
+    """The map's rotation [deg]: the angle to add to measured headings so that the steps point along
+    a floor map's legs — from walks on that floor.
 
-    ``walks``: pairs (steps, checkpoints). The length-weighted circular mean of every leg's offset —
-    what a student would measure once per building by walking a few known legs.
+    The convention, for every map rotation in the library: the map's x axis is east (or the floor
+    plan's x), y north (or the plan's y); a leg from checkpoint a to b has the bearing
+    ``atan2(x_b − x_a, y_b − y_a)``, degrees clockwise from the map's y axis; the rotation is that
+    bearing minus the measured heading, in (−180°, 180°]. Added to every heading
+    (``heading_offset_deg`` of :func:`steps_track` and of the tracker, ``pdr track --heading-offset``)
+    it turns the track onto the map: a positive rotation turns it clockwise.
+
+    ``walks``: pairs (steps, checkpoints); the legs are those of :func:`leg_heading_offsets`, and the
+    rotation is the length-weighted circular mean of their offsets — what a student would measure once
+    per building by walking a few known legs. Pass ``(steps, checkpoints[:2])`` for the first leg
+    alone (the one use of the truth before a walk is scored, D-6.12). Raises ``ValueError`` when no
+    leg has a step. (A heading source's constant bearing error on a floor, the circular median of its
+    segment errors, is the same angle with the opposite sign:
+    :func:`pdr_lib.evaluation.heading.floor_bearing_error`.)
     """
     legs = pd.concat([leg_heading_offsets(s, c) for s, c in walks], ignore_index=True)
     if legs.empty:

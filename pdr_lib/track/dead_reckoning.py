@@ -9,16 +9,15 @@ map x east (right), y north (up). After each step of length L at heading h the p
 cumulative sums; :func:`step_by_step` is the plain loop, for reading and for checking it.
 
 A recording whose truth is on a floor map whose axes are not east/north (``map_frame`` in the
-sidecar) needs one rotation between the compass's north and the map's y axis;
-:func:`map_rotation_from_first_leg` takes it from the first leg between two surveyed points — the
-only use of the truth before the walk is scored.
+sidecar) needs one rotation between the compass's north and the map's y axis, added to every heading
+before the loop (``heading_offset_deg``); it is measured against the truth, so it belongs to the
+evaluation: :func:`pdr_lib.evaluation.walks.map_rotation` (its docstring states the convention).
 """
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
 import pandas as pd
 
 
@@ -32,16 +31,3 @@ def step_by_step(lengths_m, headings_deg, start=(0.0, 0.0)) -> pd.DataFrame:
         y += length * math.cos(h)  # north component
         rows.append({"length_m": float(length), "heading_deg": float(heading), "x": x, "y": y})
     return pd.DataFrame(rows, columns=["length_m", "heading_deg", "x", "y"])
-
-
-def map_rotation_from_first_leg(step_times, headings_deg, checkpoints) -> float:
-    """Degrees to add to the headings so that the steps walked between checkpoints 1 and 2 point,
-    on average (circular mean), from checkpoint 1 to checkpoint 2 on the map."""
-    first, second = checkpoints[0], checkpoints[1]
-    times, headings = np.asarray(step_times, float), np.asarray(headings_deg, float)
-    inside = (times >= first["t"]) & (times <= second["t"])
-    if not inside.any():
-        raise ValueError("no step between the first two checkpoints: cannot align the map")
-    bearing = math.degrees(math.atan2(second["x"] - first["x"], second["y"] - first["y"]))
-    mean = math.degrees(np.angle(np.mean(np.exp(1j * np.radians(headings[inside])))))
-    return (bearing - mean + 180.0) % 360.0 - 180.0
