@@ -194,7 +194,11 @@ def test_K_in_g_and_in_m_s2_give_the_same_length():
     assert K_ms2 == pytest.approx(0.537, abs=0.001)
     assert np.allclose(weinberg(delta, 0.95, "g"), weinberg(delta, K_ms2, "m/s2"))
     assert convert_K(K_ms2, "m/s2", "g") == pytest.approx(0.95)
-    assert fit_weinberg_K(delta, weinberg(delta, 0.7, "g"), "g") == pytest.approx(0.7)
+    assert fit_weinberg_K(delta, weinberg(delta, 0.7, "g").sum(), "g") == pytest.approx(0.7)
+    # A turning step is shortened before K is fitted, as the tracker shortens it (31°: half length).
+    turned = weinberg(delta, 0.7, "g") * np.array([1.0, 0.5, 1.0])
+    assert fit_weinberg_K(delta, turned.sum(), "g", [0.0, 31.0, 0.0], 31.0) == pytest.approx(0.7)
+    assert fit_weinberg_K(delta, turned.sum(), "g") < 0.7 * 0.9
     with pytest.raises(ValueError):
         weinberg(delta, 0.95, "mg")
 

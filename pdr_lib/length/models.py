@@ -98,11 +98,17 @@ def weinberg(delta_a, K: float = K_CODE, units: str = "g"):
     return K * np.power(delta, 0.25)
 
 
-def fit_weinberg_K(delta_a, true_lengths, units: str = "g") -> float:
-    """Least-squares K making :func:`weinberg` match ``true_lengths`` [m] (one value per step)."""
-    root = weinberg(delta_a, 1.0, units)
-    true_lengths = np.asarray(true_lengths, dtype=float)
-    return float(np.dot(root, true_lengths) / np.dot(root, root))
+def fit_weinberg_K(delta_a, distance_m: float, units: str = "g", turn_deg=None,
+                   turn_half_deg: float | None = None) -> float:
+    """Weinberg's K (for ΔA in ``units``) that makes a walk's steps add up to ``distance_m`` [m]:
+    ``K = D / Σ ΔA_i^¼`` (each term shortened by :func:`turn_factor` of ``turn_deg`` when
+    ``turn_half_deg`` is set) — the calibration of ch. 5.2/5.4, which is :func:`fit_model_from_sums`
+    on a :class:`Weinberg` model and one walk. ``delta_a`` [m/s²] per step (:func:`weinberg`)."""
+    delta = np.asarray(delta_a, dtype=float)
+    model = Weinberg(1.0, units)
+    nan = np.full(delta.shape, np.nan)
+    sums = model.walk_sums(StepFeatures(delta, nan, nan, nan), turn_deg, turn_half_deg)
+    return float(fit_model_from_sums(model, [sums], [float(distance_m)]).K)
 
 
 def constant(n_steps: int, length_m: float = 0.5) -> np.ndarray:
@@ -283,9 +289,18 @@ class StepLengthModel:
         columns = [np.asarray(c, dtype=float) for c in (delta_a, duration, variance, excursion)]
         return np.array([self.length(*row) for row in zip(*(c.tolist() for c in columns))], dtype=float)
 
-    def walk_sums(self, f: StepFeatures) -> np.ndarray:
-        """Sum over a walk's steps of each basis term: the walk's length is ``walk_sums · θ``."""
-        return self.basis(f).sum(axis=0) if len(f) else np.zeros(len(self.param_names))
+    def walk_sums(self, f: StepFeatures, turn_deg=None, turn_half_deg: float | None = None) -> np.ndarray:
+        """Sum over a walk's steps of each basis term: the walk's length is ``walk_sums · θ``.
+
+        With ``turn_half_deg`` set, each step's terms are first shortened by :func:`turn_factor` of
+        its heading change ``turn_deg`` [deg], as the tracker shortens the step (ch. 5.4): the sums
+        every calibration fits on (:func:`fit_model_from_sums`)."""
+        if not len(f):
+            return np.zeros(len(self.param_names))
+        basis = self.basis(f)
+        if turn_half_deg is not None:
+            basis = basis * turn_factor(turn_deg, turn_half_deg)[:, None]
+        return basis.sum(axis=0)
 
     def with_theta(self, theta) -> StepLengthModel:
         return replace(self, **{n: float(v) for n, v in zip(self.param_names, theta)})

@@ -113,15 +113,10 @@ def walk_length(model: sl.StepLengthModel, walk: Walk, turn_half_deg: float | No
 
 
 def fit_on(model: sl.StepLengthModel, walks, turn_half_deg: float | None = None) -> sl.StepLengthModel:
-    """:func:`step_length.fit_model` on walks, with turning steps' basis terms shortened too."""
-    sums, distances = [], []
-    for walk in walks:
-        basis = model.basis(walk.features)
-        if turn_half_deg is not None:
-            basis = basis * sl.turn_factor(walk.turn_deg, turn_half_deg)[:, None]
-        sums.append(basis.sum(axis=0))
-        distances.append(walk.distance_m)
-    return sl.fit_model_from_sums(model, np.array(sums), np.array(distances))
+    """:func:`step_length.fit_model_from_sums` on walks, turning steps shortened
+    (:meth:`~pdr_lib.length.models.StepLengthModel.walk_sums`), as ``pdr calibrate`` fits."""
+    sums = [model.walk_sums(walk.features, walk.turn_deg, turn_half_deg) for walk in walks]
+    return sl.fit_model_from_sums(model, np.array(sums), np.array([walk.distance_m for walk in walks]))
 
 
 def evaluate(walks: list[Walk], models=None, turn_half_deg: float | None = None,
@@ -235,8 +230,9 @@ def delta_a_per_step(t, vertical, step_times, rate_hz: float | None, window) -> 
 
 
 def k_by_setup(recording: Recording, step_times, step_lengths) -> dict:
-    """Weinberg's K (Σ L / Σ ΔA^¼, for ΔA in g and in m/s²) of one walk under every setup of
-    :data:`K_SETUPS`. ``step_lengths[i]`` is the step from ``step_times[i]`` to ``step_times[i + 1]``."""
+    """Weinberg's K (Σ L / Σ ΔA^¼, :func:`step_length.fit_weinberg_K`, for ΔA in g and in m/s²) of
+    one walk under every setup of :data:`K_SETUPS`. ``step_lengths[i]`` is the step from
+    ``step_times[i]`` to ``step_times[i + 1]``."""
     vertical = vertical_acceleration(recording.acc, recording.rate_hz, "auto")
     lengths = np.asarray(step_lengths, float)
     row = {}
@@ -244,7 +240,7 @@ def k_by_setup(recording: Recording, step_times, step_lengths) -> dict:
         delta = delta_a_per_step(recording.t, vertical, np.asarray(step_times, float), rate, window)
         ok = np.isfinite(delta) & np.isfinite(lengths)
         for units in ("g", "m/s2"):
-            row[(name, units)] = float(lengths[ok].sum() / sl.weinberg(delta[ok], 1.0, units).sum())
+            row[(name, units)] = sl.fit_weinberg_K(delta[ok], lengths[ok].sum(), units)
     return row
 
 

@@ -89,10 +89,7 @@ def features_of(result: TrackResult) -> tuple[sl.StepFeatures, np.ndarray]:
 def basis_sums(config: StepConfig, result: TrackResult) -> np.ndarray:
     """Sums over the walk's steps of the model's basis terms (turning steps shortened)."""
     features, turn = features_of(result)
-    basis = config.model.basis(features) if len(features) else np.zeros((0, len(config.model.param_names)))
-    if config.turn_half_deg is not None and len(features):
-        basis = basis * sl.turn_factor(turn, config.turn_half_deg)[:, None]
-    return basis.sum(axis=0)
+    return config.model.walk_sums(features, turn, config.turn_half_deg)
 
 
 def calibrate(config: StepConfig, recordings, distances, paces=None, previous: list[dict] | None = None):
