@@ -86,7 +86,7 @@ def test_the_real_walks_budget():
 
     recordings = ms_indoor_recordings()
     headings = {n: setup_heading(r).source(r).update(columns_of(r)) for n, r in recordings.items()}
-    table, n = hb.error_budget(recordings, headings)
+    table, n = hb.heading_error_budget(recordings, headings)
     assert len(table) == 7 and n["first_segments"] == 9
     # At the recordings' mean rate (D-6.20), the fused filter's field learned as the walk's median
     # (D-4.9; 7.95 before).

@@ -187,10 +187,11 @@ def test_short_bouts_keep_the_legs_of_the_hand_held_walks_and_bouts_of_8_drop_so
 
 
 def test_the_error_budget_multiplies_count_and_length():
-    from pdr_lib.studies.step_length import error_budget
+    from pdr_lib.studies.step_length import distance_error_budget
 
     recordings = [read_recording(p) for p in sorted((DATA / "mobgap").glob("*Test5*.csv"))]
-    budget = error_budget(recordings, lambda r: step_profile.StepConfig(sl.default_model(), "chapter6"))
+    budget = distance_error_budget(recordings,
+                                   lambda r: step_profile.StepConfig(sl.default_model(), "chapter6"))
     assert len(budget) == 4 and (budget["reference steps"] == 8).all()
     product = (1 + budget["count %"] / 100) * (1 + budget["length/step %"] / 100) - 1
     assert np.allclose(100 * product, budget["total %"], atol=1e-9)

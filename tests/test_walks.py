@@ -12,11 +12,11 @@ import pytest
 from pdr_lib.cli.main import main
 from pdr_lib.evaluation.walks import (
     anchor,
+    error_spread,
     evaluate_walk,
     leave_one_out_rotation,
     map_rotation,
     score_walks,
-    spread,
     steps_track,
     track_walks,
 )
@@ -90,7 +90,8 @@ def test_dead_reckoning_table_roles_and_errors():
     evaluation = evaluate_walk(straight_steps(90.0), 0.0, checkpoints)
     assert list(evaluation.table["role"]) == ["start", "scored", "scored"]
     np.testing.assert_allclose(evaluation.table["error_m"], [0.0, 0.0, 3.0], atol=1e-9)
-    assert evaluation.summary["n_scored"] == 2 and evaluation.summary["max_m"] == pytest.approx(3.0)
+    summary = evaluation.checkpoint_summary
+    assert summary["n_scored"] == 2 and summary["max_m"] == pytest.approx(3.0)
 
 
 def test_fixes_are_not_scored():
@@ -102,8 +103,8 @@ def test_fixes_are_not_scored():
 def test_real_walks_fixes_beat_dead_reckoning():
     other = DATA / "ms-indoor" / "5dd3bbd344333f00067aa804.csv"
     walks = track_walks([read_recording(WALK), read_recording(other)])
-    dead = spread(score_walks(walks))
-    smooth = spread(score_walks(walks, fix_every=3, method="smooth"))
+    dead = error_spread(score_walks(walks))
+    smooth = error_spread(score_walks(walks, fix_every=3, method="smooth"))
     assert smooth["p75_m"] < 0.5 * dead["p75_m"]
     rotation = leave_one_out_rotation(walks)
     assert set(rotation) == {w.name for w in walks} and all(abs(v) < 45 for v in rotation.values())
@@ -129,7 +130,8 @@ def test_pdr_evaluate_json_matches_the_library(capsys):
     setup = setup_heading(recording)  # --heading auto, as pdr track: the best source the recording has
     result = track(recording, heading_source=setup.source(recording))
     checkpoints = from_sidecar(recording.truth)
-    expected = evaluate_walk(result.steps, result.start_t, checkpoints, checkpoints[::3], "smooth").summary
+    expected = evaluate_walk(result.steps, result.start_t, checkpoints, checkpoints[::3],
+                             "smooth").checkpoint_summary
     assert report["heading"] == setup.summary()
     assert report["method"] == "smooth"  # the default: a recorded walk is finished
     assert report["summary"]["p75_m"] == pytest.approx(expected["p75_m"], abs=1e-3)

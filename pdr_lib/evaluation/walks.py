@@ -89,7 +89,7 @@ def walk_table(track: np.ndarray, checkpoints: list[dict], fixes: list[dict] = (
     return table
 
 
-def summary(table: pd.DataFrame) -> dict:
+def checkpoint_summary(table: pd.DataFrame) -> dict:
     """Scored checkpoints: how many, median, 75th percentile and largest error [m], distance walked."""
     errors = table.loc[table["role"] == "scored", "error_m"].to_numpy(float)
     if not len(errors):
@@ -102,7 +102,8 @@ def summary(table: pd.DataFrame) -> dict:
 
 @dataclass
 class WalkEvaluation:
-    """One walk scored: the track in the map frame, the checkpoint table and its summary."""
+    """One walk scored: the track in the map frame, the checkpoint table and its
+    :func:`checkpoint_summary`."""
 
     method: str  # "dead reckoning", or one of FIX_METHODS
     track: np.ndarray
@@ -110,8 +111,8 @@ class WalkEvaluation:
     fixes: list
 
     @property
-    def summary(self) -> dict:
-        return summary(self.table)
+    def checkpoint_summary(self) -> dict:
+        return checkpoint_summary(self.table)
 
 
 def evaluate_walk(steps: pd.DataFrame, start_t: float, checkpoints: list[dict],
@@ -276,7 +277,7 @@ def leave_one_out_rotation(walks: list[TrackedWalk]) -> dict:
             for w in walks}
 
 
-def spread(errors: pd.DataFrame, min_route_m: float = 0.0) -> dict:
+def error_spread(errors: pd.DataFrame, min_route_m: float = 0.0) -> dict:
     """75th percentile over all checkpoints (pooled) and over each walk (min, median, max) [m]."""
     errors = errors[errors["route_m"] >= min_route_m]
     per_walk = errors.groupby("walk")["error_m"].quantile(0.75)

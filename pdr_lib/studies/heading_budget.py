@@ -134,7 +134,7 @@ def is_first_segment(recordings, segments: pd.DataFrame) -> pd.Series:
     return segments["t0"] == segments["recording"].map(starts)
 
 
-def error_budget(recordings, headings, min_length_m: float = 4.0) -> tuple[pd.DataFrame, dict]:
+def heading_error_budget(recordings, headings, min_length_m: float = 4.0) -> tuple[pd.DataFrame, dict]:
     """The error budget: one row per candidate cause with its test and what it measured, and the
     figures themselves (a dict, for the notebook's checks)."""
     segments = segment_errors(recordings, headings, min_length_m)
@@ -205,7 +205,7 @@ def no_fix_budget(walks, rotation: dict, step_length_m: float | None = None,
     each step takes the bearing of the leg it ends on (in the map frame: no rotation); true length:
     each step is its leg's length over the leg's number of steps. ``rotation``: the map rotation per
     walk for the measured heading (e.g. :func:`pdr_lib.evaluation.walks.leave_one_out_rotation`)."""
-    from pdr_lib.evaluation.walks import TrackedWalk, score_walks, spread
+    from pdr_lib.evaluation.walks import TrackedWalk, error_spread, score_walks
 
     def variant(walk, true_heading, true_length):
         steps = walk.steps.copy()
@@ -230,8 +230,8 @@ def no_fix_budget(walks, rotation: dict, step_length_m: float | None = None,
             errors = score_walks(tracked, heading_offsets=None if true_heading else rotation)
             rows.append({"heading": "true (leg bearing)" if true_heading else "measured",
                          "step length": "true (leg / steps)" if true_length else measured_length,
-                         "p75_m": spread(errors)["p75_m"],
-                         "long p75_m": spread(errors, min_route_m)["p75_m"]})
+                         "p75_m": error_spread(errors)["p75_m"],
+                         "long p75_m": error_spread(errors, min_route_m)["p75_m"]})
     return pd.DataFrame(rows)
 
 
@@ -243,7 +243,7 @@ def step_heading_table(recordings, modes=("sample", "step", "stride"),
     ``min_route_m`` (the model's lengths, and ``step_length_m`` constant steps) and with a fix at every
     ``fix_every``-th checkpoint (smoothed). Heading and model: ``pdr track``'s for each recording
     (:func:`pdr_lib.heading.setup.setup_heading`, the default step-length model, height unknown)."""
-    from pdr_lib.evaluation.walks import score_walks, spread, track_walks
+    from pdr_lib.evaluation.walks import error_spread, score_walks, track_walks
     from pdr_lib.heading.setup import setup_heading
     from pdr_lib.length import models as sl
     from pdr_lib.track.step_config import StepConfig
@@ -256,9 +256,9 @@ def step_heading_table(recordings, modes=("sample", "step", "stride"),
             walks = track_walks(recordings, TrackerParams(step_heading=mode),
                                 heading_source_for=lambda r: setup_heading(r).source(r), step_config=config)
             rows.append({"detector": detector, "step_heading": mode,
-                         "no-fix long p75_m": spread(score_walks(walks), min_route_m)["p75_m"],
-                         "constant steps, no-fix long p75_m": spread(
+                         "no-fix long p75_m": error_spread(score_walks(walks), min_route_m)["p75_m"],
+                         "constant steps, no-fix long p75_m": error_spread(
                              score_walks(walks, step_length_m=step_length_m), min_route_m)["p75_m"],
-                         "fix p75_m": spread(
+                         "fix p75_m": error_spread(
                              score_walks(walks, fix_every=fix_every, method="smooth"))["p75_m"]})
     return pd.DataFrame(rows)

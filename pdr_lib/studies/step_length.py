@@ -153,7 +153,7 @@ def _calibration_walk(walks: list[Walk], how: str) -> Walk:
     return max(walks, key=lambda w: w.distance_m)
 
 
-def summary(errors: pd.DataFrame) -> pd.DataFrame:
+def model_error_summary(errors: pd.DataFrame) -> pd.DataFrame:
     """Mean |error| [%] per model (over walks), and its spread over people (min–max of their means)."""
     out = []
     for model, group in errors.groupby("model", sort=False):
@@ -411,7 +411,8 @@ def table_5_2_1(recordings, seed: int = 1) -> pd.DataFrame:
 # --- the tracker's defaults: which detector × model, measured over all of data/ (D-5.8) ---------
 
 
-def error_budget(recordings, config_for, turn_half_deg: float | None = sl.TURN_HALF_DEG) -> pd.DataFrame:
+def distance_error_budget(recordings, config_for,
+                          turn_half_deg: float | None = sl.TURN_HALF_DEG) -> pd.DataFrame:
     """Per mobgap recording, the end-to-end distance error split into count and length.
 
     ``count %``: steps the tracker counts inside the reference bouts against the reference steps
@@ -509,7 +510,7 @@ def indoor_positions(recordings, detector: str, heading_sources=None, fix_every:
     defaults; scored at the others) and without fixes on the walks of ≥ ``min_route_m``.
     ``heading_sources``: recording name → heading source (built once for many detectors).
     """
-    from pdr_lib.evaluation.walks import score_walks, spread, track_walks
+    from pdr_lib.evaluation.walks import error_spread, score_walks, track_walks
     from pdr_lib.heading.setup import setup_heading
     from pdr_lib.track.fixes import FixFilterParams
     from pdr_lib.track.step_config import StepConfig
@@ -524,8 +525,8 @@ def indoor_positions(recordings, detector: str, heading_sources=None, fix_every:
                      for a, b in zip(walk.checkpoints[:-1], walk.checkpoints[1:], strict=True))
     fixed = score_walks(walks, fix_every=fix_every, method="smooth", params=FixFilterParams())
     return {"steps": int(sum(len(w.steps) for w in walks)), "empty legs": int(empty),
-            "fix p75 m": spread(fixed)["p75_m"],
-            "no-fix long p75 m": spread(score_walks(walks), min_route_m)["p75_m"]}
+            "fix p75 m": error_spread(fixed)["p75_m"],
+            "no-fix long p75 m": error_spread(score_walks(walks), min_route_m)["p75_m"]}
 
 
 def detector_grid(sets: dict, detectors, calibration: str = "straight",
@@ -548,7 +549,7 @@ def detector_grid(sets: dict, detectors, calibration: str = "straight",
     for detector in detectors:
         walks = tracked_walks(sets["mobgap"],
                               lambda r, d=detector: StepConfig(sl.default_model(), d, turn_half_deg))
-        mobgap = summary(evaluate(walks, [sl.DEFAULT_MODEL], turn_half_deg, calibration)).iloc[0]
+        mobgap = model_error_summary(evaluate(walks, [sl.DEFAULT_MODEL], turn_half_deg, calibration)).iloc[0]
         counts = {name: tracked_counts(sets[name], detector)["count %"].abs()
                   for name in ("oxford", "gaitmap")}
         indoor = stepped_distance(sets["ms-indoor"], detector)["distance %"].abs()

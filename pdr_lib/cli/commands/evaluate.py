@@ -148,10 +148,11 @@ def run(args) -> int:
     check_finite_track(evaluation.track, recording.path)
     compare = {}
     if fixes:
-        compare["dead reckoning"] = evaluate_walk(steps, result.start_t, checkpoints).summary
+        compare["dead reckoning"] = evaluate_walk(steps, result.start_t, checkpoints).checkpoint_summary
         for method in FIX_METHODS:
             if method != args.method:
-                compare[method] = evaluate_walk(steps, result.start_t, checkpoints, fixes, method).summary
+                scored = evaluate_walk(steps, result.start_t, checkpoints, fixes, method)
+                compare[method] = scored.checkpoint_summary
     if args.plot:
         from pdr_lib.plots.command_line import write_plot
         from pdr_lib.plots.walks import plot_walk
@@ -163,7 +164,7 @@ def run(args) -> int:
     print_heading(setup)  # after the refusals and the file: an error stays the only line on stderr
     if detector_from_placement(args, profile):
         report_placement(recording)  # once scored and drawn: a refusal stays one line
-    summary = evaluation.summary
+    summary = evaluation.checkpoint_summary
     if args.json:
         rows = [_finite(row) for row in evaluation.table.round(4).to_dict(orient="records")]
         report = {"method": evaluation.method, "n_steps": int(len(steps)), "checkpoints": rows,
@@ -202,7 +203,7 @@ def print_tables(path, evaluation, n_steps: int) -> None:
         pct = f"{row.error_pct:8.1f}" if math.isfinite(row.error_pct) else f"{'-':>8}"
         print(f"{row.point:>3} {str(row.name)[:12]:<12} {row.t:7.2f} {row.true_x:8.2f} {row.true_y:8.2f}"
               f" {row.est_x:8.2f} {row.est_y:8.2f} {row.error_m:8.2f} {pct}  {row.role}")
-    s = evaluation.summary
+    s = evaluation.checkpoint_summary
     if s["n_scored"]:
         print(f"  scored {s['n_scored']} checkpoints over {s['walked_m']:.1f} m:"
               f" median {s['median_m']:.2f} m, 75th pct {s['p75_m']:.2f} m, max {s['max_m']:.2f} m")
