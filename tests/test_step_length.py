@@ -195,7 +195,7 @@ def test_too_few_steps_to_calibrate_is_exit_2(tmp_path, capsys):
 
 
 def test_delta_a_per_step_raw_and_smoothed_on_a_known_oscillation():
-    from pdr_lib.studies.step_length import delta_a_per_step
+    from pdr_lib.studies.weinberg_k import delta_a_per_step
 
     fs, f, amplitude = 100.0, 2.0, 3.0
     t = np.arange(0, 10, 1 / fs)

@@ -141,7 +141,7 @@ def test_default_config_is_what_pdr_track_uses():
 def test_the_detector_rule_picks_per_group_and_ignores_auto():
     import pandas as pd
 
-    from pdr_lib.studies.step_length import choose_track_detectors
+    from pdr_lib.studies.detector_choice import choose_track_detectors
 
     grid = pd.DataFrame({"mobgap uncalibrated %": [6.0, 9.0, 1.0, 30.0],
                          "mobgap calibrated %": [3.0, 1.0, 1.0, 30.0],
@@ -157,7 +157,7 @@ def test_the_detector_rule_picks_per_group_and_ignores_auto():
 def test_phones_are_judged_by_positions_among_the_detectors_that_count_within_the_target():
     import pandas as pd
 
-    from pdr_lib.studies.step_length import PHONE_COUNT_TARGET_PCT, choose_track_detectors
+    from pdr_lib.studies.detector_choice import PHONE_COUNT_TARGET_PCT, choose_track_detectors
 
     grid = pd.DataFrame({"mobgap uncalibrated %": [6.0, 9.0, 9.0, 9.0],
                          "mobgap calibrated %": [3.0, 9.0, 9.0, 9.0],
@@ -175,7 +175,7 @@ def test_phones_are_judged_by_positions_among_the_detectors_that_count_within_th
 
 def test_short_bouts_keep_the_legs_of_the_hand_held_walks_and_bouts_of_8_drop_some():
     from pdr_lib.evaluation.walks import load_walks
-    from pdr_lib.studies.step_length import indoor_positions
+    from pdr_lib.studies.detector_choice import indoor_positions
 
     walks = load_walks(DATA / "ms-indoor")
     short, long = (indoor_positions(walks, name) for name in ("band-peaks-bouts4", "band-peaks-bouts"))

@@ -7,10 +7,16 @@ Walks of known length become :class:`Walk` records — the per-step features of
   the bout's reference length the distance, so the models are judged on step *length* alone; the
   heading change per step is the yaw rate (gyroscope projected on the gravity estimate) integrated
   over the step;
-* any recording run through the tracker (:func:`tracked_walk`): detected steps, end to end.
+* any recording run through the tracker (:func:`tracked_walks`): detected steps, end to end.
 
 :func:`evaluate` then gives each model's distance error per walk, uncalibrated (only the person's
-height) and calibrated on one walk of the same person (the others judged). Units: m, s, m/s², deg.
+height) and calibrated on one walk of the same person (the others judged); the turning steps
+(:func:`stride_turn_table`, :func:`fit_turn_half_deg`), the end-to-end error split into count and
+length (:func:`distance_error_budget`), leave one person out, and where along the strides the default
+model's error sits (:func:`stride_model_table`, :func:`fitted_models_lopo`). Units: m, s, m/s², deg.
+
+Weinberg's K and the thesis's Tables 5.2.1–5.2.2 are measured in :mod:`pdr_lib.studies.weinberg_k`,
+the tracker's default detector per placement in :mod:`pdr_lib.studies.detector_choice`.
 """
 
 from __future__ import annotations
@@ -23,7 +29,6 @@ from scipy import signal
 
 from pdr_lib.io.recording import Recording
 from pdr_lib.length import models as sl
-from pdr_lib.signal.filters import moving_average_causal
 from pdr_lib.signal.yaw import yaw_about_up_deg
 from pdr_lib.steps.vertical import vertical_acceleration
 from pdr_lib.track.tracker import TrackerParams
@@ -197,88 +202,6 @@ def tracked_walks(recordings, config_for, params: TrackerParams = ALL_FEATURES) 
     return walks
 
 
-# --- the K puzzle: what (A_max − A_min) is depends on units, sample rate and filter -------------
-
-#: The setups K is measured under: name → (rate [Hz] or None for the native rate, smoothing [samples]).
-K_SETUPS = {"native rate, raw": (None, 1), "native rate, 0.4 s average": (None, "0.4s"),
-            "20 Hz, raw": (20.0, 1), "20 Hz, 8-sample average": (20.0, 8)}
-
-
-def delta_a_per_step(t, vertical, step_times, rate_hz: float | None, window) -> np.ndarray:
-    """(A_max − A_min) [m/s²] of each step (between consecutive ``step_times``) under one setup.
-
-    ``rate_hz``: resample linearly to it first (a slow poll of the sensor, as the thesis's 20 Hz
-    timer read the H48C); ``window``: trailing moving average in samples, or ``"0.4s"``.
-    """
-    t = np.asarray(t, float)
-    v = np.asarray(vertical, float)
-    if rate_hz is not None:
-        grid = np.arange(t[0], t[-1], 1.0 / rate_hz)
-        v, t = np.interp(grid, t, v), grid
-    fs = 1.0 / np.median(np.diff(t))
-    n = int(round(0.4 * fs)) if window == "0.4s" else int(window)
-    if n > 1:
-        v = moving_average_causal(v, n)
-        v[: n - 1] = np.nan  # not yet a full window
-    out = []
-    for start, end in zip(step_times[:-1], step_times[1:]):
-        inside = (t >= start) & (t <= end)
-        segment = v[inside]
-        segment = segment[np.isfinite(segment)]
-        out.append(np.ptp(segment) if segment.size >= 2 else np.nan)
-    return np.array(out)
-
-
-def k_by_setup(recording: Recording, step_times, step_lengths) -> dict:
-    """Weinberg's K (Σ L / Σ ΔA^¼, :func:`step_length.fit_weinberg_K`, for ΔA in g and in m/s²) of
-    one walk under every setup of :data:`K_SETUPS`. ``step_lengths[i]`` is the step from
-    ``step_times[i]`` to ``step_times[i + 1]``."""
-    vertical = vertical_acceleration(recording.acc, recording.rate_hz, "auto")
-    lengths = np.asarray(step_lengths, float)
-    row = {}
-    for name, (rate, window) in K_SETUPS.items():
-        delta = delta_a_per_step(recording.t, vertical, np.asarray(step_times, float), rate, window)
-        ok = np.isfinite(delta) & np.isfinite(lengths)
-        for units in ("g", "m/s2"):
-            row[(name, units)] = sl.fit_weinberg_K(delta[ok], lengths[ok].sum(), units)
-    return row
-
-
-def simulated_k_rows(users, paces=("normal",), rates=(20.0, 100.0), seed: int = 1) -> list[dict]:
-    """:func:`k_by_setup` on simulated straight 75 m walks (true step times and lengths)."""
-    from pdr_lib.simulate import simulate_walk
-
-    rows = []
-    for user in users:
-        for pace in paces:
-            for rate in rates:
-                rec = simulate_walk(route="straight", user=user, pace=pace, rate_hz=rate, seed=seed).recording
-                times, lengths = np.asarray(rec.truth["step_times"]), np.asarray(rec.truth["step_lengths"])
-                # step_lengths[i] ends at step_times[i]: the step between times i and i + 1 is i + 1.
-                k = k_by_setup(rec, times, lengths[1:len(times)])
-                rows.append({"data": f"simulated {user}", "pace": pace, "recorded at Hz": rate, **k})
-    return rows
-
-
-def mobgap_k_rows(recordings, straight_only: bool = True) -> list[dict]:
-    """:func:`k_by_setup` on mobgap bouts: step length = half the reference stride it ends."""
-    rows = []
-    for rec in recordings:
-        if straight_only and "Test5" not in rec.name:
-            continue
-        for bout in rec.truth["walking_bouts"]:
-            heel = np.asarray(bout["step_times"], float)
-            halves = np.array([np.nan if s is None else s / 2 for s in bout["stride_lengths"]], float)
-            halves = np.concatenate((halves, np.full(max(len(heel) - len(halves), 0), np.nan)))
-            # Step i (heel i → i + 1) lies in strides i − 1 and i (each heel i → i + 2): their mean half.
-            pair = np.vstack((np.concatenate(([np.nan], halves[:len(heel) - 2])), halves[:len(heel) - 1]))
-            known = np.isfinite(pair).sum(axis=0)
-            lengths = np.where(known > 0, np.nansum(pair, axis=0) / np.maximum(known, 1), np.nan)
-            rows.append({"data": rec.name, "pace": "own", "recorded at Hz": rec.rate_hz,
-                         **k_by_setup(rec, heel, lengths)})
-    return rows
-
-
 # --- turning steps --------------------------------------------------------------------------------
 
 
@@ -331,85 +254,7 @@ def fit_turn_half_deg(table: pd.DataFrame, straight_deg: float = 5.0) -> float:
     return float(np.dot(x, x) / np.dot(x, y))
 
 
-# --- Table 5.2.2: 75 m at three paces by three users ----------------------------------------------
-
-#: The thesis's Table 5.2.2 [m estimated of 75 m]: user → (normal, slow, fast).
-THESIS_TABLE_5_2_2 = {"A": {"normal": 75.3, "slow": 74.2, "fast": 73.5},
-                      "B": {"normal": 75.5, "slow": 74.6, "fast": 73.3},
-                      "C": {"normal": 74.9, "slow": 76.0, "fast": 72.8}}
-
-
-def simulated_walk_features(user: str, pace: str, seed: int, detector: str = "chapter6",
-                            length_m: float = 75.0) -> Walk:
-    """A simulated straight walk, tracked (its detected steps' features), as a :class:`Walk`."""
-    from pdr_lib.simulate import USERS, simulate_walk
-    from pdr_lib.track.step_config import StepConfig, features_of
-
-    walker = USERS[user]
-    recording = simulate_walk(route="straight", user=user, pace=pace, rate_hz=20.0, seed=seed,
-                              length_m=length_m).recording
-    result = StepConfig(sl.default_model(), detector, None).track(recording, ALL_FEATURES)
-    features, turn = features_of(result)
-    return Walk(f"sim {user} {pace} seed {seed}", user, float(walker.height), float(length_m), features,
-                turn, True)
-
-
-def table_5_2_2(users=("A", "B", "C"), paces=("normal", "slow", "fast"), seed: int = 1,
-                calibration_seed: int = 100, models=None) -> pd.DataFrame:
-    """Distance [m] each model gives for 75 m walked at each pace, calibrated on the user's own
-    normal-pace 75 m walk (another seed), and uncalibrated (height only) — beside the thesis's."""
-    rows = []
-    for user in users:
-        calibration = simulated_walk_features(user, "normal", calibration_seed)
-        for k, pace in enumerate(paces):
-            walk = simulated_walk_features(user, pace, seed + k)
-            row = {"user": user, "pace": pace, "thesis (Weinberg, own K)": THESIS_TABLE_5_2_2[user][pace]}
-            for name in models or sl.MODELS:
-                base = sl.default_model(name, walk.height_m)
-                row[f"{name} calibrated"] = walk_length(fit_on(base, [calibration]), walk)
-                if name == sl.DEFAULT_MODEL:
-                    row[f"{name} uncalibrated"] = walk_length(base, walk)
-            rows.append(row)
-    return pd.DataFrame(rows)
-
-
-# --- Table 5.2.1: K per user ------------------------------------------------------------------------
-
-#: The thesis's Table 5.2.1: user → (leg length [m], K).
-THESIS_TABLE_5_2_1 = {"A": (0.94, 0.50), "B": (1.06, 0.55), "C": (1.08, 0.57)}
-#: The two setups of Table 5.2.1: the thesis's exact one, and the one its printed K fit.
-EXACT_SETUP = ("20 Hz, raw", "g")
-TABLE_SETUP = ("20 Hz, 8-sample average", "m/s2")
-
-
-def table_5_2_1(recordings, seed: int = 1) -> pd.DataFrame:
-    """K per simulated user (Table 5.2.1's leg lengths) and per real person, in the two setups."""
-    from pdr_lib.simulate import USERS
-
-    rows = []
-    for row in simulated_k_rows(list(THESIS_TABLE_5_2_1), rates=(20.0,), seed=seed):
-        user = row["data"].split()[-1]
-        leg, k_thesis = THESIS_TABLE_5_2_1[user]
-        rows.append({"who": f"simulated {user}", "leg_m": leg, "height_m": round(USERS[user].height, 3),
-                     "walks": "75 m straight, normal", "K thesis setup (g)": row[EXACT_SETUP],
-                     "K smoothed (m/s²)": row[TABLE_SETUP], "thesis K (Table 5.2.1)": k_thesis})
-    by_person: dict[str, list] = {}
-    for rec in recordings:
-        by_person.setdefault(rec.name.split("-Test")[0], []).append(rec)
-    for person, recs in sorted(by_person.items()):
-        straight = [r for r in recs if "Test5" in r.name]
-        k_rows = mobgap_k_rows(straight or recs, straight_only=bool(straight))
-        meta = recs[0].meta["participant"]
-        rows.append({"who": f"real {person}", "leg_m": np.nan, "height_m": meta["height_m"],
-                     "walks": f"{len(k_rows)} {'straight walks' if straight else 'daily-living bouts'}",
-                     "K thesis setup (g)": float(np.mean([r[EXACT_SETUP] for r in k_rows])),
-                     "K smoothed (m/s²)": float(np.mean([r[TABLE_SETUP] for r in k_rows])),
-                     "thesis K (Table 5.2.1)": np.nan})
-    return pd.DataFrame(rows).set_index("who")
-
-
-# --- the tracker's defaults: which detector × model, measured over all of data/ (D-5.8) ---------
-
+# --- the end-to-end distance error, count × length ---------------------------------------------
 
 def distance_error_budget(recordings, config_for,
                           turn_half_deg: float | None = sl.TURN_HALF_DEG) -> pd.DataFrame:
@@ -436,139 +281,6 @@ def distance_error_budget(recordings, config_for,
                      "total %": 100 * (estimate / walk.distance_m - 1),
                      "reference steps %": 100 * (with_reference / walk.distance_m - 1)})
     return pd.DataFrame(rows)
-
-
-def tracked_counts(recordings, detector: str) -> pd.DataFrame:
-    """The tracker's step count (``detector``) against each recording's reference steps."""
-    from pdr_lib.evaluation.accuracy import steps_accuracy
-    from pdr_lib.io.recording import ensure_uniform
-    from pdr_lib.track.step_config import StepConfig
-
-    rows = []
-    for recording in recordings:
-        result = StepConfig(sl.default_model(), detector).track(ensure_uniform(recording))
-        score = steps_accuracy(result.steps["t"].to_numpy(), recording)
-        rows.append({"recording": recording.name, "placement": recording.meta.get("placement", ""),
-                     "reference": score["reference_steps"], "counted": score["detected_in_scope"],
-                     "count %": score["count_error_pct"], "f1": score["f1"]})
-    return pd.DataFrame(rows)
-
-
-def stepped_distance(recordings, detector: str, height_m: float | None = None) -> pd.DataFrame:
-    """Per walk with surveyed checkpoints: the distance stepped from the first checkpoint to the last
-    (default model, ``height_m`` or 1.70 m) against the route through them by straight legs."""
-    from pdr_lib.evaluation.walks import track_walks
-    from pdr_lib.track.step_config import StepConfig
-
-    walks = track_walks(recordings, step_config=StepConfig(sl.default_model(height_m=height_m), detector))
-    rows = []
-    for walk in walks:
-        first, last = walk.checkpoints[0]["t"], walk.checkpoints[-1]["t"]
-        inside = (walk.steps.t > first) & (walk.steps.t <= last)
-        stepped = float(walk.steps.length_m[inside].sum())
-        rows.append({"recording": walk.name, "route_m": walk.route_m, "stepped_m": stepped,
-                     "steps": int(inside.sum()), "distance %": 100 * (stepped / walk.route_m - 1)})
-    return pd.DataFrame(rows)
-
-
-def simulated_route_runs(walks, detector: str, models=None) -> pd.DataFrame:
-    """Simulated walks (``{seed: simulate.Walk}``) tracked as ``pdr track`` does — default heading,
-    the walker's height from the sidecar — with ``detector``: per walk the step count against the
-    truth, and per model the distance error [%] and, for the default model, the final error as %
-    of the distance (the route's end point against the estimate after the last step)."""
-    from pdr_lib.heading.setup import setup_heading
-    from pdr_lib.track.defaults import height_of
-    from pdr_lib.track.step_config import StepConfig, features_of
-
-    rows = []
-    for seed, walk in walks.items():
-        rec = walk.recording
-        checkpoints, distance = rec.truth["checkpoints"], rec.truth["distance_m"]
-        end = np.array([checkpoints[-1]["x"], checkpoints[-1]["y"]])
-        height = height_of(rec.meta)[0]
-        params = replace(ALL_FEATURES, start_x=checkpoints[0]["x"], start_y=checkpoints[0]["y"])
-        config = StepConfig(sl.default_model(height_m=height), detector)
-        result = config.track(rec, params, heading_source=setup_heading(rec).source(rec))
-        features, turn = features_of(result)
-        walk_ = Walk(str(seed), rec.meta.get("user", ""), height, distance, features, turn, False)
-        row = {"seed": seed, "true steps": len(rec.truth["step_times"]), "counted": len(result.steps),
-               "final %": float(100 * np.hypot(*(result.track[-1, 1:] - end)) / distance)}
-        for name in models or sl.MODELS:
-            length = walk_length(sl.default_model(name, height), walk_, config.turn_half_deg)
-            row[f"{name} distance %"] = 100 * (length / distance - 1)
-        rows.append(row)
-    return pd.DataFrame(rows)
-
-
-def indoor_positions(recordings, detector: str, heading_sources=None, fix_every: int = 3,
-                     min_route_m: float = 50.0) -> dict:
-    """The walks with surveyed points (``data/ms-indoor``) tracked as ``pdr track`` does — its heading
-    (:func:`pdr_lib.heading.setup.setup_heading`), the default model (1.70 m) — with ``detector``.
-
-    Returns the steps, the legs between surveyed points without a step, the 75th percentile of the
-    checkpoint errors [m] with a fix at every ``fix_every``-th point (smoothed, the fix filter's
-    defaults; scored at the others) and without fixes on the walks of ≥ ``min_route_m``.
-    ``heading_sources``: recording name → heading source (built once for many detectors).
-    """
-    from pdr_lib.evaluation.walks import error_spread, score_walks, track_walks
-    from pdr_lib.heading.setup import setup_heading
-    from pdr_lib.track.fixes import FixFilterParams
-    from pdr_lib.track.step_config import StepConfig
-
-    sources = heading_sources or {r.name: setup_heading(r).source(r) for r in recordings}
-    walks = track_walks(recordings, heading_source_for=lambda r: sources[r.name],
-                        step_config=StepConfig(sl.default_model(), detector))
-    empty = 0
-    for walk in walks:
-        t = walk.steps["t"].to_numpy(float)
-        empty += sum(not ((t > a["t"]) & (t <= b["t"])).any()
-                     for a, b in zip(walk.checkpoints[:-1], walk.checkpoints[1:], strict=True))
-    fixed = score_walks(walks, fix_every=fix_every, method="smooth", params=FixFilterParams())
-    return {"steps": int(sum(len(w.steps) for w in walks)), "empty legs": int(empty),
-            "fix p75 m": error_spread(fixed)["p75_m"],
-            "no-fix long p75 m": error_spread(score_walks(walks), min_route_m)["p75_m"]}
-
-
-def detector_grid(sets: dict, detectors, calibration: str = "straight",
-                  turn_half_deg: float | None = sl.TURN_HALF_DEG) -> pd.DataFrame:
-    """Every detector × the default model on every kind of truth in ``data/`` and the simulator.
-
-    ``sets``: ``mobgap``, ``oxford``, ``gaitmap``, ``ms-indoor`` (lists of recordings) and
-    ``simulated`` (``{seed: simulate.Walk}``). One row per detector: mean |error| [%] of the
-    distance on mobgap (uncalibrated, calibrated on one walk of the same person), of the count on
-    oxford and gaitmap, of the distance stepped between checkpoints on ms-indoor, the ms-indoor
-    positions (:func:`indoor_positions`: legs without a step, 75th percentile with a fix at every
-    3rd point and without fixes on the long walks), and of the count, the distance and the final
-    position (median) on the simulated route.
-    """
-    from pdr_lib.heading.setup import setup_heading
-    from pdr_lib.track.step_config import StepConfig
-
-    sources = {r.name: setup_heading(r).source(r) for r in sets["ms-indoor"]}
-    rows = []
-    for detector in detectors:
-        walks = tracked_walks(sets["mobgap"],
-                              lambda r, d=detector: StepConfig(sl.default_model(), d, turn_half_deg))
-        mobgap = model_error_summary(evaluate(walks, [sl.DEFAULT_MODEL], turn_half_deg, calibration)).iloc[0]
-        counts = {name: tracked_counts(sets[name], detector)["count %"].abs()
-                  for name in ("oxford", "gaitmap")}
-        indoor = stepped_distance(sets["ms-indoor"], detector)["distance %"].abs()
-        positions = indoor_positions(sets["ms-indoor"], detector, sources)
-        route = simulated_route_runs(sets["simulated"], detector, [sl.DEFAULT_MODEL])
-        rows.append({"detector": detector,
-                     "mobgap steps": sum(w.n_steps for w in walks),
-                     "mobgap uncalibrated %": mobgap["uncalibrated mean |err| %"],
-                     "mobgap calibrated %": mobgap["calibrated mean |err| %"],
-                     "oxford count %": counts["oxford"].mean(), "oxford worst %": counts["oxford"].max(),
-                     "gaitmap count %": counts["gaitmap"].mean(),
-                     "ms-indoor distance %": indoor.mean(), "ms-indoor worst %": indoor.max(),
-                     "ms-indoor steps": positions["steps"], "ms-indoor empty legs": positions["empty legs"],
-                     "ms-indoor fix/3 p75 m": positions["fix p75 m"],
-                     "ms-indoor no-fix long p75 m": positions["no-fix long p75 m"],
-                     "simulated count %": (100 * (route["counted"] / route["true steps"] - 1)).abs().mean(),
-                     "simulated distance %": route[f"{sl.DEFAULT_MODEL} distance %"].abs().mean(),
-                     "simulated final % (median)": route["final %"].median()})
-    return pd.DataFrame(rows).set_index("detector")
 
 
 def leave_one_person_out(recordings, detector: str = "chapter6",
@@ -621,57 +333,10 @@ def reference_recording_walks(recordings) -> list[Walk]:
 
 
 #: Which column of :func:`detector_grid` decides each placement group's default detector: the waist
-#: by the real walks' distance (mean of uncalibrated and calibrated), the feet by the count (they have
-#: no distance truth). Phones: :data:`PHONE_COUNT_TARGET_PCT` first, then the positions.
-GROUP_CRITERIA = {"waist": ("mobgap uncalibrated %", "mobgap calibrated %"),
-                  "phones": ("oxford count %", "ms-indoor fix/3 p75 m"), "feet": ("gaitmap count %",)}
-#: The project's step-count target for phones [%]: a phone's detector must count the Oxford phones
-#: within it (mean |error|) before the hand-held walks' positions decide (D-5.8).
-PHONE_COUNT_TARGET_PCT = 1.0
 
 
-def choose_track_detectors(grid: pd.DataFrame) -> dict[str, str]:
-    """Per placement group, the detector of ``grid`` (not ``auto``) with the smallest criterion.
+# --- along the strides: where the default model's error sits -----------------------------------
 
-    Phones are judged by both of their columns in turn: among the detectors that count the Oxford
-    phones within :data:`PHONE_COUNT_TARGET_PCT`, the one with the smallest 75th percentile at the
-    ms-indoor checkpoints (a fix at every 3rd point) — a phone's track is judged where it goes, not
-    only by how many steps it takes; if none meets the target, the best count.
-    """
-    named = grid.drop(index=[d for d in grid.index if d == "auto"])
-    chosen = {}
-    for group, columns in GROUP_CRITERIA.items():
-        if group == "phones":
-            count, position = columns
-            meeting = named[named[count] <= PHONE_COUNT_TARGET_PCT]
-            chosen[group] = str(meeting[position].idxmin() if len(meeting) else named[count].idxmin())
-        else:
-            chosen[group] = str(named[list(columns)].mean(axis=1).idxmin())
-    return chosen
-
-
-def simulated_route_spread(users=("A", "B", "C"), paces=("slow", "normal", "fast"), seeds=range(11, 16),
-                           detector: str = "auto") -> pd.DataFrame:
-    """:func:`simulated_route_runs` for every simulated user and pace on the thesis route: per
-    user × pace the mean |count error|, the median distance error and the median / worst final
-    error [%] over ``seeds``."""
-    from pdr_lib.simulate import simulate_walk
-
-    rows = []
-    for user in users:
-        for pace in paces:
-            walks = {s: simulate_walk(route="thesis", user=user, pace=pace, rate_hz=20.0, seed=s)
-                     for s in seeds}
-            runs = simulated_route_runs(walks, detector, [sl.DEFAULT_MODEL])
-            rows.append({"user": user, "pace": pace,
-                         "count %": float((100 * (runs["counted"] / runs["true steps"] - 1)).abs().mean()),
-                         "distance % (median)": float(runs[f"{sl.DEFAULT_MODEL} distance %"].median()),
-                         "final % (median)": float(runs["final %"].median()),
-                         "final % (worst)": float(runs["final %"].max())})
-    return pd.DataFrame(rows)
-
-
-#: Bins of step duration [s] and of stride length [m] for :func:`ratio_by`.
 DURATION_BINS = (0.0, 0.55, 0.65, 0.8, 3.0)
 STRIDE_BINS = (0.0, 0.6, 0.8, 1.0, 2.0)
 
