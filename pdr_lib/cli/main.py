@@ -347,13 +347,12 @@ def _command_in(argv: list[str]) -> str:
 def _numpy_environment() -> None:
     """numpy's settings for this process, set before numpy loads. One BLAS thread: the command
     line's arrays are tall and thin (a day × 2 or 3 columns), where OpenBLAS's threads cost more
-    than they save (0.37 s → 0.06 s for one calibration pass over a 24 h walk on two cores) and
-    give the same floats."""
+    than they save and give the same floats (measured on a 24 h walk: D-6.19)."""
     if "numpy" not in sys.modules:
         os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
         # And no transparent huge pages for numpy's large arrays: on a kernel that compacts memory
-        # to find them (defrag "madvise"), a 24 h pdr track spent 0.3–0.4 s more system time and
-        # 20 MB more peak memory with them (measured: sys 0.76–0.93 s → 0.41–0.47 s, 288 → 268 MB).
+        # to find them (defrag "madvise"), a 24 h pdr track spent more system time and more peak
+        # memory with them (measured: D-6.19).
         os.environ.setdefault("NUMPY_MADVISE_HUGEPAGE", "0")
 
 

@@ -7,9 +7,8 @@ bouts); this module only decides which of them a recording's sidecar allows and 
 
 Placement: the four waist methods (thesis 2.1–2.4) expect the vertical bounce of the trunk, the
 combined 2-axis method (2.5) the swing and impact of a foot. Used off its placement a method still
-runs, and says so: on the shipped recordings the waist methods miss 82–98 % of the foot's steps
-(count error, gaitmap) and the foot method is 24–26 % off at the waist or in a phone (mobgap,
-Oxford) — the step-detector comparison of notebook 02 (``figures/table-2-summary.csv``).
+runs, and says so; how far off it is on the shipped recordings (the step-detector comparison of
+notebook 02) is D-6.11.
 """
 
 from __future__ import annotations
@@ -63,10 +62,9 @@ def track_placement_warning(meta: dict) -> str | None:
 def phone_step_length_caveat(recording, sizing: dict | None) -> str | None:
     """One line when an uncalibrated model sized the steps of a phone (hand, pocket, bag…): the
     models describe the trunk's bounce at the waist (ch. 5), which a hand or a pocket passes on
-    damped or amplified. Measured on the 13 hand-held ms-indoor walks (the only phone walks with
-    a length truth): the default's summed lengths +9.2 % pooled over the straight legs between
-    waypoints, −24…+38 % per walk; a scale fitted on 12 of them changes the 13th's mean |error| only
-    from 16.1 to 14.1 % (DEVIATIONS D-9.6), so no separate phone model is used."""
+    damped or amplified. Measured on the hand-held ms-indoor walks (the only phone walks with a
+    length truth), a scale fitted on the others barely improves a held-out walk, so no separate
+    phone model is used (the numbers: D-9.6)."""
     from pdr_lib.track.defaults import placement_group
 
     if sizing is None or placement_group(recording) != "phones":

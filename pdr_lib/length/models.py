@@ -29,7 +29,7 @@ and 5.5, scaled by height / 1.70 m.
 
 The default (:data:`DEFAULT_MODEL`, no calibration needed) is Zijlstra & Hof's with their published
 c = 1.25 and the sensor height taken as 0.60 × the person's height (``--height``; 1.70 m when
-unknown): on the straight mobgap walks it is within 2–6 % uncalibrated (notebook 05).
+unknown), chosen by measurement on the mobgap walks (D-5.3, D-5.6; notebook 05).
 
 Every model is linear in its parameters, so a walk of known length is summarised by the per-walk sum
 of each basis term (:meth:`StepLengthModel.walk_sums`), and fitting is least squares on those sums
@@ -60,8 +60,8 @@ K_CODE = 0.95
 K_TABLE = 0.55
 #: Height assumed when the person's is not given [m] (a mid adult height).
 STANDARD_HEIGHT_M = 1.70
-#: Trunk sensor (waist belt, lower back) height as a fraction of body height: the mobgap
-#: participants' measured sensor heights are 0.58–0.62 of their heights (0.606, 0.617, 0.580).
+#: Trunk sensor (waist belt, lower back) height as a fraction of body height: read off the mobgap
+#: participants' measured sensor heights (D-5.3).
 SENSOR_HEIGHT_PER_HEIGHT = 0.60
 #: A step with no known duration (the first after a pause) is taken at this frequency [Hz].
 TYPICAL_STEP_HZ = 1.8
@@ -543,9 +543,8 @@ _TYPICAL = StepFeatures(np.array([1.0, 10.0]), np.array([1 / 1.2, 1 / 2.4]), np.
                         np.array([0.01, 0.06]))
 
 
-#: Heading change over one step [deg] that halves its length: fitted on the 172 mobgap reference
-#: strides (notebook 05 §6, ``step_length_eval.fit_turn_half_deg``): stride / Weinberg's (K = 1)
-#: is 0.61 below 5° of turn per step and 0.48 / 0.39 / 0.29 at 10 / 22 / 36°.
+#: Heading change over one step [deg] that halves its length: fitted on the mobgap reference
+#: strides (notebook 05 §6, :func:`pdr_lib.studies.step_length.fit_turn_half_deg`; the fit: D-5.4).
 TURN_HALF_DEG = 31.0
 
 

@@ -53,8 +53,8 @@ DEFAULT_EFFECTS = {name: on for name, (on, _) in EFFECTS.items()}
 #: Sizes of the effects (all switchable above); the notebook gives each its source or measurement.
 ACC_NOISE_MS2 = 0.02         # white noise σ per sample, m/s² (≈ 1 count)
 ACC_BIAS_MS2 = 0.1           # bias σ per axis, m/s²
-MOUNT_PITCH_DEG = 10.0       # σ of the belt's pitch, degrees (mobgap standing: RMS ≈ 10°)
-MOUNT_ROLL_DEG = 4.0         # σ of the belt's roll, degrees (mobgap standing: RMS ≈ 4°)
+MOUNT_PITCH_DEG = 10.0       # σ of the belt's pitch, degrees (sized on mobgap standing: D-S.4)
+MOUNT_ROLL_DEG = 4.0         # σ of the belt's roll, degrees (sized on mobgap standing: D-S.4)
 MAG_NOISE_UT = 0.05          # white noise σ, µT
 HARD_IRON_UT = 3.0           # σ per axis, µT
 SOFT_IRON = 0.05             # σ of the symmetric distortion matrix's entries (I + E)

@@ -84,7 +84,7 @@ class Walker:
     length_cadence_corr: float = 0.6
     #: Scale of the pendulum arc's horizontal argument: 1 is the plain compass-gait pendulum. Zijlstra &
     #: Hof's correction (real step / pendulum step ≈ 1.25) is not put in: it emerges from the
-    #: transition (the simulated walk, read back their way, gives ≈ 1.3; evidence notebook 07 §2).
+    #: transition (the simulated walk read back their way: D-S.4, evidence notebook 07 §2).
     pendulum_c: float = 1.0
     #: Duration of the step-to-step transition between pendulum arcs, as a fraction of a step:
     #: fitted so that the per-step peak-to-peak vertical acceleration matches the median of the

@@ -287,8 +287,8 @@ def leave_one_person_out(recordings, detector: str = "chapter6",
                          calibration: str = "straight") -> pd.DataFrame:
     """The default model end to end on mobgap with its two constants fitted on the *other* people.
 
-    The sensor-height ratio (:data:`step_length.SENSOR_HEIGHT_PER_HEIGHT`, 0.60) and the turn constant
-    (:data:`step_length.TURN_HALF_DEG`, 31°) were read off these same three people; here each person
+    The sensor-height ratio (:data:`step_length.SENSOR_HEIGHT_PER_HEIGHT`) and the turn constant
+    (:data:`step_length.TURN_HALF_DEG`) were read off these same three people; here each person
     is judged with the ratio of the other two's sidecars and a ``half`` fitted on the other two's
     strides (:func:`fit_turn_half_deg`). One row per walk: the constants used, the signed distance
     error uncalibrated and calibrated on one walk of the same person (``calibration``).
