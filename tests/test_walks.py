@@ -12,11 +12,11 @@ import pytest
 from pdr_lib.cli.main import main
 from pdr_lib.evaluation.walks import (
     anchor,
+    error_spread,
     evaluate_walk,
     leave_one_out_rotation,
     map_rotation,
     score_walks,
-    spread,
     steps_track,
     track_walks,
 )
@@ -54,13 +54,44 @@ def test_map_rotation_recovers_a_known_turn():
     assert map_rotation([(steps, checkpoints)]) == pytest.approx(20.0)
 
 
+@pytest.mark.parametrize("rotation", [-170.0, -35.0, 0.0, 20.0, 90.0, 179.0])
+def test_map_rotation_turns_a_rotated_track_back_onto_the_map(rotation):
+    """An L-shaped walk (east 10 m, then north 6 m) whose headings are all off by −rotation: the
+    rotation is recovered from both legs, from the first leg alone, and by the floor's bearing error
+    with the opposite sign; adding it puts the track's corners on the checkpoints."""
+    from pdr_lib.evaluation.heading import floor_bearing_error, segment_bearings
+
+    rng = np.random.default_rng(7)
+    checkpoints = [{"t": 0.0, "x": 0.0, "y": 0.0}, {"t": 10.0, "x": 10.0, "y": 0.0},
+                   {"t": 16.0, "x": 10.0, "y": 6.0}]
+    true = np.where(np.arange(1.0, 17.0) <= 10.0, 90.0, 0.0)
+    sway = rng.normal(0.0, 3.0, true.size)
+    sway -= np.where(true == 90.0, sway[true == 90.0].mean(), sway[true == 0.0].mean())  # each leg's mean 0
+    steps = pd.DataFrame({"t": np.arange(1.0, 17.0), "length_m": 1.0,
+                          "heading_deg": (true - rotation + sway) % 360})
+    assert map_rotation([(steps, checkpoints)]) == pytest.approx(rotation, abs=0.2)
+    assert map_rotation([(steps, checkpoints[:2])]) == pytest.approx(rotation, abs=0.2)
+    track_ = steps_track(steps, 0.0, heading_offset_deg=map_rotation([(steps, checkpoints)]))
+    np.testing.assert_allclose(track_[[10, 16], 1:], [[10.0, 0.0], [10.0, 6.0]], atol=0.3)
+    segments = segment_bearings(steps["t"], steps["heading_deg"], checkpoints, min_length_m=1.0)
+    error = floor_bearing_error({"walk": segments})
+    assert (error + rotation + 180.0) % 360.0 - 180.0 == pytest.approx(0.0, abs=3.0)
+
+
+def test_map_rotation_needs_a_step_on_a_leg():
+    checkpoints = [{"t": 0.0, "x": 0.0, "y": 0.0}, {"t": 10.0, "x": 10.0, "y": 0.0}]
+    with pytest.raises(ValueError, match="no legs with steps"):
+        map_rotation([(straight_steps(0.0).assign(t=20.0), checkpoints)])
+
+
 def test_dead_reckoning_table_roles_and_errors():
     checkpoints = [{"name": "a", "t": 0.0, "x": 0.0, "y": 0.0}, {"name": "b", "t": 10.0, "x": 10.0, "y": 0.0},
                    {"name": "c", "t": 10.5, "x": 10.0, "y": 3.0}]
     evaluation = evaluate_walk(straight_steps(90.0), 0.0, checkpoints)
     assert list(evaluation.table["role"]) == ["start", "scored", "scored"]
     np.testing.assert_allclose(evaluation.table["error_m"], [0.0, 0.0, 3.0], atol=1e-9)
-    assert evaluation.summary["n_scored"] == 2 and evaluation.summary["max_m"] == pytest.approx(3.0)
+    summary = evaluation.checkpoint_summary
+    assert summary["n_scored"] == 2 and summary["max_m"] == pytest.approx(3.0)
 
 
 def test_fixes_are_not_scored():
@@ -72,8 +103,8 @@ def test_fixes_are_not_scored():
 def test_real_walks_fixes_beat_dead_reckoning():
     other = DATA / "ms-indoor" / "5dd3bbd344333f00067aa804.csv"
     walks = track_walks([read_recording(WALK), read_recording(other)])
-    dead = spread(score_walks(walks))
-    smooth = spread(score_walks(walks, fix_every=3, method="smooth"))
+    dead = error_spread(score_walks(walks))
+    smooth = error_spread(score_walks(walks, fix_every=3, method="smooth"))
     assert smooth["p75_m"] < 0.5 * dead["p75_m"]
     rotation = leave_one_out_rotation(walks)
     assert set(rotation) == {w.name for w in walks} and all(abs(v) < 45 for v in rotation.values())
@@ -99,7 +130,8 @@ def test_pdr_evaluate_json_matches_the_library(capsys):
     setup = setup_heading(recording)  # --heading auto, as pdr track: the best source the recording has
     result = track(recording, heading_source=setup.source(recording))
     checkpoints = from_sidecar(recording.truth)
-    expected = evaluate_walk(result.steps, result.start_t, checkpoints, checkpoints[::3], "smooth").summary
+    expected = evaluate_walk(result.steps, result.start_t, checkpoints, checkpoints[::3],
+                             "smooth").checkpoint_summary
     assert report["heading"] == setup.summary()
     assert report["method"] == "smooth"  # the default: a recorded walk is finished
     assert report["summary"]["p75_m"] == pytest.approx(expected["p75_m"], abs=1e-3)

@@ -23,6 +23,7 @@ import pandas as pd
 
 from pdr_lib.evaluation.track import checkpoint_errors
 from pdr_lib.signal.filters import gravity_estimate
+from pdr_lib.signal.yaw import yaw_about_up_deg
 from pdr_lib.track.fixes import FixFilterParams, apply_fixes, every_nth, snap_to_fixes
 from pdr_lib.track.positions import position_at
 
@@ -89,7 +90,7 @@ def walk_table(track: np.ndarray, checkpoints: list[dict], fixes: list[dict] = (
     return table
 
 
-def summary(table: pd.DataFrame) -> dict:
+def checkpoint_summary(table: pd.DataFrame) -> dict:
     """Scored checkpoints: how many, median, 75th percentile and largest error [m], distance walked."""
     errors = table.loc[table["role"] == "scored", "error_m"].to_numpy(float)
     if not len(errors):
@@ -102,7 +103,8 @@ def summary(table: pd.DataFrame) -> dict:
 
 @dataclass
 class WalkEvaluation:
-    """One walk scored: the track in the map frame, the checkpoint table and its summary."""
+    """One walk scored: the track in the map frame, the checkpoint table and its
+    :func:`checkpoint_summary`."""
 
     method: str  # "dead reckoning", or one of FIX_METHODS
     track: np.ndarray
@@ -110,8 +112,8 @@ class WalkEvaluation:
     fixes: list
 
     @property
-    def summary(self) -> dict:
-        return summary(self.table)
+    def checkpoint_summary(self) -> dict:
+        return checkpoint_summary(self.table)
 
 
 def evaluate_walk(steps: pd.DataFrame, start_t: float, checkpoints: list[dict],
@@ -147,7 +149,10 @@ def evaluate_every_nth(steps, start_t, checkpoints, n: int = 3, method: str = "f
 
 def leg_heading_offsets(steps: pd.DataFrame, checkpoints: list[dict]) -> pd.DataFrame:
     """Per leg between checkpoints: its true direction, the steps' mean measured heading, their
-    difference (true − measured, deg, signed) and the leg's length — the map's rotation seen by one leg."""
+    difference (true − measured, deg, signed) and the leg's length — the map's rotation seen by one
+    leg (the convention of :func:`map_rotation`). A leg's steps are those completed after its first
+    checkpoint was passed, up to and including its second (``a.t < t ≤ b.t``); a leg without a step,
+    or of zero length, has no row."""
     t = steps["t"].to_numpy(float)
     heading = np.deg2rad(steps["heading_deg"].to_numpy(float))
     rows = []
@@ -165,10 +170,23 @@ def leg_heading_offsets(steps: pd.DataFrame, checkpoints: list[dict]) -> pd.Data
 
 
 def map_rotation(walks) -> float:
-    """The heading offset [deg] from measured headings to a floor map's frame, from walks on that floor.
+    """The map's rotation [deg]: the angle to add to measured headings so that the steps point along
+    a floor map's legs — from walks on that floor.
 
-    ``walks``: pairs (steps, checkpoints). The length-weighted circular mean of every leg's offset —
-    what a student would measure once per building by walking a few known legs.
+    The convention, for every map rotation in the library: the map's x axis is east (or the floor
+    plan's x), y north (or the plan's y); a leg from checkpoint a to b has the bearing
+    ``atan2(x_b − x_a, y_b − y_a)``, degrees clockwise from the map's y axis; the rotation is that
+    bearing minus the measured heading, in (−180°, 180°]. Added to every heading
+    (``heading_offset_deg`` of :func:`steps_track` and of the tracker, ``pdr track --heading-offset``)
+    it turns the track onto the map: a positive rotation turns it clockwise.
+
+    ``walks``: pairs (steps, checkpoints); the legs are those of :func:`leg_heading_offsets`, and the
+    rotation is the length-weighted circular mean of their offsets — what a student would measure once
+    per building by walking a few known legs. Pass ``(steps, checkpoints[:2])`` for the first leg
+    alone (the one use of the truth before a walk is scored, D-6.12). Raises ``ValueError`` when no
+    leg has a step. (A heading source's constant bearing error on a floor, the circular median of its
+    segment errors, is the same angle with the opposite sign:
+    :func:`pdr_lib.evaluation.heading.floor_bearing_error`.)
     """
     legs = pd.concat([leg_heading_offsets(s, c) for s, c in walks], ignore_index=True)
     if legs.empty:
@@ -260,7 +278,7 @@ def leave_one_out_rotation(walks: list[TrackedWalk]) -> dict:
             for w in walks}
 
 
-def spread(errors: pd.DataFrame, min_route_m: float = 0.0) -> dict:
+def error_spread(errors: pd.DataFrame, min_route_m: float = 0.0) -> dict:
     """75th percentile over all checkpoints (pooled) and over each walk (min, median, max) [m]."""
     errors = errors[errors["route_m"] >= min_route_m]
     per_walk = errors.groupby("walk")["error_m"].quantile(0.75)
@@ -273,7 +291,8 @@ def spread(errors: pd.DataFrame, min_route_m: float = 0.0) -> dict:
 
 def relative_yaw_deg(recording, at_t, gravity_window_s: float = 1.0) -> np.ndarray:
     """The device's turn since the start [deg, clockwise] at times ``at_t``: the angular rate about
-    gravity (accelerometer averaged over ``gravity_window_s``) integrated — a heading up to a constant.
+    gravity (accelerometer averaged over ``gravity_window_s``) integrated by the trapezoid rule
+(:func:`pdr_lib.signal.yaw.yaw_about_up_deg`) — a heading up to a constant.
 
     A cross-check of the compass, independent of the magnetic field; not a heading source (chapter 4's
     fusion belongs in :mod:`pdr_lib.heading.sources`). Clockwise seen from above is a negative rate about up.
@@ -286,8 +305,7 @@ def relative_yaw_deg(recording, at_t, gravity_window_s: float = 1.0) -> np.ndarr
     acc = samples[["ax", "ay", "az"]].to_numpy(float)
     up = gravity_estimate(acc, recording.rate_hz, gravity_window_s)
     up /= np.linalg.norm(up, axis=1, keepdims=True)
-    rate_up = np.sum(samples[["gx", "gy", "gz"]].to_numpy(float) * up, axis=1)
-    yaw = -np.rad2deg(np.concatenate(([0.0], np.cumsum(0.5 * (rate_up[1:] + rate_up[:-1]) * np.diff(t)))))
+    yaw = yaw_about_up_deg(samples[["gx", "gy", "gz"]].to_numpy(float), up, t, rule="trapezoid")
     return np.interp(np.asarray(at_t, dtype=float), t, yaw)
 
 

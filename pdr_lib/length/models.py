@@ -29,7 +29,7 @@ and 5.5, scaled by height / 1.70 m.
 
 The default (:data:`DEFAULT_MODEL`, no calibration needed) is Zijlstra & Hof's with their published
 c = 1.25 and the sensor height taken as 0.60 × the person's height (``--height``; 1.70 m when
-unknown): on the straight mobgap walks it is within 2–6 % uncalibrated (notebook 05).
+unknown), chosen by measurement on the mobgap walks (D-5.3, D-5.6; notebook 05).
 
 Every model is linear in its parameters, so a walk of known length is summarised by the per-walk sum
 of each basis term (:meth:`StepLengthModel.walk_sums`), and fitting is least squares on those sums
@@ -60,8 +60,8 @@ K_CODE = 0.95
 K_TABLE = 0.55
 #: Height assumed when the person's is not given [m] (a mid adult height).
 STANDARD_HEIGHT_M = 1.70
-#: Trunk sensor (waist belt, lower back) height as a fraction of body height: the mobgap
-#: participants' measured sensor heights are 0.58–0.62 of their heights (0.606, 0.617, 0.580).
+#: Trunk sensor (waist belt, lower back) height as a fraction of body height: read off the mobgap
+#: participants' measured sensor heights (D-5.3).
 SENSOR_HEIGHT_PER_HEIGHT = 0.60
 #: A step with no known duration (the first after a pause) is taken at this frequency [Hz].
 TYPICAL_STEP_HZ = 1.8
@@ -98,11 +98,17 @@ def weinberg(delta_a, K: float = K_CODE, units: str = "g"):
     return K * np.power(delta, 0.25)
 
 
-def fit_weinberg_K(delta_a, true_lengths, units: str = "g") -> float:
-    """Least-squares K making :func:`weinberg` match ``true_lengths`` [m] (one value per step)."""
-    root = weinberg(delta_a, 1.0, units)
-    true_lengths = np.asarray(true_lengths, dtype=float)
-    return float(np.dot(root, true_lengths) / np.dot(root, root))
+def fit_weinberg_K(delta_a, distance_m: float, units: str = "g", turn_deg=None,
+                   turn_half_deg: float | None = None) -> float:
+    """Weinberg's K (for ΔA in ``units``) that makes a walk's steps add up to ``distance_m`` [m]:
+    ``K = D / Σ ΔA_i^¼`` (each term shortened by :func:`turn_factor` of ``turn_deg`` when
+    ``turn_half_deg`` is set) — the calibration of ch. 5.2/5.4, which is :func:`fit_model_from_sums`
+    on a :class:`Weinberg` model and one walk. ``delta_a`` [m/s²] per step (:func:`weinberg`)."""
+    delta = np.asarray(delta_a, dtype=float)
+    model = Weinberg(1.0, units)
+    nan = np.full(delta.shape, np.nan)
+    sums = model.walk_sums(StepFeatures(delta, nan, nan, nan), turn_deg, turn_half_deg)
+    return float(fit_model_from_sums(model, [sums], [float(distance_m)]).K)
 
 
 def constant(n_steps: int, length_m: float = 0.5) -> np.ndarray:
@@ -283,9 +289,18 @@ class StepLengthModel:
         columns = [np.asarray(c, dtype=float) for c in (delta_a, duration, variance, excursion)]
         return np.array([self.length(*row) for row in zip(*(c.tolist() for c in columns))], dtype=float)
 
-    def walk_sums(self, f: StepFeatures) -> np.ndarray:
-        """Sum over a walk's steps of each basis term: the walk's length is ``walk_sums · θ``."""
-        return self.basis(f).sum(axis=0) if len(f) else np.zeros(len(self.param_names))
+    def walk_sums(self, f: StepFeatures, turn_deg=None, turn_half_deg: float | None = None) -> np.ndarray:
+        """Sum over a walk's steps of each basis term: the walk's length is ``walk_sums · θ``.
+
+        With ``turn_half_deg`` set, each step's terms are first shortened by :func:`turn_factor` of
+        its heading change ``turn_deg`` [deg], as the tracker shortens the step (ch. 5.4): the sums
+        every calibration fits on (:func:`fit_model_from_sums`)."""
+        if not len(f):
+            return np.zeros(len(self.param_names))
+        basis = self.basis(f)
+        if turn_half_deg is not None:
+            basis = basis * turn_factor(turn_deg, turn_half_deg)[:, None]
+        return basis.sum(axis=0)
 
     def with_theta(self, theta) -> StepLengthModel:
         return replace(self, **{n: float(v) for n, v in zip(self.param_names, theta)})
@@ -528,10 +543,9 @@ _TYPICAL = StepFeatures(np.array([1.0, 10.0]), np.array([1 / 1.2, 1 / 2.4]), np.
                         np.array([0.01, 0.06]))
 
 
-#: Heading change over one step [deg] that halves its length: fitted on the 172 mobgap reference
+#: Heading change over one step [deg] that halves its length: fitted on the mobgap reference
 #: strides (``notebooks/evidence/05_step_length_models.ipynb`` §5,
-#: ``step_length_eval.fit_turn_half_deg``): stride / Weinberg's (K = 1)
-#: is 0.61 below 5° of turn per step and 0.48 / 0.39 / 0.29 at 10 / 22 / 36°.
+#: :func:`pdr_lib.studies.step_length.fit_turn_half_deg`; the fit: D-5.4).
 TURN_HALF_DEG = 31.0
 
 
