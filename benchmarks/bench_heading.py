@@ -21,7 +21,7 @@ import numpy as np
 from pdr_lib.heading.sources import FusedHeading
 from pdr_lib.io.recording import ensure_uniform, read_recording
 from pdr_lib.paths import DATA
-from pdr_lib.track.tracker import columns_of
+from pdr_lib.track.batch import columns_of
 
 TARGET_SAMPLES_PER_S = 200_000
 RECORDING = "ms-indoor/5dd3ac0427889b0006b76db6.csv"

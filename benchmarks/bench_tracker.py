@@ -35,7 +35,8 @@ import numpy as np
 
 from pdr_lib.conventions import STANDARD_GRAVITY
 from pdr_lib.heading.sources import CompassHeading
-from pdr_lib.track.tracker import Tracker, TrackerParams
+from pdr_lib.track.params import TrackerParams
+from pdr_lib.track.tracker import Tracker
 
 RATE_HZ = 20.0
 TARGET_SAMPLES_PER_S = 200_000

@@ -5,8 +5,9 @@ import pytest
 
 from pdr_lib.io.recording import read_recording
 from pdr_lib.paths import DATA
+from pdr_lib.track.batch import track
 from pdr_lib.track.dead_reckoning import map_rotation_from_first_leg, step_by_step
-from pdr_lib.track.tracker import TrackerParams, track
+from pdr_lib.track.params import TrackerParams
 
 
 def test_headings_move_north_east_south_west():

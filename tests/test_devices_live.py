@@ -20,8 +20,9 @@ from pdr_lib.devices.live import (
 )
 from pdr_lib.io.recording import write_recording
 from pdr_lib.simulate import simulate_walk
+from pdr_lib.track.batch import track
 from pdr_lib.track.defaults import default_config
-from pdr_lib.track.tracker import TrackerParams, track
+from pdr_lib.track.params import TrackerParams
 
 
 @pytest.fixture(scope="module")

@@ -28,7 +28,7 @@ from pdr_lib.devices.reader import DevicePort, RowMerger, pty_identity
 from pdr_lib.devices.recorder import DeviceSpec, record, record_to_file
 from pdr_lib.io.recording import read_recording, write_recording
 from pdr_lib.simulate import simulate_walk
-from pdr_lib.track.tracker import track
+from pdr_lib.track.batch import track
 
 PDR = [sys.executable, "-m", "pdr_lib"]
 

@@ -139,7 +139,7 @@ def test_read_fixes_reports_bad_json_with_its_line(tmp_path):
 
 
 def test_step_events_or_their_frame_give_the_same_track():
-    from pdr_lib.track.tracker import StepEvent
+    from pdr_lib.track.events import StepEvent
 
     steps, truth = square_walk(bias_deg=8.0)
     events = [StepEvent(t, i, length, heading, 0.0, 0.0, 1.0)

@@ -82,7 +82,7 @@ def test_no_fix_budget_true_heading_and_length_is_exact_and_each_error_is_seen()
 def test_the_real_walks_budget():
     from pdr_lib.heading.setup import setup_heading
     from pdr_lib.studies.heading_corrections import ms_indoor_recordings
-    from pdr_lib.track.tracker import columns_of
+    from pdr_lib.track.batch import columns_of
 
     recordings = ms_indoor_recordings()
     headings = {n: setup_heading(r).source(r).update(columns_of(r)) for n, r in recordings.items()}

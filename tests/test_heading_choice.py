@@ -15,7 +15,7 @@ from pdr_lib.heading.magcal import Calibration
 from pdr_lib.heading.setup import calibration_test, magnetometer_fault, setup_heading
 from pdr_lib.io.recording import Recording, ensure_uniform, write_recording
 from pdr_lib.studies.heading_defaults import stress_walk, walk_errors
-from pdr_lib.track.tracker import columns_of, track
+from pdr_lib.track.batch import columns_of, track
 
 
 def _calm_walk(seed=5):

@@ -13,7 +13,7 @@ from pdr_lib.heading.sources import FusedHeading, HistogramMedian
 from pdr_lib.io.recording import ensure_uniform
 from pdr_lib.signal.filters import MovingSum, samples_for
 from pdr_lib.studies.heading_defaults import rotate_about, stress_walk, walk_errors
-from pdr_lib.track.tracker import columns_of
+from pdr_lib.track.batch import columns_of
 
 
 def _walk(seed, **options):

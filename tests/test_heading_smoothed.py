@@ -18,7 +18,7 @@ from pdr_lib.heading.sources import (
     source_for,
 )
 from pdr_lib.io.recording import Recording
-from pdr_lib.track.tracker import track
+from pdr_lib.track.batch import track
 
 STEEL = np.array([15.0, -15.0, 18.0])  # µT, east/north/up: the field's direction pulled ~50°
 

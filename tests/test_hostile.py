@@ -350,13 +350,14 @@ def test_recording_error_for_a_file_that_vanishes(tmp_path):
 
 def test_batch_tracking_in_chunks_equals_one_update(monkeypatch, walk):
     """track() feeds the tracker in BATCH_CHUNK pieces to bound memory; the steps are the same bits."""
-    from pdr_lib.track import tracker as tracker_module
+    from pdr_lib.track import batch
+    from pdr_lib.track.events import events_frame
 
     recording = read_recording(walk)
-    one = tracker_module.make_tracker(recording)
-    whole = tracker_module.events_frame(one.update(tracker_module.columns_of(recording)) + one.flush())
-    monkeypatch.setattr(tracker_module, "BATCH_CHUNK", 37)
-    chunked = tracker_module.track(recording).steps
+    one = batch.make_tracker(recording)
+    whole = events_frame(one.update(batch.columns_of(recording)) + one.flush())
+    monkeypatch.setattr(batch, "BATCH_CHUNK", 37)
+    chunked = batch.track(recording).steps
     assert len(whole) == 144 and chunked.equals(whole)
 
 

@@ -10,7 +10,8 @@ import pytest
 from pdr_lib.conventions import STANDARD_GRAVITY
 from pdr_lib.io.recording import ensure_uniform, from_arrays
 from pdr_lib.steps import METHODS
-from pdr_lib.track.tracker import columns_of, events_frame, iter_chunks, make_tracker, track
+from pdr_lib.track.batch import columns_of, iter_chunks, make_tracker, track
+from pdr_lib.track.events import events_frame
 
 
 def _walk(t):

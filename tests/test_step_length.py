@@ -10,7 +10,9 @@ from pdr_lib.io.recording import from_arrays, write_recording
 from pdr_lib.length import models as sl
 from pdr_lib.simulate import simulate_walk, write_walk
 from pdr_lib.steps import DETECTORS
-from pdr_lib.track.tracker import TrackerParams, columns_of, events_frame, iter_chunks, make_tracker, track
+from pdr_lib.track.batch import columns_of, iter_chunks, make_tracker, track
+from pdr_lib.track.events import events_frame
+from pdr_lib.track.params import TrackerParams
 
 
 def random_features(n, rng):

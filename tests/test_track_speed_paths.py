@@ -23,14 +23,9 @@ from pdr_lib.heading import magcal
 from pdr_lib.heading.setup import setup_heading
 from pdr_lib.io.recording import ensure_uniform, read_recording
 from pdr_lib.length import models as sl
-from pdr_lib.track.tracker import (
-    STEP_COLUMNS,
-    TrackerParams,
-    columns_of,
-    has_heading,
-    iter_chunks,
-    make_tracker,
-)
+from pdr_lib.track.batch import columns_of, has_heading, iter_chunks, make_tracker
+from pdr_lib.track.events import STEP_COLUMNS
+from pdr_lib.track.params import TrackerParams
 
 DATA = Path(__file__).resolve().parent.parent / "data"
 
@@ -370,21 +365,21 @@ def test_rows_as_json_leaves_what_it_cannot_write_to_json():
 
 @pytest.mark.parametrize("detector", [None, "peak"])
 def test_chunks_prepared_ahead_give_the_same_steps_bit_for_bit(detector, monkeypatch):
-    import pdr_lib.track.tracker as tracker_module
+    import pdr_lib.track.batch as batch
     from pdr_lib.steps import METHODS
 
     recording = ensure_uniform(read_recording(DATA / "ms-indoor" / "5dd3a32544333f00067aa5ab.csv"))
 
     def steps():
-        return tracker_module.track(recording, TrackerParams(turn_half_deg=31.0), heading="magnetometer",
-                                    detector=METHODS[detector]() if detector else None).steps
+        return batch.track(recording, TrackerParams(turn_half_deg=31.0), heading="magnetometer",
+                           detector=METHODS[detector]() if detector else None).steps
 
     plain = steps()
     prepared = []
-    original = tracker_module._prepared_ahead
-    monkeypatch.setattr(tracker_module, "PREPARE_AHEAD_SAMPLES", 0)  # this short walk counts as long
-    monkeypatch.setattr(tracker_module, "BATCH_CHUNK", 1000)  # several chunks, two ahead
-    monkeypatch.setattr(tracker_module, "_prepared_ahead", lambda *a: prepared.append(1) or original(*a))
+    original = batch._prepared_ahead
+    monkeypatch.setattr(batch, "PREPARE_AHEAD_SAMPLES", 0)  # this short walk counts as long
+    monkeypatch.setattr(batch, "BATCH_CHUNK", 1000)  # several chunks, two ahead
+    monkeypatch.setattr(batch, "_prepared_ahead", lambda *a: prepared.append(1) or original(*a))
     ahead = steps()
     assert prepared and len(plain) > 20
     for name in STEP_COLUMNS:
@@ -392,7 +387,8 @@ def test_chunks_prepared_ahead_give_the_same_steps_bit_for_bit(detector, monkeyp
 
 
 def test_an_error_while_preparing_ahead_is_raised_in_the_callers_thread():
-    from pdr_lib.track.tracker import Tracker, _prepared_ahead
+    from pdr_lib.track.batch import _prepared_ahead
+    from pdr_lib.track.tracker import Tracker
 
     class Broken:
         def reset(self):

@@ -18,18 +18,11 @@ from pdr_lib.evaluation.track import (
 from pdr_lib.heading.sources import CompassHeading
 from pdr_lib.io.recording import from_arrays
 from pdr_lib.length.models import convert_K, fit_weinberg_K, weinberg
+from pdr_lib.track.batch import calibrate_K, columns_of, iter_chunks, make_tracker, track
+from pdr_lib.track.events import events_frame
+from pdr_lib.track.params import TrackerParams
 from pdr_lib.track.positions import position_at
-from pdr_lib.track.tracker import (
-    Tracker,
-    TrackerParams,
-    calibrate_K,
-    columns_of,
-    events_frame,
-    iter_chunks,
-    make_tracker,
-    track,
-    track_queue,
-)
+from pdr_lib.track.tracker import Tracker, track_queue
 
 
 def synthetic_walk(rate_hz=20.0, cadence_hz=1.8, walk_s=20.0, standing_s=3.0, heading_deg=30.0,

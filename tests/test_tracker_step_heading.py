@@ -9,17 +9,10 @@ from pdr_lib.conventions import STANDARD_GRAVITY, wrap_degrees_signed
 from pdr_lib.evaluation.heading import circular_mean_deg
 from pdr_lib.io.recording import from_arrays
 from pdr_lib.steps import METHODS
-from pdr_lib.track.tracker import (
-    STEP_HEADINGS,
-    Tracker,
-    TrackerParams,
-    circular_means_of_segments,
-    columns_of,
-    events_frame,
-    iter_chunks,
-    make_tracker,
-    track,
-)
+from pdr_lib.track.batch import columns_of, iter_chunks, make_tracker, track
+from pdr_lib.track.events import events_frame
+from pdr_lib.track.params import STEP_HEADINGS, TrackerParams
+from pdr_lib.track.tracker import Tracker, circular_means_of_segments
 
 
 def synthetic_walk(rate_hz=50.0, cadence_hz=1.8, walk_s=20.0, standing_s=3.0, heading_deg=30.0, noise=0.05,

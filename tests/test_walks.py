@@ -23,7 +23,7 @@ from pdr_lib.evaluation.walks import (
 from pdr_lib.io.checkpoints import from_sidecar
 from pdr_lib.io.recording import read_recording
 from pdr_lib.paths import DATA
-from pdr_lib.track.tracker import track
+from pdr_lib.track.batch import track
 
 WALK = DATA / "ms-indoor" / "5dd3ac0427889b0006b76db6.csv"
 

@@ -32,7 +32,10 @@ from matplotlib.figure import Figure
 from pdr_lib.heading.sources import source_for
 from pdr_lib.io.recording import Recording
 from pdr_lib.plots.style import PNG_METADATA, figure, use_style, write_figure
-from pdr_lib.track.tracker import StepEvent, Tracker, TrackerParams, columns_of, iter_chunks
+from pdr_lib.track.batch import columns_of, iter_chunks
+from pdr_lib.track.events import StepEvent
+from pdr_lib.track.params import TrackerParams
+from pdr_lib.track.tracker import Tracker
 
 
 class LiveTrack:

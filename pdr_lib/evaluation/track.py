@@ -95,7 +95,7 @@ IMPLEMENTATIONS = ("faithful port, K 0.95", "tracker, K 0.95", "tracker, K calib
 def calibrate_users(users=("A", "B", "C"), pace="normal", seed=10_000, rate_hz=20.0) -> dict:
     """K (for ΔA in g) per user from one straight 75 m walk, the calibration walk of ch. 5.2/5.4."""
     from pdr_lib.simulate import simulate_walk
-    from pdr_lib.track.tracker import calibrate_K
+    from pdr_lib.track.batch import calibrate_K
 
     result = {}
     for i, user in enumerate(users):
@@ -107,8 +107,9 @@ def calibrate_users(users=("A", "B", "C"), pace="normal", seed=10_000, rate_hz=2
 def route_run(user="B", pace="normal", seed=1, K_by_user=None, rate_hz=20.0, walk=None) -> dict:
     """One simulated thesis-route walk tracked by each implementation: tracks and checkpoint tables."""
     from pdr_lib.simulate import simulate_walk
+    from pdr_lib.track.batch import track
+    from pdr_lib.track.params import TrackerParams
     from pdr_lib.track.thesis_port import ThesisOptions, run_port
-    from pdr_lib.track.tracker import TrackerParams, track
 
     walk = walk or simulate_walk(route="thesis", user=user, pace=pace, rate_hz=rate_hz, seed=seed)
     recording = walk.recording

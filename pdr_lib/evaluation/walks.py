@@ -217,7 +217,7 @@ def track_walks(recordings, params=None, heading_source_for=None, heading: str =
     ``step_config`` (a :class:`pdr_lib.track.step_config.StepConfig`) a step-length model and detector
     (default: the tracker's own, Weinberg with ``params.K``)."""
     from pdr_lib.io.checkpoints import from_sidecar
-    from pdr_lib.track.tracker import track
+    from pdr_lib.track.batch import track
 
     walks = []
     for recording in recordings:

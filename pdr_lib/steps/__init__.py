@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from pdr_lib.steps.band_peaks import BandPeakBoutDetector, BandPeakDetector, BandPeakShortBoutDetector
 from pdr_lib.steps.base import Step, StepDetector, StepEvents, StepStream
+from pdr_lib.steps.chapter6 import Chapter6Detector
 from pdr_lib.steps.combined import CombinedDetector
 from pdr_lib.steps.pan_tompkins import PanTompkinsDetector
 from pdr_lib.steps.peak import PeakDetector
@@ -41,8 +42,11 @@ ORIGINS = {**{name: f"thesis {section}" for name, section in SECTIONS.items()},
 #: among ``pdr steps``' methods, which are judged on the count alone (D-2.8, D-5.8).
 TRACKER_METHODS: dict[str, type[StepDetector]] = {"band-peaks-bouts4": BandPeakShortBoutDetector}
 ORIGINS["band-peaks-bouts4"] = "band-peaks inside walking bouts of >= 4 steps, not in the thesis"
+#: The tracker's own rules (``pdr track --detector chapter6``, its default before D-0.8), built by the
+#: tracker from its settings (:meth:`pdr_lib.track.params.TrackerParams.chapter6_detector`).
+ORIGINS[Chapter6Detector.name] = "thesis 6.2, the tracker's step rules (corrected, D-6.1-D-6.8)"
 
 __all__ = ["DETECTORS", "METHODS", "ORIGINS", "SECTIONS", "TRACKER_METHODS", "BandPeakBoutDetector",
-           "BandPeakDetector", "BandPeakShortBoutDetector",
+           "BandPeakDetector", "BandPeakShortBoutDetector", "Chapter6Detector",
            "Step", "StepDetector", "StepEvents", "StepStream", "CombinedDetector", "PanTompkinsDetector",
            "PeakDetector", "TemplateDetector", "ZeroCrossingDetector"]

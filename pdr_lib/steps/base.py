@@ -70,9 +70,11 @@ class StepEvents:
     def __len__(self) -> int:
         return len(self.times)
 
-    def at_times(self, t: np.ndarray) -> StepEvents:
-        """The same events with times read from a time axis ``t`` (one value per input sample)."""
-        return StepEvents(np.asarray(t)[self.index], self.index, self.a_max, self.a_min, self.duration)
+    def at_times(self, t: np.ndarray, after: int = 0, delay_s: float = 0.0) -> StepEvents:
+        """The same events with times read from a time axis ``t`` (one value per input sample): sample
+        ``index + after``'s, less ``delay_s`` (:meth:`StepDetector.step_timing`)."""
+        return StepEvents(np.asarray(t)[self.index + after] - delay_s, self.index, self.a_max, self.a_min,
+                          self.duration)
 
 
 class Core:
@@ -111,7 +113,17 @@ class StepStream:
         return x, v
 
     def update(self, chunk) -> list[Step]:
-        x, v = self._prepare(chunk)
+        return self.consume(self.prepare(chunk))
+
+    def prepare(self, chunk):
+        """The part of :meth:`update` that depends on the chunk's samples alone (the projection to
+        vertical): ``consume(prepare(chunk))`` is ``update(chunk)``, so a caller may run ``prepare``
+        ahead of ``consume`` (on another thread), chunk after chunk in order."""
+        return self._prepare(chunk)
+
+    def consume(self, prepared) -> list[Step]:
+        """The rest of :meth:`update`, on what :meth:`prepare` made of a chunk."""
+        x, v = prepared
         if len(x) == 0:
             return []
         self._buffer = np.concatenate([self._buffer, v])
@@ -127,6 +139,11 @@ class StepStream:
 
     def flush(self) -> list[Step]:
         return self._annotate(self.core.flush())
+
+    def candidate(self) -> int | None:
+        """The index of a step found but not yet confirmed, when the method has one and says so (a
+        caller keeps that sample's time and heading until the step is reported); None here."""
+        return None
 
     def _annotate(self, indices) -> list[Step]:
         """Each step's extremes since the previous step, all the chunk's steps at once (segments of one
@@ -161,11 +178,18 @@ class StepDetector:
 
     #: Registry name, e.g. "peak".
     name = "detector"
-    #: "vertical" (1-D vertical acceleration) or "foot" (two columns: forward, vertical).
+    #: "vertical" (1-D vertical acceleration), "foot" (two columns: forward, vertical) or "raw" (the
+    #: (n, 3) body-frame axes x, y, z, no projection: the chapter-6 rules).
     input_kind = "vertical"
 
     def core(self, fs: float) -> Core:
         raise NotImplementedError
+
+    def step_timing(self, fs: float) -> tuple[int, float]:
+        """Where a step's time is read: ``(after, delay_s)``, the timestamp of sample ``index + after``
+        less ``delay_s`` [s] (and the heading a tracker gives the step, at that sample). ``(0, 0.0)``:
+        the step's own sample; the chapter-6 rules remove their smoothing's lag."""
+        return 0, 0.0
 
     def stream(self, fs: float, t0: float = 0.0, vertical: str | None = None) -> StepStream:
         """A streaming detector. With ``vertical`` ("auto" or "z") chunks are raw (n, 3) accelerations."""
@@ -193,7 +217,7 @@ class StepDetector:
         parts = [StepEvents.from_steps(stream.update(chunk)) for chunk in chunks]
         parts.append(StepEvents.from_steps(stream.flush()))
         events = StepEvents.concatenate(parts)
-        return events.at_times(t) if t is not None else events
+        return events.at_times(t, *self.step_timing(fs)) if t is not None else events
 
     def input_from_recording(self, recording: Recording, vertical: str = "auto"):
         """``(x, fs, t)``: the method's input on a uniform grid (resampled if the recording is not)."""

@@ -236,8 +236,8 @@ def tracked(case: Case, detector: str):
     feature kept so that any model can size the steps afterwards)."""
     from pdr_lib.heading.setup import setup_heading
     from pdr_lib.studies.step_length import ALL_FEATURES
+    from pdr_lib.track.batch import has_heading
     from pdr_lib.track.step_config import StepConfig
-    from pdr_lib.track.tracker import has_heading
 
     config = StepConfig(sl.default_model(height_m=case.height_m), detector)
     rec = case.recording
@@ -306,7 +306,7 @@ def heading_rows(sets: list[StudySet], calibrations=("none", "self")) -> pd.Data
     from pdr_lib.evaluation.heading import bearing_errors, segment_bearings
     from pdr_lib.heading.setup import setup_heading
     from pdr_lib.heading.sources import SOURCES
-    from pdr_lib.track.tracker import columns_of
+    from pdr_lib.track.batch import columns_of
 
     cells = {}
     for s in sets:

@@ -246,8 +246,8 @@ def step_heading_table(recordings, modes=("sample", "step", "stride"),
     from pdr_lib.evaluation.walks import score_walks, spread, track_walks
     from pdr_lib.heading.setup import setup_heading
     from pdr_lib.length import models as sl
+    from pdr_lib.track.params import TrackerParams
     from pdr_lib.track.step_config import StepConfig
-    from pdr_lib.track.tracker import TrackerParams
 
     rows = []
     for detector in detectors:

@@ -27,7 +27,8 @@ from pdr_lib.heading.sources import circular_moving_average, horizontal_componen
 from pdr_lib.io.recording import ensure_uniform, read_recording
 from pdr_lib.paths import DATA
 from pdr_lib.signal.filters import MovingSum, samples_for
-from pdr_lib.track.tracker import TrackerParams, columns_of, track
+from pdr_lib.track.batch import columns_of, track
+from pdr_lib.track.params import TrackerParams
 
 #: Variants of the correction table: which of 4.1–4.4 each applies.
 VARIANTS = {"none": (), "4.1 smoothing": ("4.1",), "4.2 tilt": ("4.2",), "4.3 hard/soft iron": ("4.3",),

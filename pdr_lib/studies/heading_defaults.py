@@ -215,7 +215,7 @@ def old_default(recording: Recording):
     from pdr_lib.heading.magcal import CalibrationError, self_calibration
     from pdr_lib.heading.setup import _precalibrated, setup_heading
     from pdr_lib.heading.sources import FusedHeading, MagnetometerHeading
-    from pdr_lib.track.tracker import columns_of
+    from pdr_lib.track.batch import columns_of
 
     rec = ensure_uniform(recording)
     cols = columns_of(rec)
@@ -242,7 +242,7 @@ def candidate_headings(recording: Recording, start_deg: float | None = None) -> 
     Every one but the old default is a name ``pdr track --heading NAME`` takes."""
     from pdr_lib.heading.setup import setup_heading
     from pdr_lib.heading.sources import GyroHeading
-    from pdr_lib.track.tracker import columns_of
+    from pdr_lib.track.batch import columns_of
 
     rec = ensure_uniform(recording)
     cols = columns_of(rec)

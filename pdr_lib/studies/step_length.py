@@ -25,7 +25,7 @@ from pdr_lib.io.recording import Recording
 from pdr_lib.length import models as sl
 from pdr_lib.signal.filters import moving_average_causal
 from pdr_lib.steps.vertical import vertical_acceleration
-from pdr_lib.track.tracker import TrackerParams
+from pdr_lib.track.params import TrackerParams
 
 #: Tracker settings that keep every step feature, so every model can be fitted on the same steps.
 ALL_FEATURES = TrackerParams(step_features="all")

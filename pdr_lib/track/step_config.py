@@ -34,7 +34,9 @@ from pdr_lib.io.validate import ValidationError, check_parameter
 from pdr_lib.length import models as sl
 from pdr_lib.steps import METHODS, TRACKER_METHODS, StepDetector
 from pdr_lib.track import defaults as tracker_defaults
-from pdr_lib.track.tracker import TrackerParams, TrackResult, has_heading, track
+from pdr_lib.track.batch import has_heading, track
+from pdr_lib.track.events import TrackResult
+from pdr_lib.track.params import TrackerParams
 
 #: The tracker's own step rules (ch. 6), "auto" (by placement), the five detectors of ch. 2 and
 #: the modern band-peaks (with walking bouts of 8 or 4 steps, or none).

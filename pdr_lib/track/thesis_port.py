@@ -43,7 +43,7 @@ import pandas as pd
 from pdr_lib.conventions import STANDARD_GRAVITY, wrap_degrees
 from pdr_lib.io.recording import Recording, resample_uniform
 from pdr_lib.signal.filters import csharp_window_sum
-from pdr_lib.track.tracker import TrackResult
+from pdr_lib.track.events import TrackResult
 
 #: Appendix P2.
 MIN_ACC_DIFF = 0.20

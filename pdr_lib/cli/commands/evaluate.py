@@ -27,7 +27,7 @@ from pdr_lib.evaluation.walks import FIX_METHODS, evaluate_walk
 from pdr_lib.io.checkpoints import CheckpointError, check_within, from_sidecar, read_checkpoints
 from pdr_lib.io.recording import read_recording
 from pdr_lib.track.fixes import FixesError, check_fixes_within, every_nth, read_fixes
-from pdr_lib.track.tracker import TrackerParams
+from pdr_lib.track.params import TrackerParams
 
 NAME = "evaluate"
 HELP = "Score a whole walk at checkpoints: Tables 6.3.1-6.3.3 and Fig 6.3.4 for your recording."

@@ -90,7 +90,7 @@ def run(args) -> int:
     from pdr_lib.cli.commands.track import step_config
     from pdr_lib.devices.live import LiveFigure, LiveTrack, chunk_of, replay_chunks
     from pdr_lib.devices.live import run as run_live
-    from pdr_lib.track.tracker import TrackerParams
+    from pdr_lib.track.params import TrackerParams
 
     check_seconds("every", args.every, allow_none=False)
     check_outputs([("--png", args.png), *recording_outputs("--out", args.out)],

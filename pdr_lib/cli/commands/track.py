@@ -70,10 +70,11 @@ from pdr_lib.io.profile import load_profile
 from pdr_lib.io.recording import ensure_uniform, read_recording, resample_uniform, truth_path_file
 from pdr_lib.io.validate import MAX_COORDINATE_M, rates_match
 from pdr_lib.length import models as sl
+from pdr_lib.track.batch import has_heading
 from pdr_lib.track.defaults import default_model_for, height_of
+from pdr_lib.track.params import TrackerParams
 from pdr_lib.track.step_config import StepConfig, from_section
 from pdr_lib.track.thesis_port import ThesisOptions, run_port
-from pdr_lib.track.tracker import TrackerParams, has_heading
 
 NAME = "track"
 HELP = "Dead-reckon a recording: steps, step lengths (a model or your profile), heading; print the track."
