@@ -40,8 +40,6 @@ ALLOWED_UPWARD = {
 ALLOWED_CYCLES = {
     # sources.heading_of_calibrated needs magcal's calibration; magcal draws its headings with sources.
     frozenset({"pdr_lib.heading.sources", "pdr_lib.heading.magcal"}),
-    # StepConfig asks defaults for the "auto" detector; defaults builds the default StepConfig.
-    frozenset({"pdr_lib.track.step_config", "pdr_lib.track.defaults"}),
 }
 
 

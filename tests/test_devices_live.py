@@ -21,8 +21,8 @@ from pdr_lib.devices.live import (
 from pdr_lib.io.recording import write_recording
 from pdr_lib.simulate import simulate_walk
 from pdr_lib.track.batch import track
-from pdr_lib.track.defaults import default_config
 from pdr_lib.track.params import TrackerParams
+from pdr_lib.track.step_config import default_config
 
 
 @pytest.fixture(scope="module")

@@ -15,7 +15,7 @@ from pdr_lib.paths import DATA
 from pdr_lib.simulate import simulate_walk
 from pdr_lib.steps.selection import DEFAULTS, placement_of
 from pdr_lib.studies import defaults as ds
-from pdr_lib.track import defaults as tracker_defaults
+from pdr_lib.track import step_config
 
 G = 9.80665
 
@@ -114,7 +114,7 @@ def test_one_file_one_count_in_every_command_and_the_python_api(tmp_path, capsys
         assert sum(line in row for row in err.splitlines()) == 1, err
     assert steps["method"] == tracked["step_length"]["detector"] == DEFAULTS[group]
     assert tracked["step_length"]["detector_from"] == f"auto: {group} placement, inferred"
-    api = tracker_defaults.default_config(read_recording(path)).track(read_recording(path))
+    api = step_config.default_config(read_recording(path)).track(read_recording(path))
     assert steps["n_steps"] == tracked["n_steps"] == len(api.steps)
     assert abs(steps["n_steps"] - true_steps) <= 2, (steps["n_steps"], true_steps)
 

@@ -132,7 +132,7 @@ def test_the_plausibility_bound_in_the_library():
 
 def test_default_config_is_what_pdr_track_uses():
     walk = simulate_walk(route="straight", user="C", pace="normal", rate_hz=20, seed=6, length_m=20.0)
-    config = tracker_defaults.default_config(walk.recording)
+    config = step_profile.default_config(walk.recording)
     assert config.detector_name == "band-peaks"  # the waist's (D-0.8; chapter6 before)
     expected = sl.SENSOR_HEIGHT_PER_HEIGHT * USERS["C"].height
     assert config.model.sensor_height_m == pytest.approx(expected, abs=1e-3)

@@ -94,7 +94,7 @@ def final_errors(walks, step_config_for=None, step_heading: str = "sample") -> p
     default heading (``pdr track``'s ``auto``), the compass column, and the exact true heading
     (the floor that step detection and length leave). Steps are sized with K 0.95 (the library
     tracker's default), or by ``step_config_for(recording)`` (e.g.
-    :func:`pdr_lib.track.defaults.default_config`, what ``pdr track`` does with no options);
+    :func:`pdr_lib.track.step_config.default_config`, what ``pdr track`` does with no options);
     ``step_heading``: how each step takes its heading (``TrackerParams.step_heading``, DEVIATIONS D-4.8)."""
     rows = []
     for seed, walk in walks.items():

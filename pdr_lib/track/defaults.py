@@ -16,6 +16,10 @@ with truth (``notebooks/05_step_length.ipynb`` §5, DEVIATIONS D-5.8):
   on a phone (the hand does not swing like the trunk: on the hand-held walks the pendulum loses to
   the constant step). ``--model zijlstra-hof`` gives the pendulum on a phone.
 
+The :class:`pdr_lib.track.step_config.StepConfig` these make is
+:func:`pdr_lib.track.step_config.default_config` (this module builds no configuration: it is what
+``step_config`` asks for the ``"auto"`` detector).
+
 Units: m.
 """
 
@@ -85,11 +89,3 @@ def height_of(meta: dict) -> tuple[float | None, str]:
 def _plausible(value) -> bool:
     # The range --height accepts; anything else in a sidecar is ignored, not trusted.
     return isinstance(value, (int, float)) and not isinstance(value, bool) and 0.5 <= float(value) <= 2.6
-
-
-def default_config(recording, height_m: float | None = None):
-    """The :class:`pdr_lib.track.step_config.StepConfig` ``pdr track`` uses with no step options."""
-    from pdr_lib.track.step_config import StepConfig
-
-    height = height_m if height_m is not None else height_of(recording.meta)[0]
-    return StepConfig(default_model_for(recording, height), detector_for(recording))

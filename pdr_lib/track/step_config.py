@@ -80,6 +80,15 @@ class StepConfig:
         return track(recording, params, detector=self.detector(recording), model=self.model, **options)
 
 
+def default_config(recording: Recording, height_m: float | None = None) -> StepConfig:
+    """The :class:`StepConfig` ``pdr track`` uses with no step options: the placement's detector and
+    uncalibrated model (:mod:`pdr_lib.track.defaults`), the walker's height from ``height_m``, else
+    the sidecar's."""
+    height = height_m if height_m is not None else tracker_defaults.height_of(recording.meta)[0]
+    model = tracker_defaults.default_model_for(recording, height)
+    return StepConfig(model, tracker_defaults.detector_for(recording))
+
+
 def features_of(result: TrackResult) -> tuple[sl.StepFeatures, np.ndarray]:
     """Per-step features and heading change [deg] of a tracked walk."""
     s = result.steps
