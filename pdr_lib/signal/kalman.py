@@ -377,3 +377,36 @@ def density_summary(grid, density) -> dict:
     cumulative = np.cumsum(weights) - weights / 2  # the mass below each grid point (midpoint rule)
     return {"mean": mean, "mode": float(grid[np.argmax(density)]),
             "median": float(np.interp(0.5, cumulative, grid)), "var": float(weights @ (grid - mean) ** 2)}
+
+
+def rts_smooth_predicted(states, covariances, transitions, predicted_states, predicted_covariances,
+                         singular: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Rauch–Tung–Striebel smoother over a run whose predictions the filter recorded (the extended
+    filter's, a different F per row).
+
+    Row k + 1 was predicted from row k's filtered state as ``predicted_states[k + 1]`` with covariance
+    ``predicted_covariances[k + 1]``, through the transition (the motion model's Jacobian)
+    ``transitions[k + 1]``; row 0's entries are not read. Backwards: C = P_k Fᵀ P⁻_{k+1}⁻¹,
+    x̂ˢ_k = x̂_k + C (x̂ˢ_{k+1} − x̂⁻_{k+1}), Pˢ_k = P_k + C (Pˢ_{k+1} − P⁻_{k+1}) Cᵀ.
+
+    How it differs from :func:`rts_smooth` (one fixed F and Q): there the prediction is recomputed,
+    x̂⁻_{k+1} = F x̂_k and P⁻_{k+1} = F P_k Fᵀ + Q, which for a non-linear motion model is not what the
+    filter predicted; here the filter's own predictions are used, so the smoother undoes exactly the
+    filter it follows (the landmark fixes' extended filter, :mod:`pdr_lib.track.fixes`). With the
+    linear predictions it is :func:`rts_smooth`, bit for bit (``tests/test_rts_predicted.py``).
+    ``singular``: C by least squares instead of a solve, for predicted covariances that may be
+    singular (directions no noise entered); the same C, to rounding, when they are not.
+    """
+    states = np.asarray(states, dtype=float)
+    covariances = np.asarray(covariances, dtype=float)
+    smoothed, smoothed_cov = states.copy(), covariances.copy()
+    for k in range(len(states) - 2, -1, -1):
+        F = np.atleast_2d(np.asarray(transitions[k + 1], dtype=float))
+        predicted, predicted_cov = predicted_states[k + 1], predicted_covariances[k + 1]
+        if singular:
+            gain = np.linalg.lstsq(predicted_cov.T, (covariances[k] @ F.T).T, rcond=None)[0].T
+        else:
+            gain = np.linalg.solve(predicted_cov.T, (covariances[k] @ F.T).T).T
+        smoothed[k] = states[k] + gain @ (smoothed[k + 1] - predicted)
+        smoothed_cov[k] = covariances[k] + gain @ (smoothed_cov[k + 1] - predicted_cov) @ gain.T
+    return smoothed, smoothed_cov

@@ -42,7 +42,7 @@ import numpy as np
 import pandas as pd
 
 from pdr_lib.io.validate import MAX_COORDINATE_M, ValidationError, load_json, located
-from pdr_lib.signal.kalman import KalmanFilter
+from pdr_lib.signal.kalman import KalmanFilter, rts_smooth_predicted
 
 #: χ² with 2 degrees of freedom at 99.9 %: a fix further than this (squared Mahalanobis) is an outlier.
 CHI2_2DOF_999 = 13.82
@@ -248,25 +248,16 @@ def apply_fixes(steps, fixes, params: FixFilterParams = FixFilterParams(), start
         record(t, np.eye(4))
     states, covariances = np.array(x_filt), np.array(P_filt)
     if smooth and used:
-        states, covariances = _rts(states, covariances, np.array(x_pred), np.array(P_pred), F_rows)
+        # the extended filter's own predictions, its per-step Jacobians; P⁻ may be singular along
+        # directions no noise entered (least squares)
+        states, covariances = rts_smooth_predicted(states, covariances, F_rows, np.array(x_pred),
+                                                   np.array(P_pred), singular=True)
     track = np.column_stack((times, states[:, 0], states[:, 1]))
     if not smooth and first_shift is not None:
         track[:n_before_first, 1] += first_shift[0]
         track[:n_before_first, 2] += first_shift[1]
     sigma = np.sqrt(np.maximum(0.0, (covariances[:, 0, 0] + covariances[:, 1, 1]) / 2))
     return FixedTrack(track, np.rad2deg(states[:, 2]), states[:, 3], sigma, used, rejected)
-
-
-def _rts(x_f, P_f, x_p, P_p, F_rows):
-    """Rauch–Tung–Striebel smoother: row k's filtered state corrected by everything after it."""
-    x_s, P_s = x_f.copy(), P_f.copy()
-    for k in range(len(x_f) - 2, -1, -1):
-        F = F_rows[k + 1]
-        # C = P_f Fᵀ P_p⁻¹ (lstsq: P_p may be singular along directions no noise entered)
-        C = np.linalg.lstsq(P_p[k + 1].T, (P_f[k] @ F.T).T, rcond=None)[0].T
-        x_s[k] = x_f[k] + C @ (x_s[k + 1] - x_p[k + 1])
-        P_s[k] = P_f[k] + C @ (P_s[k + 1] - P_p[k + 1]) @ C.T
-    return x_s, P_s
 
 
 class SnapToFixes:
