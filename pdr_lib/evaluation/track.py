@@ -1,7 +1,7 @@
 """Evaluating a dead-reckoning track: checkpoint errors (thesis ch. 6.3) and distance errors.
 
 Units: s, m; map x east, y north. A *track* is an array of rows ``t, x, y``: the start point, then
-the position after each step (what :class:`~pdr_lib.track.tracker.TrackResult` and the faithful port give).
+the position after each step (what :class:`~pdr_lib.track.events.TrackResult` and the faithful port give).
 The estimate at a time ``t`` is the last track row at or before ``t`` — the position after the
 steps completed so far, with no correction at the checkpoints (as in ch. 6.3).
 """

@@ -1,6 +1,6 @@
 """Whole walks scored at checkpoints (thesis ch. 6.3 for any recording), with or without fixes (ch. 6.4).
 
-The pipeline: a recording → :func:`pdr_lib.track.tracker.track` (steps, lengths, headings from any
+The pipeline: a recording → :func:`pdr_lib.track.batch.track` (steps, lengths, headings from any
 :class:`~pdr_lib.heading.sources.HeadingSource`) → a track in the checkpoints' map frame → the checkpoint
 tables. Without fixes the track starts at the first checkpoint (its position at its time), the
 thesis's set-up (D-6.9); the map frame's rotation from true north is the heading offset. With fixes

@@ -238,7 +238,7 @@ def no_fix_budget(walks, rotation: dict, step_length_m: float | None = None,
 def step_heading_table(recordings, modes=("sample", "step", "stride"),
                        detectors=("chapter6", "auto", "band-peaks"), fix_every: int = 3,
                        min_route_m: float = 50.0, step_length_m: float = 0.7) -> pd.DataFrame:
-    """How each step takes its heading (:data:`pdr_lib.track.tracker.STEP_HEADINGS`) against the walks'
+    """How each step takes its heading (:data:`pdr_lib.track.params.STEP_HEADINGS`) against the walks'
     checkpoints: per detector × mode, the 75th percentile without fixes on the walks of at least
     ``min_route_m`` (the model's lengths, and ``step_length_m`` constant steps) and with a fix at every
     ``fix_every``-th checkpoint (smoothed). Heading and model: ``pdr track``'s for each recording

@@ -3,7 +3,7 @@
 The thesis's future work is to correct dead reckoning with landmarks (passive RFID tags at known
 places). A *fix* is ``{"t": s, "x": m, "y": m}``: the walker was at (x, y) at time t, map frame
 x east, y north. Two ways to use fixes, both consuming only step events ``(t, length_m,
-heading_deg)`` — what :func:`pdr_lib.track.tracker.track` returns in ``TrackResult.steps`` — so they do not
+heading_deg)`` — what :func:`pdr_lib.track.batch.track` returns in ``TrackResult.steps`` — so they do not
 depend on how the steps were found:
 
 * :class:`SnapToFixes`, the naive baseline: at each fix the track is moved onto it; the steps after
@@ -110,12 +110,13 @@ def step_arrays(steps) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 class FixFilterParams:
     """Noise model of :class:`FixKalmanFilter` (SI; angles in degrees here, radians inside).
 
-    Defaults chosen by measurement on every ``data/ms-indoor`` walk, leave one walk out (notebook 10,
-    DEVIATIONS D-6.18). The per-step noise is large because the heading error of a hand-held phone
-    is new on every leg between checkpoints (≈ 19° rms per leg of ≈ 8 steps, uncorrelated from one
-    leg to the next: :func:`pdr_lib.studies.fix_budget.leg_independence`); white noise of 19°·√8 ≈ 54° per
-    step gives a leg that much error, so between two fixes the correction is spread along the way walked.
-    A heading source whose error holds still between fixes wants a smaller ``heading_sigma_deg``.
+    Defaults chosen by measurement on every ``data/ms-indoor`` walk, leave one walk out (notebook 10;
+    the grid, the numbers and why the per-step heading noise is large: docs/deviations/ch6.md D-6.18).
+    The per-step noise is large because the heading error of a hand-held phone is new on every leg
+    between checkpoints, uncorrelated from one leg to the next
+    (:func:`pdr_lib.studies.fix_budget.leg_independence`): white noise per step gives a leg that error,
+    so between two fixes the correction is spread along the way walked. A heading source whose error
+    holds still between fixes wants a smaller ``heading_sigma_deg``.
     """
 
     fix_sigma_m: float = 0.5  # a fix's position uncertainty (a tag's read range, a surveyed point)

@@ -69,7 +69,7 @@ class StepConfig:
         return None if name == "chapter6" else {**METHODS, **TRACKER_METHODS}[name]()
 
     def track(self, recording: Recording, params: TrackerParams | None = None, **options) -> TrackResult:
-        """:func:`pdr_lib.track.tracker.track` with this model, detector and turn shortening.
+        """:func:`pdr_lib.track.batch.track` with this model, detector and turn shortening.
 
         Without a heading source the walk is tracked along one direction (``heading="none"``).
         """
