@@ -93,7 +93,7 @@ class Tracker:
         self._step_headings = []  # headings of the last two steps (for the stride's turn)
         self._previous_index = None
         self._previous_begin = None  # first sample of the last step (for a stride's heading)
-        self._pending = []  # (index, time, ΔA) of the steps found in this chunk
+        self._pending = []  # (index, time, ΔA) arrays of the steps found in this chunk
         self._vertical = VerticalStream(self.params.rate_hz, "auto")
         self._stream = self.detector.stream(self.params.rate_hz)
         self._seen = 0
@@ -156,11 +156,16 @@ class Tracker:
         return self._emit_pending()
 
     def _queue(self, found) -> None:
-        # the step's time is its sample's timestamp (not start + index / rate: a rate off by 1 %
-        # would put the steps of a minute's walk 0.6 s late), less the detector's delay
-        after, delay = self._after, self._delay_s
-        self._pending += [(s.index, self._history.time(s.index + after) - delay, s.a_max - s.a_min)
-                          for s in found]
+        """Index, time and ΔA of the steps a stream found. The step's time is its sample's timestamp
+        (not start + index / rate: a rate off by 1 % would put the steps of a minute's walk 0.6 s
+        late), less the detector's delay."""
+        if not found:
+            return
+        n = len(found)
+        index = np.fromiter((s.index for s in found), dtype=np.int64, count=n)
+        top = np.fromiter((s.a_max for s in found), dtype=float, count=n)
+        bottom = np.fromiter((s.a_min for s in found), dtype=float, count=n)
+        self._pending.append((index, self._history.times(index + self._after) - self._delay_s, top - bottom))
 
     def _emit_pending(self) -> dict[str, np.ndarray]:
         """Features, lengths and positions of the steps found in this chunk, all at once.
@@ -173,10 +178,8 @@ class Tracker:
         if not pending:
             return no_steps()
         p, fs = self.params, self.params.rate_hz
-        n = len(pending)
-        index = np.fromiter((s[0] for s in pending), dtype=np.int64, count=n)
-        t = np.fromiter((s[1] for s in pending), dtype=float, count=n)
-        delta_a = np.fromiter((s[2] for s in pending), dtype=float, count=n)
+        index, t, delta_a = pending[0] if len(pending) == 1 else map(np.concatenate, zip(*pending))
+        n = len(index)
         last = -1 if self._previous_index is None else self._previous_index
         previous = np.concatenate(([last], index[:-1]))
         isolated = index - previous > MAX_STEP_S * fs
@@ -283,36 +286,24 @@ class _History:
             self._t = self._t[cut:].copy()
             self.start += cut
 
-    def _pinned_at(self, index: int):
+    def times(self, index: np.ndarray) -> np.ndarray:
+        """The timestamp [s] of each sample ``index`` (clipped to the samples kept, unless pinned)."""
+        out = self._t[np.minimum(np.maximum(index - self.start, 0), len(self._t) - 1)]
         pinned = self._pinned
-        return pinned if pinned is not None and pinned[0] == index and index < self.start else None
-
-    def time(self, index: int) -> float:
-        """The timestamp [s] of sample ``index`` (clipped to the samples kept, unless pinned)."""
-        pinned = self._pinned_at(index)
-        if pinned is not None:
-            return pinned[1]
-        return float(self._t[min(max(index - self.start, 0), len(self._t) - 1)])
-
-    def vertical(self, begin: int, end: int) -> np.ndarray:
-        return self._vertical[max(begin - self.start, 0):max(end - self.start, 0)]
+        if pinned is not None and pinned[0] < self.start:
+            out = np.where(index == pinned[0], pinned[1], out)
+        return out
 
     def vertical_all(self) -> np.ndarray:
         return self._vertical
 
     def bounds(self, begin: np.ndarray, end: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Positions in :meth:`vertical_all` of the absolute ranges ``[begin, end)`` (clipped, as
-        :meth:`vertical` clips them)."""
+        """Positions in :meth:`vertical_all` of the absolute ranges ``[begin, end)`` (clipped to the
+        samples kept)."""
         return np.maximum(begin - self.start, 0), np.maximum(end - self.start, 0)
 
     def headings_all(self) -> np.ndarray:
         return self._heading
-
-    def heading(self, index: int) -> float:
-        pinned = self._pinned_at(index)
-        if pinned is not None:
-            return pinned[2]
-        return self._heading[min(max(index - self.start, 0), len(self._heading) - 1)]
 
     def headings(self, index: np.ndarray) -> np.ndarray:
         out = self._heading[np.clip(index - self.start, 0, len(self._heading) - 1)]
