@@ -140,6 +140,15 @@ class StepStream:
     def flush(self) -> list[Step]:
         return self._annotate(self.core.flush())
 
+    def consume_events(self, prepared) -> StepEvents:
+        """:meth:`consume` as arrays (times on the stream's clock); a method may make them without
+        one :class:`Step` per step."""
+        return StepEvents.from_steps(self.consume(prepared))
+
+    def flush_events(self) -> StepEvents:
+        """:meth:`flush` as arrays."""
+        return StepEvents.from_steps(self.flush())
+
     def candidate(self) -> int | None:
         """The index of a step found but not yet confirmed, when the method has one and says so (a
         caller keeps that sample's time and heading until the step is reported); None here."""

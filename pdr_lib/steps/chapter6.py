@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pdr_lib.signal.filters import MovingSum, samples_for
-from pdr_lib.steps.base import Core, Step, StepDetector, StepStream
+from pdr_lib.steps.base import Core, Step, StepDetector, StepEvents, StepStream
 
 #: The thesis's smoothing window [s]: 8 samples at 20 Hz (appendix P2).
 THESIS_SMOOTHING_S = 0.40
@@ -123,13 +123,13 @@ class Chapter6Core(Core):
         self._last_step = -(10 ** 12)  # index of the last step's minimum
         self._ranges = _EMPTY  # raw z, x, y (min, max) from the last step through the best minimum
         self._after = _EMPTY  # raw ranges after the best minimum
-        self._found = []  # (index, z max, z min) of the steps counted in this chunk
+        self._found = ([], [], [])  # index, z max, z min of the steps counted in this chunk
 
     def process(self, x, start):
-        return [s[0] for s in self.consume(self.prepare(x, start))]
+        return self.consume(self.prepare(x, start))[0]
 
     def flush(self):
-        return [s[0] for s in self.finish()]
+        return self.finish()[0]
 
     def candidate(self) -> int | None:
         """The index of the minimum waiting for the rise that confirms it (None: none)."""
@@ -158,10 +158,10 @@ class Chapter6Core(Core):
                         with_previous[change].tolist(),
                         np.minimum.reduceat(raw, starts, axis=0), np.maximum.reduceat(raw, starts, axis=0))
 
-    def consume(self, prepared: Prepared) -> list[tuple[int, float, float]]:
+    def consume(self, prepared: Prepared) -> tuple[list, list, list]:
         """Hysteresis on the smoothed signal: a maximum, a fall of ``min_swing``, the lowest minimum,
-        a rise of ``min_swing`` — then the step at that minimum is confirmed (D-6.8); returns
-        ``(index, z max, z min)`` of the steps that pass P5's ranges.
+        a rise of ``min_swing`` — then the step at that minimum is confirmed (D-6.8); returns the
+        index, z max and z min of the steps that pass P5's ranges (three lists).
 
         The raw ranges a step is judged by (P5) are min/max over runs of whole segments between sign
         changes, so the loop keeps only where the runs start — ``ranges`` over segments [a, b) (from
@@ -213,15 +213,15 @@ class Chapter6Core(Core):
         self._after = _fold(carry_after, *_span(seg_min, seg_max, b, c))
         if closed_a:
             self._close_steps(closed_a, closed_b, closed_troughs, carried, seg_min, seg_max)
-        found, self._found = self._found, []
+        found, self._found = self._found, ([], [], [])
         return found
 
-    def finish(self) -> list[tuple[int, float, float]]:
+    def finish(self) -> tuple[list, list, list]:
         """End of input: a minimum still waiting for the rise that confirms it counts as a step."""
         if self._seeking_trough and self._trough is not None:
             self._step()
         self._seeking_trough, self._peak, self._trough = False, None, None
-        found, self._found = self._found, []
+        found, self._found = self._found, ([], [], [])
         return found
 
     def _close_steps(self, closed_a, closed_b, troughs, carried, seg_min, seg_max) -> None:
@@ -249,9 +249,10 @@ class Chapter6Core(Core):
         horizontal = np.maximum(high[:, 1] - low[:, 1], high[:, 2] - low[:, 2])
         # P5: a step without the vertical and horizontal ranges is dropped, its samples with it
         counted = ~((vertical < p.min_vertical_range) | (horizontal < p.min_horizontal_range))
-        self._found += [(trough[1], top, bottom)
-                        for trough, top, bottom in zip(itertools.compress(troughs, counted.tolist()),
-                                                       high[counted, 0].tolist(), low[counted, 0].tolist())]
+        index, top, bottom = self._found
+        index += [trough[1] for trough in itertools.compress(troughs, counted.tolist())]
+        top += high[counted, 0].tolist()
+        bottom += low[counted, 0].tolist()
 
     def _step(self) -> None:
         """Close the step at the best minimum; the samples after it start the next step."""
@@ -264,7 +265,8 @@ class Chapter6Core(Core):
         vertical = r[1] - r[0]
         if vertical < p.min_vertical_range or max(r[3] - r[2], r[5] - r[4]) < p.min_horizontal_range:
             return  # P5: the samples are dropped, the step is not counted
-        self._found.append((index, r[1], r[0]))
+        for column, value in zip(self._found, (index, r[1], r[0])):
+            column.append(value)
 
 
 class Chapter6Stream(StepStream):
@@ -286,25 +288,42 @@ class Chapter6Stream(StepStream):
         return self.core.prepare(x, start)
 
     def consume(self, prepared: Prepared | None) -> list[Step]:
-        if prepared is None:
-            return []
-        self.n += prepared.length
-        return self._steps(self.core.consume(prepared))
+        return _steps_of(self.consume_events(prepared))
 
     def flush(self) -> list[Step]:
-        return self._steps(self.core.finish())
+        return _steps_of(self.flush_events())
+
+    def consume_events(self, prepared: Prepared | None) -> StepEvents:
+        if prepared is None:
+            return StepEvents.from_steps([])
+        self.n += prepared.length
+        return self._events(self.core.consume(prepared))
+
+    def flush_events(self) -> StepEvents:
+        return self._events(self.core.finish())
 
     def candidate(self) -> int | None:
         return self.core.candidate()
 
-    def _steps(self, found) -> list[Step]:
-        steps = []
-        for index, top, bottom in found:
-            duration = float("nan") if self._last_step is None else (index - self._last_step) / self.fs
-            steps.append(Step(self.t0 + (index + self._after) / self.fs - self._delay_s, index, top, bottom,
-                              duration))
-            self._last_step = index
-        return steps
+    def _events(self, found) -> StepEvents:
+        """The steps of the core's (index, z max, z min) lists, as arrays (time on the stream's own
+        clock: t0 + (index + after) / fs − delay)."""
+        index, top, bottom = found
+        if not index:
+            return StepEvents.from_steps([])
+        at = np.array(index, dtype=np.int64)
+        previous = np.concatenate(([-1 if self._last_step is None else self._last_step], at[:-1]))
+        duration = (at - previous) / self.fs
+        if self._last_step is None:
+            duration[0] = np.nan
+        self._last_step = int(at[-1])
+        times = self.t0 + (at + self._after) / self.fs - self._delay_s
+        return StepEvents(times, at, np.array(top, dtype=float), np.array(bottom, dtype=float), duration)
+
+
+def _steps_of(events: StepEvents) -> list[Step]:
+    return list(map(Step, events.times.tolist(), events.index.tolist(), events.a_max.tolist(),
+                    events.a_min.tolist(), events.duration.tolist()))
 
 
 def _unpack(r):

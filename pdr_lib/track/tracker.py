@@ -48,7 +48,7 @@ import numpy as np
 from pdr_lib.conventions import wrap_degrees_signed
 from pdr_lib.heading.sources import HeadingSource, source_for
 from pdr_lib.length.models import StepLengthModel, Weinberg, features_of_segments, turn_factor
-from pdr_lib.steps.base import MAX_STEP_S, StepDetector
+from pdr_lib.steps.base import MAX_STEP_S, StepDetector, StepEvents
 from pdr_lib.steps.vertical import VerticalStream
 from pdr_lib.track.events import StepEvent, events_of, no_steps
 from pdr_lib.track.params import STEP_HEADINGS, TrackerParams
@@ -141,7 +141,7 @@ class Tracker:
         """The rest of an update: the detector's stream on a chunk :meth:`prepare` made, then the
         steps' features, lengths and positions."""
         self._history.append(prepared.vertical, prepared.heading, prepared.t)
-        self._queue(self._stream.consume(prepared.detector_input))
+        self._queue(self._stream.consume_events(prepared.detector_input))
         self._seen += len(prepared.t)
         steps = self._emit_pending()
         waiting = self._stream.candidate()
@@ -152,20 +152,16 @@ class Tracker:
 
     def flush_columns(self) -> dict[str, np.ndarray]:
         """:meth:`flush` as columns (see :meth:`update_columns`)."""
-        self._queue(self._stream.flush())
+        self._queue(self._stream.flush_events())
         return self._emit_pending()
 
-    def _queue(self, found) -> None:
+    def _queue(self, found: StepEvents) -> None:
         """Index, time and ΔA of the steps a stream found. The step's time is its sample's timestamp
         (not start + index / rate: a rate off by 1 % would put the steps of a minute's walk 0.6 s
         late), less the detector's delay."""
-        if not found:
-            return
-        n = len(found)
-        index = np.fromiter((s.index for s in found), dtype=np.int64, count=n)
-        top = np.fromiter((s.a_max for s in found), dtype=float, count=n)
-        bottom = np.fromiter((s.a_min for s in found), dtype=float, count=n)
-        self._pending.append((index, self._history.times(index + self._after) - self._delay_s, top - bottom))
+        if len(found):
+            times = self._history.times(found.index + self._after) - self._delay_s
+            self._pending.append((found.index, times, found.a_max - found.a_min))
 
     def _emit_pending(self) -> dict[str, np.ndarray]:
         """Features, lengths and positions of the steps found in this chunk, all at once.
