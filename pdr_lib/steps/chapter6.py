@@ -39,6 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pdr_lib.io.recording import Recording, ensure_uniform
 from pdr_lib.signal.filters import MovingSum, samples_for
 from pdr_lib.steps.base import Core, Step, StepDetector, StepEvents, StepStream
 
@@ -72,10 +73,8 @@ class Chapter6Detector(StepDetector):
         n = samples_for(self.smoothing_s, fs)
         return 1, (1.0 + (n - 1) / 2.0) / fs
 
-    def input_from_recording(self, recording, vertical: str = "auto"):
+    def input_from_recording(self, recording: Recording, vertical: str = "auto"):
         """``(acc (n, 3), fs, t)``: the raw body-frame axes on a uniform grid (``vertical`` unused)."""
-        from pdr_lib.io.recording import ensure_uniform
-
         uniform = ensure_uniform(recording)
         return uniform.acc, float(uniform.rate_hz), uniform.t
 
