@@ -223,8 +223,8 @@ class StepDetector:
             stream = self.stream(fs)
             chunks = (x[i:i + DETECT_CHUNK] for i in range(0, len(x), DETECT_CHUNK))
         # each chunk's steps as arrays at once: a day's 155,520 Step tuples were 30 MB more
-        parts = [StepEvents.from_steps(stream.update(chunk)) for chunk in chunks]
-        parts.append(StepEvents.from_steps(stream.flush()))
+        parts = [stream.consume_events(stream.prepare(chunk)) for chunk in chunks]
+        parts.append(stream.flush_events())
         events = StepEvents.concatenate(parts)
         return events.at_times(t, *self.step_timing(fs)) if t is not None else events
 

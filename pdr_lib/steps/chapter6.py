@@ -103,12 +103,10 @@ class Chapter6Core(Core):
     thread; :meth:`consume` applies the rules. ``process`` is the two in one (the :class:`Core`
     interface)."""
 
-    #: About a second: the rise that confirms a step comes within half a step (a caller keeps this
-    #: many samples beyond the longest step).
-    latency: int = 0
-
     def __init__(self, p: Chapter6Detector, fs: float):
         self.p = p
+        # About a second: the rise that confirms a step comes within half a step while walking (a
+        # minimum that waits longer is the stream's candidate, whose sample a caller pins).
         self.latency = int(fs)
         self._n = samples_for(p.smoothing_s, fs)
         self._gap = samples_for(p.min_step_interval_s, fs, minimum=0)
