@@ -37,10 +37,7 @@ ALLOWED_UPWARD = {
     ("pdr_lib.io.importers._common", "pdr_lib.heading.tilt"),
 }
 #: Known import circles (each a set of modules), dodged today by imports inside functions.
-ALLOWED_CYCLES = {
-    # StepConfig asks defaults for the "auto" detector; defaults builds the default StepConfig.
-    frozenset({"pdr_lib.track.step_config", "pdr_lib.track.defaults"}),
-}
+ALLOWED_CYCLES: set = set()
 
 
 def module_files(package: Path) -> dict[str, Path]:

@@ -12,7 +12,7 @@ from pdr_lib.heading.fusion import FusedHeading, SmoothedFusedHeading, rts_means
 from pdr_lib.heading.setup import setup_heading
 from pdr_lib.heading.sources import BATCH_ONLY, SOURCES, source_for
 from pdr_lib.io.recording import Recording
-from pdr_lib.track.tracker import track
+from pdr_lib.track.batch import track
 
 STEEL = np.array([15.0, -15.0, 18.0])  # µT, east/north/up: the field's direction pulled ~50°
 

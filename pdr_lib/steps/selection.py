@@ -39,7 +39,7 @@ def placement_of(recording):
     """The recording's :class:`~pdr_lib.io.placement.PlacementGuess`: from the sidecar's ``placement``
     (foot words → feet, waist words → waist, any other stated placement → phones), else inferred from
     the signal (:func:`pdr_lib.io.placement.infer_placement`) — the one rule of every command and of
-    :func:`pdr_lib.track.defaults.default_config` (D-0.8)."""
+    :func:`pdr_lib.track.step_config.default_config` (D-0.8)."""
     from pdr_lib.io.placement import PlacementGuess, infer_placement
 
     stated = str(recording.meta.get("placement", "") or "").strip()

@@ -28,7 +28,8 @@ from pdr_lib.heading.tilt import horizontal_components
 from pdr_lib.io.recording import ensure_uniform, read_recording
 from pdr_lib.paths import DATA
 from pdr_lib.signal.filters import MovingSum, samples_for
-from pdr_lib.track.tracker import TrackerParams, columns_of, track
+from pdr_lib.track.batch import columns_of, track
+from pdr_lib.track.params import TrackerParams
 
 #: Variants of the correction table: which of 4.1–4.4 each applies.
 VARIANTS = {"none": (), "4.1 smoothing": ("4.1",), "4.2 tilt": ("4.2",), "4.3 hard/soft iron": ("4.3",),
@@ -94,7 +95,7 @@ def final_errors(walks, step_config_for=None, step_heading: str = "sample") -> p
     default heading (``pdr track``'s ``auto``), the compass column, and the exact true heading
     (the floor that step detection and length leave). Steps are sized with K 0.95 (the library
     tracker's default), or by ``step_config_for(recording)`` (e.g.
-    :func:`pdr_lib.track.defaults.default_config`, what ``pdr track`` does with no options);
+    :func:`pdr_lib.track.step_config.default_config`, what ``pdr track`` does with no options);
     ``step_heading``: how each step takes its heading (``TrackerParams.step_heading``, DEVIATIONS D-4.8)."""
     rows = []
     for seed, walk in walks.items():

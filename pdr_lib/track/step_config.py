@@ -34,7 +34,9 @@ from pdr_lib.io.validate import ValidationError, check_parameter
 from pdr_lib.length import models as sl
 from pdr_lib.steps import METHODS, TRACKER_METHODS, StepDetector
 from pdr_lib.track import defaults as tracker_defaults
-from pdr_lib.track.tracker import TrackerParams, TrackResult, has_heading, track
+from pdr_lib.track.batch import has_heading, track
+from pdr_lib.track.events import TrackResult
+from pdr_lib.track.params import TrackerParams
 
 #: The tracker's own step rules (ch. 6), "auto" (by placement), the five detectors of ch. 2 and
 #: the modern band-peaks (with walking bouts of 8 or 4 steps, or none).
@@ -67,7 +69,7 @@ class StepConfig:
         return None if name == "chapter6" else {**METHODS, **TRACKER_METHODS}[name]()
 
     def track(self, recording: Recording, params: TrackerParams | None = None, **options) -> TrackResult:
-        """:func:`pdr_lib.track.tracker.track` with this model, detector and turn shortening.
+        """:func:`pdr_lib.track.batch.track` with this model, detector and turn shortening.
 
         Without a heading source the walk is tracked along one direction (``heading="none"``).
         """
@@ -76,6 +78,15 @@ class StepConfig:
         if not has_heading(recording):
             options["heading"] = "none"
         return track(recording, params, detector=self.detector(recording), model=self.model, **options)
+
+
+def default_config(recording: Recording, height_m: float | None = None) -> StepConfig:
+    """The :class:`StepConfig` ``pdr track`` uses with no step options: the placement's detector and
+    uncalibrated model (:mod:`pdr_lib.track.defaults`), the walker's height from ``height_m``, else
+    the sidecar's."""
+    height = height_m if height_m is not None else tracker_defaults.height_of(recording.meta)[0]
+    model = tracker_defaults.default_model_for(recording, height)
+    return StepConfig(model, tracker_defaults.detector_for(recording))
 
 
 def features_of(result: TrackResult) -> tuple[sl.StepFeatures, np.ndarray]:
