@@ -9,7 +9,7 @@ from pdr_lib.heading.setup import gyro_turns
 from pdr_lib.io.recording import ensure_uniform, read_recording
 from pdr_lib.paths import DATA
 from pdr_lib.studies.heading_defaults import MOBGAP_ORIGINALS, mobgap_turns, turn_errors
-from pdr_lib.track.tracker import columns_of
+from pdr_lib.track.batch import columns_of
 
 
 def test_turn_errors_read_the_unwrapped_heading_at_each_turn_s_ends():

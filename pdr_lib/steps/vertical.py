@@ -70,7 +70,9 @@ class VerticalStream:
         return out
 
     def update(self, acc_chunk) -> np.ndarray:
-        acc = np.asarray(acc_chunk, dtype=float)
+        # C order whatever the caller's layout: einsum's sums differ in the last bit between layouts,
+        # and a recording's columns (Fortran order) must give the floats of the chunks detect() stacks.
+        acc = np.ascontiguousarray(acc_chunk, dtype=float)
         if acc.ndim != 2 or acc.shape[1] != 3:
             raise ValueError(f"acceleration chunks must have shape (n, 3), not {acc.shape}")
         if len(acc) == 0:
