@@ -60,3 +60,30 @@ def test_every_subcommand_has_help():
 def test_missing_file_exits_2():
     result = run_pdr("info", "no/such/file.csv")
     assert result.returncode == 2 and "no such file" in result.stderr
+
+
+def test_info_names_the_placement_group_the_defaults_use(tmp_path, capsys):
+    """A sidecar without a placement: `pdr info` says the inferred group and why, the same group
+    `pdr steps` picks its detector by; a stated placement is shown with its group."""
+    from pdr_lib.steps.selection import placement_of
+
+    source = next(p for p in shipped_recordings() if p.parent.name == "mobgap")
+    assert main(["info", str(source), "--json"]) == 0
+    stated = json.loads(capsys.readouterr().out)
+    assert stated["placement"] and stated["placement_group"] == "waist"
+    assert stated["placement_inferred"] is None
+
+    copy = tmp_path / "walk.csv"
+    copy.write_bytes(source.read_bytes())
+    meta = json.loads(source.with_suffix(".json").read_text())
+    meta.pop("placement")
+    copy.with_suffix(".json").write_text(json.dumps(meta))
+    assert main(["info", str(copy), "--json"]) == 0
+    inferred = json.loads(capsys.readouterr().out)
+    assert inferred["placement"] is None
+    from pdr_lib.io.recording import ensure_uniform, read_recording
+
+    assert inferred["placement_group"] == placement_of(ensure_uniform(read_recording(copy))).group
+    assert inferred["placement_inferred"]
+    assert main(["info", str(copy)]) == 0
+    assert f"placement {inferred['placement_group']}, inferred: " in capsys.readouterr().out

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from pdr_lib.cli.main import print_json, report_repairs
-from pdr_lib.io.recording import read_recording
+from pdr_lib.io.recording import ensure_uniform, read_recording
+from pdr_lib.steps.selection import placement_of
 
 NAME = "info"
 HELP = "Describe a recording: duration, rate, columns, gaps, ground truth present."
@@ -19,6 +20,9 @@ def add_arguments(parser):
 def describe(recording) -> dict:
     timing = recording.timing()
     truth = recording.truth
+    # The group every default is chosen by (D-0.8): stated in the sidecar, else inferred from the signal,
+    # on the resampled copy the commands use, so `pdr info` says what `pdr steps`/`pdr track` will do.
+    guess = placement_of(ensure_uniform(recording) if len(recording.t) >= 10 else recording)
     return {
         "file": str(recording.path),
         "samples": len(recording.samples),
@@ -34,6 +38,8 @@ def describe(recording) -> dict:
         "n_true_steps": len(truth["step_times"]) if "step_times" in truth else None,
         "source": recording.meta.get("source"),
         "placement": recording.meta.get("placement"),
+        "placement_group": guess.group,
+        "placement_inferred": None if guess.stated else guess.reason,
         "repairs": recording.repairs,
     }
 
@@ -57,8 +63,10 @@ def run(args) -> int:
                                                for g in gaps[:5]))
     if summary["source"]:
         print(f"  source    {summary['source']}")
-    if summary["placement"]:
-        print(f"  placement {summary['placement']}")
+    if summary["placement_inferred"] is None:
+        print(f"  placement {summary['placement']} (the {summary['placement_group']} defaults)")
+    else:
+        print(f"  placement {summary['placement_group']}, inferred: {summary['placement_inferred']}")
     truth = ", ".join(summary["truth"]) or "none"
     print(f"  truth     {truth}" + (f" ({summary['n_true_steps']} steps)" if summary["n_true_steps"] else ""))
     return 0
