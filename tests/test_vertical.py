@@ -58,3 +58,19 @@ def test_bad_mode_and_shape_are_refused():
         VerticalStream(100.0, "x")
     with pytest.raises(ValueError, match="shape"):
         VerticalStream(100.0).update(np.zeros((5, 2)))
+
+
+def test_gravity_estimate_of_is_what_the_vertical_is_projected_on():
+    """The public gravity estimate: the vertical is a · ĝ/|ĝ| − |ĝ| of exactly it; it starts at the
+    running mean (a jolted first sample is not carried) and settles on gravity."""
+    from pdr_lib.simulate import simulate_walk
+    from pdr_lib.steps.vertical import gravity_estimate_of, vertical_acceleration, warm_up_samples
+
+    walk = simulate_walk(seed=3, rate_hz=50.0).recording
+    gravity = gravity_estimate_of(walk.acc, walk.rate_hz)
+    norm = np.linalg.norm(gravity, axis=1)
+    projected = np.einsum("ij,ij->i", walk.acc, gravity) / norm - norm
+    np.testing.assert_allclose(projected, vertical_acceleration(walk.acc, walk.rate_hz), atol=1e-12)
+    head = warm_up_samples(walk.rate_hz)
+    np.testing.assert_allclose(gravity[head - 1], walk.acc[:head].mean(axis=0), rtol=1e-12)
+    assert abs(np.median(norm[walk.t > 10]) - 9.80665) < 0.05

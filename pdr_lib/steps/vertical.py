@@ -91,6 +91,12 @@ def warm_up_samples(fs: float, cutoff_hz: float = GRAVITY_CUTOFF_HZ) -> int:
     return max(1, int(round(float(fs) / (2.0 * np.pi * cutoff_hz))))
 
 
+def gravity_estimate_of(acc, fs: float, cutoff_hz: float = GRAVITY_CUTOFF_HZ) -> np.ndarray:
+    """The gravity estimate ĝ(t) [m/s², (N, 3)] of a whole (N, 3) array: the one the vertical is
+    projected on (running mean for :func:`warm_up_samples`, then the low-pass; module docstring)."""
+    return VerticalStream(fs, "auto", cutoff_hz)._gravity(np.ascontiguousarray(acc, dtype=float))
+
+
 def vertical_acceleration(acc, fs: float, mode: str = "auto", cutoff_hz: float = GRAVITY_CUTOFF_HZ):
     """Vertical acceleration [m/s²] of a whole (N, 3) array; see the module docstring."""
     return VerticalStream(fs, mode, cutoff_hz).update(acc)
