@@ -38,8 +38,9 @@ be (the rule of D-0.8 infers it).
 :func:`choose` is the rule of D-0.8 (the candidates losing to the baseline on the fewest sets, of
 them the smallest mean, the simulated sets pooled into one source; the baseline itself where it pools
 better); :func:`leave_one_set_out` applies it with each set left out and says whether the choice loses
-on that set; :func:`choices` does so for every default (the position rows over their own sets). Nothing is cached: every run tracks every
-recording again (the script prints its time). Sets are added through :data:`EXTRA_SETS`.
+on that set; :func:`choices` does so for every default (the position rows over their own sets).
+Nothing is cached: every run tracks every recording again (the script prints its time). Sets are
+added through :data:`EXTRA_SETS`.
 """
 
 from __future__ import annotations
