@@ -2,7 +2,9 @@
 leave-one-data-set-out choice (:mod:`pdr_lib.studies.defaults`, DEVIATIONS D-0.8).
 
 Reads ``data/``, the simulator and the app exports of ``PDR_SHARED_DATA`` in place (a line says when they are
-absent); caches nothing; prints the time it took. ``--small``: two recordings a set, one seed.
+absent); caches nothing; prints the time it took. The position rows (the whole ``pdr track`` pipeline at
+checkpoints) also read the ms-indoor originals there for their rotation-vector heading. ``--small``: two
+recordings a set, one seed.
 """
 
 from __future__ import annotations
