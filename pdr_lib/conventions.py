@@ -42,6 +42,21 @@ def heading_from_east_north(east, north):
     return wrap_degrees(np.rad2deg(np.arctan2(east, north)))
 
 
+def heading_from_magnetometer(mag, gravity) -> np.ndarray:
+    """Tilt-compensated magnetic heading [deg] of the body's forward (x) axis.
+
+    ``mag`` (N, 3) µT and ``gravity`` (N, 3) — the accelerometer's specific force averaged enough to
+    leave only gravity, pointing up — both in the body frame. Horizontal east is ``m × up`` and north
+    ``up × east``; the heading is the angle of the forward axis between them.
+    """
+    mag = np.atleast_2d(np.asarray(mag, dtype=float))
+    up = np.atleast_2d(np.asarray(gravity, dtype=float))
+    up = up / np.linalg.norm(up, axis=1, keepdims=True)
+    east = np.cross(mag, up)
+    north = np.cross(up, east)
+    return wrap_degrees(np.rad2deg(np.arctan2(east[:, 0], north[:, 0])))
+
+
 def rotation_body_to_map(heading_deg, pitch_deg=0.0, roll_deg=0.0):
     """Rotation matrix R with ``v_map = R @ v_body`` for map axes (east, north, up).
 

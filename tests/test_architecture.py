@@ -25,17 +25,7 @@ MAX_TOP_MODULES = 10
 
 #: Known upside-down imports of today's code, kept until each is fixed (then its line goes; a fixed
 #: one left here fails test_allow_lists_are_not_stale). Importer → imported.
-ALLOWED_UPWARD = {
-    # steps/compare scores every detector (a measurement): it belongs beside selection's measuring
-    # half in studies/ (comparison, spread, choose, sensitivity), leaving steps/selection the constants.
-    ("pdr_lib.steps.compare", "pdr_lib.evaluation.steps"),
-    # plots/filters colours the smoothing study's three families by name: the tuple belongs to the
-    # figure helper (or the notebook passes it).
-    ("pdr_lib.plots.filters", "pdr_lib.studies.smoothing_lag"),
-    # an importer checks the app's own heading column against the magnetometer's (a >45° disagreement
-    # drops the column, D-9.3): the tilt-compensated heading belongs in signal/ or conventions.
-    ("pdr_lib.io.importers._common", "pdr_lib.heading.tilt"),
-}
+ALLOWED_UPWARD: set = set()
 #: Known import circles (each a set of modules), dodged today by imports inside functions.
 ALLOWED_CYCLES: set = set()
 

@@ -4,10 +4,14 @@ heading from the magnetometer, checked with synthetic rotations (pdr_lib.convent
 import numpy as np
 import pytest
 
-from pdr_lib.conventions import STANDARD_GRAVITY, rotation_body_to_map, wrap_degrees_signed
+from pdr_lib.conventions import (
+    STANDARD_GRAVITY,
+    heading_from_magnetometer,
+    rotation_body_to_map,
+    wrap_degrees_signed,
+)
 from pdr_lib.heading.circular import circular_moving_average
 from pdr_lib.heading.sources import CompassHeading, MagnetometerHeading, apply_declination, source_for
-from pdr_lib.heading.tilt import heading_from_magnetometer
 from pdr_lib.signal.filters import MovingSum, samples_for
 
 #: A field pointing north and down (mid-latitude, µT), in map axes east, north, up.
@@ -104,7 +108,7 @@ def test_source_choice():
 def test_simulated_compass_formula_agrees_with_the_library_heading():
     """The simulator's HMR3300 levels the field with pitch/roll; pdr_lib.heading.sources with a gravity
     vector. Two formulations of one tilt compensation: on random tilts they must agree."""
-    from pdr_lib.heading.tilt import heading_from_magnetometer
+    from pdr_lib.conventions import heading_from_magnetometer
     from pdr_lib.simulate.sensors import tilt_compensated_heading, tilt_from_specific_force
 
     rng = np.random.default_rng(7)

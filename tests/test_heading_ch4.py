@@ -4,14 +4,18 @@ fusion with disturbances — pinned with synthetic rotations of known heading, p
 import numpy as np
 import pytest
 
-from pdr_lib.conventions import STANDARD_GRAVITY, rotation_body_to_map, wrap_degrees_signed
+from pdr_lib.conventions import (
+    STANDARD_GRAVITY,
+    heading_from_magnetometer,
+    rotation_body_to_map,
+    wrap_degrees_signed,
+)
 from pdr_lib.heading.circular import circular_moving_average, thesis_angle_average
 from pdr_lib.heading.fusion import FusedHeading
 from pdr_lib.heading.geomag import Field
 from pdr_lib.heading.sources import MagnetometerHeading, best_source_name, source_for
 from pdr_lib.heading.tilt import (
     azimuth_printed,
-    heading_from_magnetometer,
     heading_from_pitch_roll,
     tilt_printed,
 )

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pdr_lib.heading.tilt import heading_from_magnetometer
+from pdr_lib.conventions import heading_from_magnetometer
 from pdr_lib.io.format import RecordingError
 from pdr_lib.io.importers import detect_format, import_path
 from pdr_lib.io.importers.getsensordata import EARTH_RADIUS_M

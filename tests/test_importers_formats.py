@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from pdr_lib.cli.main import main
-from pdr_lib.heading.tilt import heading_from_magnetometer
+from pdr_lib.conventions import heading_from_magnetometer
 from pdr_lib.io.importers import detect_format, import_path
 from pdr_lib.io.recording import read_recording
 

@@ -105,7 +105,7 @@ def test_ellipsoid_fit_recovers_a_3d_distortion_from_tilted_turns():
     assert np.allclose(calibration.offset, [5.0, -3.0, 8.0], atol=1e-6)
     corrected = calibration.apply(read)
     assert np.ptp(np.linalg.norm(corrected, axis=1)) < 1e-6
-    from pdr_lib.heading.tilt import heading_from_magnetometer
+    from pdr_lib.conventions import heading_from_magnetometer
 
     gravity = np.array([R.T @ [0, 0, STANDARD_GRAVITY] for R in rotations])
     truth = heading_from_magnetometer(true, gravity)

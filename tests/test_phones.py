@@ -11,14 +11,14 @@ import pytest
 from conftest import shipped_recordings
 
 from pdr_lib.cli.main import main
-from pdr_lib.conventions import rotation_body_to_map
-from pdr_lib.heading.tilt import heading_from_magnetometer
+from pdr_lib.conventions import heading_from_magnetometer, rotation_body_to_map
+from pdr_lib.evaluation.detectors import choose, group_spread
 from pdr_lib.io.placement import PHONE_TO_BODY, phone_to_body, walking_axis_offset
 from pdr_lib.io.recording import ensure_uniform, from_arrays, read_recording
 from pdr_lib.paths import DATA
 from pdr_lib.steps import METHODS, BandPeakDetector
 from pdr_lib.steps.band_peaks import BandPeakBoutDetector, BandPeakShortBoutDetector
-from pdr_lib.steps.selection import DEFAULTS, choose, group_of, method_for, spread
+from pdr_lib.steps.selection import DEFAULTS, group_of, method_for
 
 
 def synthetic_walk(fs=100.0, seconds=30.0, cadence_hz=1.8, seed=3):
@@ -88,7 +88,7 @@ def test_the_rule_picks_the_best_method_per_group_on_a_small_table():
         "group": ["phones", "phones", "waist", "waist", "waist"], "method": ["a", "b", "a", "b", "b"],
         "recording": ["r1", "r1", "r2", "r2", "r3"], "count_error_pct": [0.5, -1.0, 3.0, 1.2, -1.4],
         "f1": [1, 1, 1, 1, 1]})
-    assert choose(spread(table)) == {"phones": "a", "waist": "b"}
+    assert choose(group_spread(table)) == {"phones": "a", "waist": "b"}
 
 
 def test_method_for_follows_the_placement():

@@ -38,12 +38,12 @@ from pathlib import Path
 
 import numpy as np
 
+from pdr_lib.conventions import heading_from_magnetometer
 from pdr_lib.devices.h48c import DEFAULT_FORMAT as ACCEL_FORMAT
 from pdr_lib.devices.h48c import AccelFormat, accel_sentence
 from pdr_lib.devices.hmr3300 import DEFAULT_FORMAT as COMPASS_FORMAT
 from pdr_lib.devices.hmr3300 import RATE_HZ as COMPASS_RATE_HZ
 from pdr_lib.devices.hmr3300 import CompassFormat, heading_sentence, magnetometer_sentence
-from pdr_lib.heading.tilt import heading_from_magnetometer
 from pdr_lib.io.recording import Recording
 
 DEVICES = ("compass", "accel")

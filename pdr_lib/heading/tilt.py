@@ -4,11 +4,13 @@ forward axis from a magnetometer and the gravity the accelerometer senses.
 Body frame x forward, y left, z up; field in µT; ``gravity``/``up`` the specific force averaged
 enough to leave only gravity (it points up). Three equal forms, pinned by ``tests/test_heading.py``:
 :func:`tilt_printed` is the thesis's weights ``w = ā/|ā|``, ``Hz = w·m̄``, ``Hy = wy·Z̄ − wz·Ȳ``,
-``Hx = X̄ − wx·Hz`` exactly; :func:`heading_from_magnetometer` the vector form (east = m × up);
-:func:`heading_from_pitch_roll` the rotation form (pitch and roll from the accelerometer, then the
-field levelled). With ``ā`` the specific force (up, as every accelerometer reads it) the printed
-azimuth ``atan2(Hy, Hx)`` is the heading mirrored (−h): the printed weights are exact at any tilt,
-the printed azimuth's sign is not; ``atan2(−Hy, Hx)`` is the heading (docs/deviations/ch4.md D-4.2).
+``Hx = X̄ − wx·Hz`` exactly; :func:`pdr_lib.conventions.heading_from_magnetometer` the vector form
+(east = m × up; a frame convention, kept in :mod:`pdr_lib.conventions` so the importers below
+``heading/`` can use it); :func:`heading_from_pitch_roll` the rotation form (pitch and roll from the
+accelerometer, then the field levelled). With ``ā`` the specific force (up, as every accelerometer
+reads it) the printed azimuth ``atan2(Hy, Hx)`` is the heading mirrored (−h): the printed weights
+are exact at any tilt, the printed azimuth's sign is not; ``atan2(−Hy, Hx)`` is the heading
+(docs/deviations/ch4.md D-4.2).
 
 Reference: M. J. Caruso, "Applications of magnetic sensors for low cost compass systems", IEEE
 PLANS 2000.
@@ -26,21 +28,6 @@ from pdr_lib.conventions import wrap_degrees
 def chunk_columns(chunk: Mapping[str, np.ndarray], names) -> np.ndarray:
     """(N, len(names)) array of the named columns of a chunk (a mapping of equal-length arrays)."""
     return np.column_stack([np.asarray(chunk[name], dtype=float) for name in names])
-
-
-def heading_from_magnetometer(mag, gravity) -> np.ndarray:
-    """Tilt-compensated magnetic heading [deg] of the body's forward (x) axis.
-
-    ``mag`` (N, 3) µT and ``gravity`` (N, 3) — the accelerometer's specific force averaged enough to
-    leave only gravity, pointing up — both in the body frame. Horizontal east is ``m × up`` and north
-    ``up × east``; the heading is the angle of the forward axis between them.
-    """
-    mag = np.atleast_2d(np.asarray(mag, dtype=float))
-    up = np.atleast_2d(np.asarray(gravity, dtype=float))
-    up = up / np.linalg.norm(up, axis=1, keepdims=True)
-    east = np.cross(mag, up)
-    north = np.cross(up, east)
-    return wrap_degrees(np.rad2deg(np.arctan2(east[:, 0], north[:, 0])))
 
 
 def tilt_printed(mag_mean, acc_mean):

@@ -10,10 +10,8 @@ import numpy as np
 
 from pdr_lib.plots import style as plotting
 from pdr_lib.signal.filters import moving_average_causal, moving_average_response
-from pdr_lib.studies.smoothing_lag import FAMILIES
 
-COLOURS = {"raw": "0.6", "causal": "C0", "printed": "C1", "csharp": "C2", "listing": "C3",
-           FAMILIES[0]: "C0", FAMILIES[1]: "C1", FAMILIES[2]: "C2"}
+COLOURS = {"raw": "0.6", "causal": "C0", "printed": "C1", "csharp": "C2", "listing": "C3"}
 
 
 def _gaussian(x, mean, var):
@@ -112,12 +110,16 @@ def fusion(z1, var1, z2, var2, mean, var, labels=("z1", "z2")):
 
 
 def tradeoff(table, highlight: str | None = None):
-    """Delay and kept step swing against the share of the > 3 Hz content let through, per family."""
+    """Delay and kept step swing against the share of the > 3 Hz content let through, per family.
+
+    The families are the table's ``family`` values in their order of appearance (the smoothing
+    study's sweep order), coloured C0, C1, … in that order.
+    """
     fig, (ax_delay, ax_kept) = plotting.figure(1, 2, figsize=(9.0, 3.6))
-    for family in FAMILIES:
+    for i, family in enumerate(dict.fromkeys(table["family"])):
         rows = table[table.family == family]
         median = rows.groupby("parameter").median(numeric_only=True).sort_values("above_left")
-        colour = COLOURS[family]
+        colour = f"C{i}"
         for _, one in rows.groupby("recording"):
             one = one.sort_values("above_left")
             ax_delay.plot(one.above_left, one.delay_s, color=colour, lw=0.4, alpha=0.25)

@@ -1,15 +1,17 @@
 """Which step detector ``pdr steps`` uses by default, decided by measurement over all of ``data/``.
 
-Every method of :data:`pdr_lib.steps.METHODS` is run on every recording with reference steps
-(:func:`pdr_lib.steps.compare.compare`) and summarised per *placement group*:
+Every method of :data:`pdr_lib.steps.METHODS` is run on every recording with reference steps and
+summarised per *placement group* (the measurement is :mod:`pdr_lib.evaluation.detectors`; this
+module keeps what it decided):
 
 * ``phones`` — data/oxford, a phone in six placements, two people;
 * ``waist`` — data/mobgap, a lower-back IMU, three people (walking bouts);
 * ``feet`` — data/gaitmap, shoe-mounted IMUs (the reference is that foot's own steps).
 
-:func:`spread` gives, per group and method, the mean, median and largest |count error| [%] and
-the mean F1 — the spread, not just the best figure. :func:`choose` applies notebook 09's rule: in
-each group, the method with the smallest mean |count error| on ``data/``. No method is best in every
+:func:`pdr_lib.evaluation.detectors.group_spread` gives, per group and method, the mean, median and
+largest |count error| [%] and the mean F1 — the spread, not just the best figure.
+:func:`pdr_lib.evaluation.detectors.choose` applies notebook 09's rule: in each group, the method
+with the smallest mean |count error| on ``data/``. No method is best in every
 group (a phone is pocketed and taken out again; a waist recording of daily life has short bouts; a
 foot sensor sees both feet), so the default depends on the placement (:func:`placement_of`: the
 sidecar's, else inferred from the signal). :data:`DEFAULTS` is chosen across more sets than ``data/``
@@ -18,11 +20,6 @@ phones closest, but 9 of the 20 steps of a real Sensor Logger walk).
 """
 
 from __future__ import annotations
-
-import pandas as pd
-
-from pdr_lib.steps import METHODS
-from pdr_lib.steps.compare import compare
 
 #: The default detector per placement group, of ``pdr steps`` and ``pdr track`` alike (one file, one
 #: count): chosen by leave-one-data-set-out over every set of ``make defaults``, never losing to scipy's
@@ -61,50 +58,3 @@ def group_of(recording) -> str:
 def method_for(recording) -> str:
     """The default detector for a recording (:data:`DEFAULTS` of its :func:`group_of`)."""
     return DEFAULTS[group_of(recording)]
-
-
-def comparison(recordings, detectors=None) -> pd.DataFrame:
-    """:func:`compare` over every method, with the group and placement of each recording."""
-    detectors = detectors or {name: cls() for name, cls in METHODS.items()}
-    table = compare(recordings, detectors)
-    placements = {r.name: str(r.meta.get("placement", "")) for r in recordings}
-    return table.assign(group=table["set"].map(GROUPS), placement=table["recording"].map(placements))
-
-
-def spread(table: pd.DataFrame, by: str = "group") -> pd.DataFrame:
-    """Per ``by`` and method: n, mean / median / max |count error| [%], signed min / max, mean F1."""
-    t = table.assign(abs_error_pct=table["count_error_pct"].abs())
-    grouped = t.groupby([by, "method"], sort=False)
-    return grouped.agg(n=("recording", "size"), mean_abs_error_pct=("abs_error_pct", "mean"),
-                       median_abs_error_pct=("abs_error_pct", "median"),
-                       max_abs_error_pct=("abs_error_pct", "max"), min_error_pct=("count_error_pct", "min"),
-                       max_error_pct=("count_error_pct", "max"), mean_f1=("f1", "mean")).reset_index()
-
-
-def choose(spread_by_group: pd.DataFrame) -> dict[str, str]:
-    """Per group, the method with the smallest mean |count error|."""
-    wide = spread_by_group.pivot(index="method", columns="group", values="mean_abs_error_pct")
-    return {group: str(wide[group].idxmin()) for group in wide.columns}
-
-
-#: One-at-a-time variations of the band-peaks parameters around their defaults (notebook 09).
-BAND_PEAK_VARIATIONS = {
-    "relative_prominence": (0.8, 1.2), "peak_window_s": (0.25, 0.35), "prominence_window_s": (0.4, 0.6),
-    "min_prominence": (0.2, 0.4), "adapt_window_s": (3.0, 5.0),
-    "band_hz": ((0.5, 3.0), (0.7, 3.0), (0.6, 2.5), (0.6, 3.5)),
-}
-#: One-at-a-time variations of the bout rule (band-peaks-bouts) around its defaults.
-BOUT_VARIATIONS = {"min_bout_steps": (6, 10), "max_bout_gap_s": (1.2, 2.0)}
-
-
-def sensitivity(recordings, detector_class, variations, groups=("phones", "waist")) -> pd.DataFrame:
-    """Mean |count error| per group for the defaults and each one-at-a-time variation of them."""
-    detectors = {"defaults": detector_class()}
-    for name, values in variations.items():
-        for value in values:
-            detectors[f"{name}={value}"] = detector_class(**{name: value})
-    table = comparison(recordings, detectors)
-    wide = spread(table).pivot(index="method", columns="group", values="mean_abs_error_pct")
-    wide = wide.loc[list(detectors), list(groups)].reset_index().rename(columns={"method": "variant"})
-    wide["worst_pct"] = wide[list(groups)].max(axis=1)
-    return wide

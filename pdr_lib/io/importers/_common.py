@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from pdr_lib.conventions import heading_from_east_north, wrap_degrees
+from pdr_lib.conventions import heading_from_east_north, heading_from_magnetometer, wrap_degrees
 from pdr_lib.io.files import UnreadableFile, open_regular, read_limited
 from pdr_lib.io.format import RecordingError
 from pdr_lib.io.placement import AXIS_MAPPING, phone_to_body
@@ -335,8 +335,6 @@ def _check_app_heading(columns: dict, meta: dict, repairs: list[str], placement:
     """The app's heading against the tilt-compensated magnetometer of the same export: the median
     difference goes to the sidecar; beyond :data:`MAX_APP_HEADING_DIFF_DEG` the app's column is
     dropped (said), so the tracker uses the magnetometer instead of a rotated compass."""
-    from pdr_lib.heading.tilt import heading_from_magnetometer
-
     acc = np.column_stack([columns[a] for a in ("ax", "ay", "az")])
     mag = np.column_stack([columns[m] for m in ("mx", "my", "mz")])
     if placement != "front":  # the app's heading is the top edge's: compare with the top edge's
