@@ -45,6 +45,7 @@ from pdr_lib.devices.hmr3300 import DEFAULT_FORMAT as COMPASS_FORMAT
 from pdr_lib.devices.hmr3300 import RATE_HZ as COMPASS_RATE_HZ
 from pdr_lib.devices.hmr3300 import CompassFormat, heading_sentence, magnetometer_sentence
 from pdr_lib.io.recording import Recording
+from pdr_lib.signal.filters import gravity_estimate
 
 DEVICES = ("compass", "accel")
 FAULT_KINDS = ("drop", "garble", "pause", "disconnect")
@@ -222,9 +223,7 @@ def compass_values(recording: Recording) -> dict[str, np.ndarray]:
         values["heading"] = samples["heading"].to_numpy(dtype=float)
     elif has_mag:
         acc = samples[["ax", "ay", "az"]].to_numpy(dtype=float)
-        window = max(1, int(round(recording.rate_hz)))
-        kernel = np.ones(window) / window  # ~1 s of accelerometer leaves gravity
-        gravity = np.column_stack([np.convolve(acc[:, i], kernel, mode="same") for i in range(3)])
+        gravity = gravity_estimate(acc, recording.rate_hz, 1.0)  # ~1 s of accelerometer leaves gravity
         mag = samples[["mx", "my", "mz"]].to_numpy(dtype=float)
         values["heading"] = heading_from_magnetometer(mag, gravity)
     else:

@@ -3,14 +3,18 @@
 Units: signals in any unit (the library passes m/s², unit-circle components), sampling rate ``fs``
 in Hz, cut-offs in Hz, windows in samples (``n``) or seconds (converted by :func:`samples_for`).
 
-**One moving window.** :class:`MovingSum` is the only moving-window code in the library; every
+**One moving window.** :class:`MovingSum` is the only moving-average code in the library; every
 moving average (the detectors of ch. 2, the tracker and the heading sources of ch. 6, the variants
-below, the gravity estimate :func:`gravity_estimate`) is built on it. It is fed chunk by chunk and
-gives the *same bits* for any chunking, so a streaming run equals a batch run exactly: each window
-sum is formed from blocks of 1, 2, 4, … samples (the binary digits of n), always grouped the same
-way whatever the chunk boundaries — a running ``cumsum`` would round differently at every boundary,
-and adding the n lags one by one costs n passes instead of log₂ n. Memory: the last ``n − 1 + lag``
-rows.
+below, the gravity estimate :func:`gravity_estimate`, the devices' compass emulator) is built on it.
+It is fed chunk by chunk and gives the *same bits* for any chunking, so a streaming run equals a
+batch run exactly: each window sum is formed from blocks of 1, 2, 4, … samples (the binary digits
+of n), always grouped the same way whatever the chunk boundaries — a running ``cumsum`` would round
+differently at every boundary, and adding the n lags one by one costs n passes instead of log₂ n.
+Memory: the last ``n − 1 + lag`` rows. The other sliding windows are not a moving mean of a stream:
+band-peaks' running maximum, minimum and standard deviation and the template detector's windowed
+energy (each over the chunk it is given), Pan–Tompkins' low-pass (the thesis's two running sums as
+FIR taps, one filter with its derivative stage), the vertical signal's warm-up mean (growing, not a
+window) and the Kalman grid's Gaussian spreading of a density (:func:`pdr_lib.signal.kalman.grid_posterior`).
 
 **The moving averages of the thesis** (one class, :class:`MovingAverage`, with a ``variant``):
 
