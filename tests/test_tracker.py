@@ -233,6 +233,18 @@ def test_calibrated_K_makes_the_known_walk_its_true_length():
     assert 0.5 * 30.0 / len(truth) < K < 2.0 * 30.0 / len(truth) / 0.9
 
 
+def test_calibrated_K_is_the_one_weinberg_fit_and_refuses_another_model():
+    from pdr_lib.length.models import ConstantLength, fit_weinberg_K
+
+    recording, _ = synthetic_walk(noise=0.1)
+    params = TrackerParams(turn_half_deg=90.0)
+    steps = track(recording, params).steps
+    assert calibrate_K(recording, 30.0, params) == fit_weinberg_K(
+        steps["vertical_range"], 30.0, "g", steps["turn_deg"], 90.0)
+    with pytest.raises(ValueError, match="fits Weinberg's K"):
+        calibrate_K(recording, 30.0, model=ConstantLength())
+
+
 # --- the command line -----------------------------------------------------------------------------
 
 def _write_walk(tmp_path, **kwargs):

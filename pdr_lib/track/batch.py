@@ -19,7 +19,7 @@ import numpy as np
 
 from pdr_lib.heading.sources import BATCH_ONLY, HeadingSource, source_for
 from pdr_lib.io.recording import Recording, ensure_uniform
-from pdr_lib.length.models import StepLengthModel
+from pdr_lib.length.models import StepLengthModel, Weinberg, fit_weinberg_K
 from pdr_lib.steps.base import StepDetector
 from pdr_lib.track.events import TrackResult, steps_frame
 from pdr_lib.track.params import TrackerParams
@@ -160,11 +160,19 @@ def calibrate_K(recording: Recording, distance_m: float, params: TrackerParams |
     """Weinberg's K (in ``params.K_units``) that makes a known walk come out ``distance_m`` long.
 
     The per-user calibration of ch. 5.2/5.4: walk a measured distance, count and size the steps,
-    scale K. Steps do not depend on K, so one run with K = 1 suffices.
+    scale K. Steps do not depend on K: one run gives each step's ΔA and turn, and
+    :func:`pdr_lib.length.models.fit_weinberg_K` (the one K fit) scales K on them, shortening each
+    step by its turn as the tracker does when ``params.turn_half_deg`` is set. ``track_options`` are
+    :func:`track`'s (heading source, detector); a ``model`` other than Weinberg is refused.
     """
     params = params or TrackerParams()
-    unit = TrackerParams(**{**params.__dict__, "K": 1.0})
-    estimated = track(recording, unit, **track_options).distance_m
-    if estimated <= 0:
+    model = track_options.get("model")
+    if model is not None and not isinstance(model, Weinberg):
+        raise ValueError(f"calibrate_K fits Weinberg's K; the {model.name!r} model is fitted by "
+                         "pdr_lib.track.step_config")
+    steps = track(recording, params, **track_options).steps
+    if len(steps) == 0:
         raise ValueError("no steps detected: cannot calibrate K on this walk")
-    return float(distance_m) / estimated
+    units = model.units if model is not None else params.K_units
+    turn = steps["turn_deg"].to_numpy() if params.turn_half_deg is not None else None
+    return fit_weinberg_K(steps["vertical_range"].to_numpy(), distance_m, units, turn, params.turn_half_deg)
