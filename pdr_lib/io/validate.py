@@ -244,15 +244,6 @@ def check_parameter(name: str, value, field: str | None = None) -> float:
     return value
 
 
-def check_structure(value, field: str, kind, what: str):
-    """``value`` must be of ``kind`` (a type or tuple of types), else a :class:`ValidationError`."""
-    if kind is float:
-        return _finite_number(value, field)
-    if not isinstance(value, kind) or isinstance(value, bool):
-        raise ValidationError(f"must be {what}, got {_show(value)}", field)
-    return value
-
-
 # ---------------------------------------------------------------- times against the recording
 
 #: A checkpoint, fix or reference step may lie this far outside the recording's first and last
