@@ -361,7 +361,7 @@ def _numpy_environment() -> None:
 def _one_malloc_arena() -> None:
     """All threads allocate from glibc's main arena (``mallopt(M_ARENA_MAX, 1)``, before any thread
     starts): each thread's own arena keeps what it frees, 10–20 MB of a 24 h ``pdr track``'s peak
-    (the CSV parser's two threads, the heading computed ahead). Elsewhere a no-op."""
+    (the CSV parser's two threads, the heading computed ahead; DEVIATIONS D-6.19). Elsewhere a no-op."""
     import ctypes
 
     try:

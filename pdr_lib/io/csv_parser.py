@@ -162,7 +162,7 @@ class _NulByte(Exception):
 class _Range(io.RawIOBase):
     """The bytes ``[start, stop)`` of a file, as a readable stream that refuses NUL bytes.
 
-    Every block is checked as it passes to the parser (a SIMD minimum, ~9 ms over a 147 MB file):
+    Every block is checked as it passes to the parser (numpy's minimum; its cost: D-0.9):
     a NUL anywhere raises :class:`_NulByte` at once, so a file of zeros after its first rows (a
     sparse file, a disk image) is never tokenised into a line of gigabytes."""
 
@@ -234,7 +234,7 @@ def _split_point(path: Path, size: int) -> tuple[int, int, int] | None:
 def _estimated_rows(path: Path, size: int, width: int, sample_bytes: int = 1 << 20) -> int:
     """Rows of the file, estimated from the newlines of its first MB with a quarter's margin, and
     never more than its bytes can hold (two bytes a field): the array is sized from the data, not
-    from that bound alone (which reserved 4–17× the file's size in address space)."""
+    from that bound alone (which reserved several times the file's size in address space: D-0.9)."""
     with open(path, "rb") as handle:
         sample = handle.read(sample_bytes)
     newlines = sample.count(b"\n")

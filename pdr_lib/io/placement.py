@@ -97,7 +97,7 @@ def walking_direction_offset(acc, fs: float, band_hz=(1.3, 4.0), gravity_window_
 
     The walking line is the principal axis of the horizontal acceleration, band-passed to
     ``band_hz`` — the step frequency and its harmonics, above the sideways sway at half the step
-    frequency, which otherwise tilts the axis (by 5–9° on simulated walks). PCA as in Kunze,
+    frequency, which otherwise tilts the axis (measured: D-9.2). PCA as in Kunze,
     Lukowicz, Partridge & Begole, "Which way am I facing: inferring horizontal device orientation
     from an accelerometer signal", ISWC 2009. The sign (PCA leaves forward and backward alike) comes
     from the inverted pendulum of walking (Kuo, Donelan & Ruina 2005): the trunk is fastest at

@@ -21,7 +21,7 @@ from numbers import Real
 import numpy as np
 
 #: A step-detecting recording must be sampled at least this fast: steps come at up to ~3 Hz, and
-#: at 1 Hz the detectors count noise (8–20 "steps" on a 1 Hz file of a 144-step walk).
+#: at 1 Hz the detectors count noise (measured: DEVIATIONS D-0.5).
 MIN_RATE_HZ = 5.0
 #: Faster than this is no body-worn IMU on record; such a rate means ``t`` is not in seconds.
 MAX_RATE_HZ = 10_000.0
@@ -247,7 +247,7 @@ def check_parameter(name: str, value, field: str | None = None) -> float:
 # ---------------------------------------------------------------- times against the recording
 
 #: A checkpoint, fix or reference step may lie this far outside the recording's first and last
-#: sample [s] (a tap just before the start; the shipped checkpoints lie up to 0.14 s before it).
+#: sample [s] (a tap just before the start; how far the shipped ones lie: DEVIATIONS D-0.7).
 SPAN_SLACK_S = 1.0
 
 

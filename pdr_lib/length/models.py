@@ -244,7 +244,8 @@ def _frequencies(duration) -> np.ndarray:
 
 def _python_power(values, exponent: float) -> np.ndarray:
     """``x ** exponent`` with Python's float power, element by element: the scalar ``length``'s own
-    rounding (numpy's vectorised power differs from it in the last bit for ~5 % of values)."""
+    rounding (numpy's vectorised power can differ from it in the last bit: it depends on the SIMD
+    code numpy picks for the CPU)."""
     values = np.asarray(values, dtype=float)
     return np.fromiter((x ** exponent for x in values.tolist()), dtype=float, count=values.size)
 

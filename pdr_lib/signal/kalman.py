@@ -235,8 +235,8 @@ class ConstantVelocityFilter:
     ``q``: Q = q [[dt³/3, dt²/2], [dt²/2, dt]]; measurement z = s + v, var ``r``. Unlike the local
     level it expects the signal to keep moving the way it moves, so it follows an oscillation
     with less loss. Scalar arithmetic (the 2×2 matrices of :class:`KalmanFilter`, expanded): the
-    same output to 1e-13 (``tests/test_kalman.py``) and some 60 times faster (20 000 samples:
-    7 ms against 0.46 s). The first sample starts it at (z1, 0) with P = diag(r, ``rate_var``), or
+    same output to 1e-13 (``tests/test_kalman.py``) and much faster (timings: DEVIATIONS D-3.6).
+    The first sample starts it at (z1, 0) with P = diag(r, ``rate_var``), or
     with ``steady_start`` at the covariance it settles at (:func:`steady_state_covariance`).
     Returns the filtered signal s; any chunking gives the same bits.
     """
@@ -291,7 +291,7 @@ class ConstantVelocityFilter:
 
 @lru_cache(maxsize=256)
 def _constant_velocity_steady(q: float, r: float, dt: float) -> tuple[float, float, float]:
-    """(P00, P01, P11) the constant-velocity filter settles at; cached (a Riccati solve is ~30 ms)."""
+    """(P00, P01, P11) the constant-velocity filter settles at; cached (one Riccati solve per q, r, dt)."""
     P = steady_state_covariance(**{k: v for k, v in ConstantVelocityFilter(q, r, dt).model().items()})
     return float(P[0, 0]), float(P[0, 1]), float(P[1, 1])
 
@@ -303,8 +303,8 @@ def steady_filter(family: str, q: float, r: float, dt: float, z) -> np.ndarray:
     linear time-invariant filter: s_k = A s_{k−1} + K z_k with A = (I − K H) F, output H s_k. That is
     run here by ``scipy.signal.lfilter`` (the zero-state part) plus the decay of the first state
     (z1, 0) (the zero-input part) — the same output as :class:`LocalLevelFilter` /
-    :class:`ConstantVelocityFilter` with ``steady_start=True`` to rounding (tests), 30–100 times faster
-    (200 000 samples: 3–11 ms against 0.09–0.33 s).
+    :class:`ConstantVelocityFilter` with ``steady_start=True`` to rounding (tests), and faster
+    (timings: DEVIATIONS D-3.6).
     ``family`` is ``"local level"`` or ``"constant velocity"``.
     """
     from scipy.signal import lfilter, ss2tf

@@ -54,7 +54,7 @@ TIME_INTERVAL_S = (0.5e-3, 0.5)
 #: Median |a| ranges [unit's own numbers] of acceleration with gravity, per unit, and the factor to m/s².
 ACC_UNITS = (("m/s²", (4.0, 20.0), 1.0), ("g", (0.4, 2.0), G), ("mg", (400.0, 2000.0), G / 1000.0))
 #: Gravity-free when the mean vector is below this share of the median magnitude (with gravity the
-#: mean vector of a walk stays near g: 0.97-0.99 of the median |a| on the real exports).
+#: mean vector of a walk stays near g, measured on the real exports: DEVIATIONS D-9.4).
 GRAVITY_FREE_SHARE = 0.3
 #: A 99th percentile of |ω| above this [rad/s] is not a walk in rad/s (1150°/s): the rates are deg/s.
 #: What data/'s recordings with a gyroscope give, in rad/s and in deg/s: D-9.4. (A phone lying still
