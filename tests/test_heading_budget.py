@@ -98,7 +98,7 @@ def test_the_real_walks_budget():
 def test_step_heading_table_sample_row_is_the_trackers_default():
     from pdr_lib.evaluation.walks import score_walks, track_walks
     from pdr_lib.heading.setup import setup_heading
-    from pdr_lib.length import models as sl
+    from pdr_lib.length import models as length_models
     from pdr_lib.studies.heading_corrections import ms_indoor_recordings
     from pdr_lib.track.step_config import StepConfig
 
@@ -106,7 +106,8 @@ def test_step_heading_table_sample_row_is_the_trackers_default():
     table = hb.step_heading_table(recordings, detectors=("chapter6",), min_route_m=0.0)
     table = table.set_index("step_heading")
     walks = track_walks(recordings, heading_source_for=lambda r: setup_heading(r).source(r),
-                        step_config=StepConfig(sl.default_model(sl.DEFAULT_MODEL, None)))
+                        step_config=StepConfig(length_models.default_model(length_models.DEFAULT_MODEL,
+                                                                           None)))
     assert table.loc["sample", "fix p75_m"] == pytest.approx(
         score_walks(walks, fix_every=3, method="smooth")["error_m"].quantile(0.75), abs=1e-12)
     assert table.loc["sample", "no-fix long p75_m"] == pytest.approx(

@@ -7,7 +7,7 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from pdr_lib.length import models as sl  # noqa: E402
+from pdr_lib.length import models as length_models  # noqa: E402
 from pdr_lib.plots import step_length as plots  # noqa: E402
 
 
@@ -24,8 +24,8 @@ def test_weinberg_walks_draws_each_walks_distance_and_its_error():
     assert "K = 0.8 " in fig.get_suptitle()
     steps = fig.axes[0]
     estimates = np.concatenate([c.get_offsets()[:, 1] for c in steps.collections])
-    assert np.allclose(np.sort(estimates), np.sort(np.r_[sl.weinberg(walks["normal"][0], 0.8, "g"),
-                                                         sl.weinberg(walks["fast"][0], 0.8, "g")]))
+    assert np.allclose(np.sort(estimates), np.sort(np.r_[length_models.weinberg(walks["normal"][0], 0.8, "g"),
+                                                         length_models.weinberg(walks["fast"][0], 0.8, "g")]))
     matplotlib.pyplot.close(fig)
 
 

@@ -7,7 +7,7 @@ import pytest
 
 from pdr_lib.cli.main import main
 from pdr_lib.io.recording import from_arrays, write_recording
-from pdr_lib.length import models as sl
+from pdr_lib.length import models as length_models
 from pdr_lib.simulate import simulate_walk, write_walk
 from pdr_lib.steps import DETECTORS
 from pdr_lib.track.batch import columns_of, iter_chunks, make_tracker, track
@@ -16,34 +16,35 @@ from pdr_lib.track.params import TrackerParams
 
 
 def random_features(n, rng):
-    return sl.StepFeatures(rng.uniform(2, 8, n), rng.uniform(0.4, 0.8, n), rng.uniform(0.5, 4, n),
+    return length_models.StepFeatures(rng.uniform(2, 8, n), rng.uniform(0.4, 0.8, n), rng.uniform(0.5, 4, n),
                            rng.uniform(0.01, 0.05, n))
 
 
 def test_weinberg_model_is_the_formula_and_K_carries_its_unit():
-    f = sl.StepFeatures(np.array([9.80665, 4.0]), np.array([0.5, 0.5]), np.zeros(2), np.zeros(2))
-    assert sl.Weinberg(0.95, "g").lengths(f)[0] == pytest.approx(0.95)
-    same = sl.Weinberg(sl.convert_K(0.95, "g", "m/s2"), "m/s2").lengths(f)
-    assert same == pytest.approx(sl.Weinberg(0.95, "g").lengths(f))
-    assert sl.Weinberg(0.95, "g").lengths(f)[1] == pytest.approx(float(sl.weinberg(4.0, 0.95, "g")))
+    f = length_models.StepFeatures(np.array([9.80665, 4.0]), np.array([0.5, 0.5]), np.zeros(2), np.zeros(2))
+    assert length_models.Weinberg(0.95, "g").lengths(f)[0] == pytest.approx(0.95)
+    same = length_models.Weinberg(length_models.convert_K(0.95, "g", "m/s2"), "m/s2").lengths(f)
+    assert same == pytest.approx(length_models.Weinberg(0.95, "g").lengths(f))
+    expected = float(length_models.weinberg(4.0, 0.95, "g"))
+    assert length_models.Weinberg(0.95, "g").lengths(f)[1] == pytest.approx(expected)
     with pytest.raises(ValueError):
-        sl.Weinberg(1.0, "cm/s2")
+        length_models.Weinberg(1.0, "cm/s2")
 
 
-@pytest.mark.parametrize("name", list(sl.MODELS))
+@pytest.mark.parametrize("name", list(length_models.MODELS))
 def test_fitting_recovers_the_parameters_of_walks_the_model_made(name):
     rng = np.random.default_rng(3)
-    truth = sl.default_model(name, 1.80)
+    truth = length_models.default_model(name, 1.80)
     # Parameters away from the starting model, so the fit must move them.
     truth = truth.with_theta(truth.theta() * rng.uniform(0.8, 1.3, len(truth.theta())))
     walks = []
     for _ in range(12):
         f = random_features(int(rng.integers(10, 40)), rng)
         walks.append((f, float(truth.lengths(f).sum())))
-    fitted = sl.fit_model(sl.default_model(name, 1.80), walks)
+    fitted = length_models.fit_model(length_models.default_model(name, 1.80), walks)
     assert fitted.theta() == pytest.approx(truth.theta(), rel=1e-6)
     # One walk: only the scale is fitted, and that walk then comes out exactly its length.
-    one = sl.fit_model(sl.default_model(name, 1.80), walks[:1])
+    one = length_models.fit_model(length_models.default_model(name, 1.80), walks[:1])
     assert one.lengths(walks[0][0]).sum() == pytest.approx(walks[0][1], rel=1e-9)
 
 
@@ -51,20 +52,20 @@ def test_excursion_of_a_known_vertical_oscillation():
     fs, f, amplitude = 100.0, 2.0, 0.02
     t = np.arange(int(fs / f) + 1) / fs  # one step, both heel strikes included (as the tracker cuts it)
     a = -amplitude * (2 * np.pi * f) ** 2 * np.sin(2 * np.pi * f * t)  # z = A sin: up and down by 2A
-    assert sl.step_excursion(a + 9.81, fs) == pytest.approx(2 * amplitude, rel=0.02)
+    assert length_models.step_excursion(a + 9.81, fs) == pytest.approx(2 * amplitude, rel=0.02)
 
 
 def test_zijlstra_hof_is_the_inverted_pendulum_chord():
     leg, h = 1.0, 0.03
-    f = sl.StepFeatures(np.ones(1), np.ones(1), np.ones(1), np.array([h]))
+    f = length_models.StepFeatures(np.ones(1), np.ones(1), np.ones(1), np.array([h]))
     # A leg of length l pivoting over the foot drops by h when it is at half-step s/2 from vertical.
     half_step = np.sqrt(leg**2 - (leg - h) ** 2)
-    assert sl.ZijlstraHof(1.0, leg).lengths(f)[0] == pytest.approx(2 * half_step)
-    assert sl.default_model("zijlstra-hof", 1.80).sensor_height_m == pytest.approx(1.08)
+    assert length_models.ZijlstraHof(1.0, leg).lengths(f)[0] == pytest.approx(2 * half_step)
+    assert length_models.default_model("zijlstra-hof", 1.80).sensor_height_m == pytest.approx(1.08)
 
 
 def test_turn_factor_and_the_stride_turn_across_north():
-    assert sl.turn_factor([0.0, 31.0, -62.0]) == pytest.approx([1.0, 0.5, 1 / 3])
+    assert length_models.turn_factor([0.0, 31.0, -62.0]) == pytest.approx([1.0, 0.5, 1 / 3])
     from pdr_lib.studies.step_length import stride_turn_deg
 
     turns = stride_turn_deg([350.0, 10.0, 30.0, 30.0])  # a 20° turn per step, through north
@@ -72,18 +73,18 @@ def test_turn_factor_and_the_stride_turn_across_north():
 
 
 def test_model_from_params_round_trip_and_bad_fields():
-    for name in sl.MODELS:
-        model = sl.default_model(name, 1.65)
-        back = sl.model_from_params(name, model.params())
+    for name in length_models.MODELS:
+        model = length_models.default_model(name, 1.65)
+        back = length_models.model_from_params(name, model.params())
         assert type(back) is type(model)
         for key, value in model.params().items():
             assert getattr(back, key) == (pytest.approx(value, abs=1e-6) if key != "units" else value)
     with pytest.raises(ValueError, match="no parameter"):
-        sl.model_from_params("weinberg", {"K": 0.9, "Q": 1})
+        length_models.model_from_params("weinberg", {"K": 0.9, "Q": 1})
     with pytest.raises(ValueError, match="finite"):
-        sl.model_from_params("constant", {"length_m": "long"})
+        length_models.model_from_params("constant", {"length_m": "long"})
     with pytest.raises(ValueError, match="height"):
-        sl.default_model("zijlstra-hof", 170.0)  # centimetres
+        length_models.default_model("zijlstra-hof", 170.0)  # centimetres
 
 
 @pytest.fixture(scope="module")
@@ -95,7 +96,7 @@ def walk():
 def test_any_detector_model_and_heading_compose_and_stream_equals_batch(walk, name):
     recording = walk.recording
     detector = DETECTORS[name]() if name else None
-    model = sl.default_model("zijlstra-hof", 2.0)
+    model = length_models.default_model("zijlstra-hof", 2.0)
     params = TrackerParams(turn_half_deg=36.0)
     batch = track(recording, params, detector=detector, model=model).steps
     tracker = make_tracker(recording, params, detector=detector, model=model)
@@ -112,7 +113,7 @@ def test_any_detector_model_and_heading_compose_and_stream_equals_batch(walk, na
 
 def test_default_configuration_is_the_thesis_weinberg(walk):
     steps = track(walk.recording).steps
-    assert steps.length_m.to_numpy() == pytest.approx(sl.weinberg(steps.vertical_range, 0.95, "g"))
+    assert steps.length_m.to_numpy() == pytest.approx(length_models.weinberg(steps.vertical_range, 0.95, "g"))
 
 
 def test_distance_without_a_heading_source(tmp_path, walk, capsys):
@@ -141,7 +142,7 @@ def test_calibrate_then_track_with_the_profile(tmp_path, capsys):
     written = json.loads(profile.read_text())
     assert written["version"] == 1 and written["person"]["height_m"] == 1.77
     section = written["step_length"]
-    assert section["model"] == sl.DEFAULT_MODEL and len(section["fitted_on"]) == 1
+    assert section["model"] == length_models.DEFAULT_MODEL and len(section["fitted_on"]) == 1
     assert section["fitted_on"][0]["estimated_m"] == pytest.approx(30.0, abs=1e-3)
     capsys.readouterr()
     assert main(["track", str(paths["normal"]), "--profile", str(profile), "--json"]) == 0
@@ -218,7 +219,7 @@ def test_fit_turn_half_recovers_a_known_shortening():
     from pdr_lib.studies.step_length import fit_turn_half_deg
 
     turn = np.concatenate((np.zeros(50), np.linspace(5, 60, 200)))  # straight strides, then turning ones
-    table = pd.DataFrame({"turn_per_step_deg": turn, "K": 0.6 * sl.turn_factor(turn, 25.0)})
+    table = pd.DataFrame({"turn_per_step_deg": turn, "K": 0.6 * length_models.turn_factor(turn, 25.0)})
     assert fit_turn_half_deg(table) == pytest.approx(25.0, rel=1e-6)
 
 
@@ -237,7 +238,7 @@ def test_fitted_models_lopo_recovers_a_family_that_made_the_strides():
             heights[name] = height
             duration = rng.uniform(0.45, 0.9, 30)
             turn = rng.uniform(0.0, 40.0, 30)
-            stride = height * (0.1 + 0.35 / duration) * sl.turn_factor(turn)
+            stride = height * (0.1 + 0.35 / duration) * length_models.turn_factor(turn)
             rows += [{"recording": name, "stride_m": s, "model_m": 1.1 * s, "step_duration_s": d,
                       "turn_per_step_deg": h, "delta_a": 5.0, "variance": 2.0}
                      for s, d, h in zip(stride, duration, turn)]

@@ -22,7 +22,7 @@ from pdr_lib.cli.commands import track as track_command
 from pdr_lib.heading import magcal
 from pdr_lib.heading.setup import setup_heading
 from pdr_lib.io.recording import ensure_uniform, read_recording
-from pdr_lib.length import models as sl
+from pdr_lib.length import models as length_models
 from pdr_lib.track.batch import columns_of, has_heading, iter_chunks, make_tracker
 from pdr_lib.track.events import STEP_COLUMNS
 from pdr_lib.track.params import TrackerParams
@@ -36,19 +36,19 @@ def test_features_of_segments_equal_one_step_features_bit_for_bit():
     begin = rng.integers(0, 2990, 400)
     end = begin + rng.integers(0, 45, 400)  # empty, shorter than 4, and up to 44 samples
     end[:5] = len(signal) + 3  # past the end: clipped as slicing clips
-    delta_a, variance, excursion = sl.features_of_segments(signal, begin, end, 20.0)
+    delta_a, variance, excursion = length_models.features_of_segments(signal, begin, end, 20.0)
     for k in range(len(begin)):
-        one = sl.features_of_segment(signal[begin[k]:end[k]], 20.0, 0.5)
+        one = length_models.features_of_segment(signal[begin[k]:end[k]], 20.0, 0.5)
         assert (delta_a[k], variance[k], excursion[k]) == (one[0], one[2], one[3])
-    _, _, none = sl.features_of_segments(signal, begin, end, 20.0, excursion=False)
+    _, _, none = length_models.features_of_segments(signal, begin, end, 20.0, excursion=False)
     assert np.isnan(none).all()
 
 
 def test_step_excursions_rows_equal_step_excursion():
     rng = np.random.default_rng(4)
     block = rng.normal(0.0, 3.0, (50, 37))
-    rows = sl.step_excursions(block, 50.0)
-    assert [sl.step_excursion(row, 50.0) for row in block] == rows.tolist()
+    rows = length_models.step_excursions(block, 50.0)
+    assert [length_models.step_excursion(row, 50.0) for row in block] == rows.tolist()
 
 
 def _features(n, rng):
@@ -60,17 +60,17 @@ def _features(n, rng):
     return delta_a, duration, variance, excursion
 
 
-@pytest.mark.parametrize("name", list(sl.MODELS))
+@pytest.mark.parametrize("name", list(length_models.MODELS))
 @pytest.mark.parametrize("height", [None, 1.55])
 def test_lengths_of_equals_length_bit_for_bit(name, height):
-    model = sl.default_model(name, height)
+    model = length_models.default_model(name, height)
     columns = _features(500, np.random.default_rng(5))
     expected = [model.length(*row) for row in zip(*(c.tolist() for c in columns))]
     assert model.lengths_of(*columns).tolist() == expected
 
 
 @dataclass(frozen=True)
-class _OnlyScalar(sl.StepLengthModel):
+class _OnlyScalar(length_models.StepLengthModel):
     """A user's model that defines only the scalar ``length``."""
 
     name = "only-scalar"
@@ -88,7 +88,7 @@ def test_a_model_with_only_length_is_called_step_by_step():
 
 def test_tracker_columns_equal_its_events(tmp_path):
     recording = read_recording(DATA / "mobgap" / "HA-001-Test5-Trial1.csv")
-    model = sl.default_model("ladetto")
+    model = length_models.default_model("ladetto")
     by_events = make_tracker(recording, TrackerParams(turn_half_deg=31.0), model=model)
     by_columns = make_tracker(recording, TrackerParams(turn_half_deg=31.0), model=model)
     events, parts = [], []
@@ -246,10 +246,10 @@ def _features_step_by_step(vertical, fs, index, max_step_s=2.0):
     rows, previous, longest = [], None, int(max_step_s * fs)
     for k in index:
         if previous is None or k - previous > longest:
-            begin, duration = max(k - int(fs / sl.TYPICAL_STEP_HZ), 0), float("nan")
+            begin, duration = max(k - int(fs / length_models.TYPICAL_STEP_HZ), 0), float("nan")
         else:
             begin, duration = previous, (k - previous) / fs
-        rows.append(sl.features_of_segment(vertical[begin:k + 1], fs, duration))
+        rows.append(length_models.features_of_segment(vertical[begin:k + 1], fs, duration))
         previous = k
     return np.array(rows, dtype=float).reshape(-1, 4).T
 
@@ -259,7 +259,7 @@ def test_features_from_signal_equals_the_step_by_step_loop():
     vertical = 9.81 + rng.normal(0.0, 2.0, 5000)
     index = np.cumsum(rng.integers(3, 60, 120))  # steps, and pauses longer than 2 s at 20 Hz
     index = index[index < len(vertical)]
-    fast = sl.features_from_signal(vertical, 20.0, index)
+    fast = length_models.features_from_signal(vertical, 20.0, index)
     reference = _features_step_by_step(vertical, 20.0, index.tolist())
     for got, want in zip((fast.delta_a, fast.duration, fast.variance, fast.excursion), reference):
         np.testing.assert_array_equal(got, want)

@@ -8,11 +8,11 @@ import pytest
 
 from pdr_lib.cli.main import main
 from pdr_lib.io.recording import Recording, read_recording
-from pdr_lib.length import models as sl
+from pdr_lib.length import models as length_models
 from pdr_lib.paths import DATA
 from pdr_lib.simulate import USERS, simulate_walk, write_walk
-from pdr_lib.track import defaults as tracker_defaults
-from pdr_lib.track import step_config as step_profile
+from pdr_lib.track import defaults as track_defaults
+from pdr_lib.track import step_config
 
 
 def _with_placement(placement):
@@ -31,16 +31,17 @@ def _with_placement(placement):
 ])
 def test_the_default_detector_follows_the_placement(placement, group, detector):
     recording = _with_placement(placement)
-    assert tracker_defaults.placement_group(recording) == group
-    assert tracker_defaults.detector_for(recording) == detector
-    assert step_profile.StepConfig(sl.default_model(), "auto").detector_for(recording) == detector
-    assert step_profile.StepConfig(sl.default_model(), "template").detector_for(recording) == "template"
+    assert track_defaults.placement_group(recording) == group
+    assert track_defaults.detector_for(recording) == detector
+    assert step_config.StepConfig(length_models.default_model(), "auto").detector_for(recording) == detector
+    config = step_config.StepConfig(length_models.default_model(), "template")
+    assert config.detector_for(recording) == "template"
 
 
 def test_every_detector_of_the_library_is_available_to_the_tracker():
     from pdr_lib.steps import METHODS, TRACKER_METHODS
 
-    assert set(METHODS) | set(TRACKER_METHODS) | {"chapter6", "auto"} == set(step_profile.DETECTOR_NAMES)
+    assert set(METHODS) | set(TRACKER_METHODS) | {"chapter6", "auto"} == set(step_config.DETECTOR_NAMES)
     assert not set(TRACKER_METHODS) & set(METHODS)  # pdr steps' methods are judged on the count alone
 
 
@@ -54,7 +55,7 @@ def test_every_detector_of_the_library_is_available_to_the_tracker():
     ({}, None, "none"),
 ])
 def test_height_from_the_sidecar(meta, height, source):
-    got, where = tracker_defaults.height_of(meta)
+    got, where = track_defaults.height_of(meta)
     assert where == source
     assert (got is None) if height is None else got == pytest.approx(height)
 
@@ -69,7 +70,8 @@ def test_a_simulated_sidecar_carries_the_walkers_height_and_pdr_track_uses_it(tm
     out = json.loads(captured.out)
     assert out["step_length"]["height_m"] == pytest.approx(USERS["A"].height, abs=1e-4)
     assert out["step_length"]["height_from"] == "sidecar height_m"
-    assert out["step_length"]["detector"] == "band-peaks" and out["step_length"]["model"] == sl.DEFAULT_MODEL
+    assert out["step_length"]["detector"] == "band-peaks"
+    assert out["step_length"]["model"] == length_models.DEFAULT_MODEL
     assert "height 1.77 m (sidecar height_m)" in captured.err
     # --height overrides the sidecar: a taller walker's sensor is higher, so the steps are longer.
     assert main(["track", str(path), "--json", "--height", "2.2"]) == 0
@@ -122,19 +124,19 @@ def test_calibration_refuses_an_implausible_mean_step(capsys, tmp_path):
 
 def test_the_plausibility_bound_in_the_library():
     walk = simulate_walk(route="straight", user="B", pace="normal", rate_hz=20, seed=3, length_m=20.0)
-    config = step_profile.StepConfig(sl.default_model(height_m=2.0))
+    config = step_config.StepConfig(length_models.default_model(height_m=2.0))
     with pytest.raises(ValueError, match="outside the plausible"):
-        step_profile.calibrate(config, [walk.recording], [2.0])
-    fitted, fitted_on = step_profile.calibrate(config, [walk.recording], [20.0])
+        step_config.calibrate(config, [walk.recording], [2.0])
+    fitted, fitted_on = step_config.calibrate(config, [walk.recording], [20.0])
     assert fitted_on[0]["estimated_m"] == pytest.approx(20.0, rel=1e-3)
     assert np.isfinite(fitted.model.c)
 
 
 def test_default_config_is_what_pdr_track_uses():
     walk = simulate_walk(route="straight", user="C", pace="normal", rate_hz=20, seed=6, length_m=20.0)
-    config = step_profile.default_config(walk.recording)
+    config = step_config.default_config(walk.recording)
     assert config.detector_name == "band-peaks"  # the waist's (D-0.8; chapter6 before)
-    expected = sl.SENSOR_HEIGHT_PER_HEIGHT * USERS["C"].height
+    expected = length_models.SENSOR_HEIGHT_PER_HEIGHT * USERS["C"].height
     assert config.model.sensor_height_m == pytest.approx(expected, abs=1e-3)
 
 
@@ -191,7 +193,8 @@ def test_the_error_budget_multiplies_count_and_length():
 
     recordings = [read_recording(p) for p in sorted((DATA / "mobgap").glob("*Test5*.csv"))]
     budget = distance_error_budget(recordings,
-                                   lambda r: step_profile.StepConfig(sl.default_model(), "chapter6"))
+                                   lambda r: step_config.StepConfig(length_models.default_model(),
+                                                                    "chapter6"))
     assert len(budget) == 4 and (budget["reference steps"] == 8).all()
     product = (1 + budget["count %"] / 100) * (1 + budget["length/step %"] / 100) - 1
     assert np.allclose(100 * product, budget["total %"], atol=1e-9)

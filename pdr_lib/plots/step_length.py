@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pdr_lib.length import models as sl
+from pdr_lib.length import models as length_models
 from pdr_lib.plots import style as plotting
 
 
@@ -22,8 +22,9 @@ def k_by_setup(table, units: str = "m/s2", thesis=(0.50, 0.57)):
         ax.bar(x + (j - (len(setups) - 1) / 2) * width, table[(setup, units)], width, label=setup)
     band = f"thesis Table 5.2.1: K {thesis[0]:.2f}–{thesis[1]:.2f}"
     ax.axhspan(*thesis, color="0.85", zorder=0, label=band)
-    ax.axhline(sl.convert_K(sl.K_CODE, "g", units), color="C3", lw=1,
-               label=f"thesis code K 0.95 (g) in {units}: {sl.convert_K(sl.K_CODE, 'g', units):.3f}")
+    ax.axhline(length_models.convert_K(length_models.K_CODE, "g", units), color="C3", lw=1,
+               label=f"thesis code K 0.95 (g) in {units}: "
+                     f"{length_models.convert_K(length_models.K_CODE, 'g', units):.3f}")
     ax.set_xticks(x, labels, rotation=30, ha="right", fontsize=7)
     ax.set(ylabel=f"K for ΔA in {units}", title="Weinberg's K of the same walks, read four ways")
     ax.legend(fontsize=7, ncols=2, loc="upper left")
@@ -55,7 +56,7 @@ def turn_shortening(table, half_deg: float):
         ax.scatter(group.turn_per_step_deg, group.K, s=10, alpha=0.7, label=name)
     k0 = float(table.K[table.turn_per_step_deg < 5.0].median())
     turn = np.linspace(0, table.turn_per_step_deg.max(), 100)
-    ax.plot(turn, k0 * sl.turn_factor(turn, half_deg), color="k", lw=1.5,
+    ax.plot(turn, k0 * length_models.turn_factor(turn, half_deg), color="k", lw=1.5,
             label=f"{k0:.2f} / (1 + Δh / {half_deg:.0f}°)")
     ax.set(xlabel="heading change per step (half the stride's) [deg]", ylabel="stride / Weinberg (K = 1)",
            title="Turning steps are shorter than their acceleration says")
@@ -133,7 +134,7 @@ def weinberg_walks(walks: dict, K: float, K_calibrated: float, thesis: dict | No
     top = 0.0
     for i, pace in enumerate(paces):
         delta, true = (np.asarray(v, float) for v in walks[pace])
-        estimate = sl.weinberg(delta, K, "g")
+        estimate = length_models.weinberg(delta, K, "g")
         steps.scatter(true, estimate, s=9, alpha=0.6, color=f"C{i}", label=pace)
         top = max(top, float(np.nanmax(true)), float(np.nanmax(estimate)))
     line = np.array([0.0, top * 1.05])
@@ -142,7 +143,7 @@ def weinberg_walks(walks: dict, K: float, K_calibrated: float, thesis: dict | No
               ylabel="K·(ΔA/g)^¼ [m]", title="each step")
     steps.legend(fontsize=7, loc="upper left")
     x = np.arange(len(paces))
-    estimated = [float(sl.weinberg(np.asarray(walks[p][0], float), K, "g").sum()) for p in paces]
+    estimated = [float(length_models.weinberg(np.asarray(walks[p][0], float), K, "g").sum()) for p in paces]
     true_m = [float(np.sum(walks[p][1])) for p in paces]
     totals.bar(x - 0.2, true_m, 0.4, color="0.75", label="true distance")
     totals.bar(x + 0.2, estimated, 0.4, color=[f"C{i}" for i in range(len(paces))],

@@ -55,7 +55,7 @@ import numpy as np
 import pandas as pd
 
 from pdr_lib.io.recording import Recording, ensure_uniform, read_recording
-from pdr_lib.length import models as sl
+from pdr_lib.length import models as length_models
 from pdr_lib.paths import DATA, SHARED_DATA
 
 #: The shared folder of app exports (no licence: read in place, never copied into the project).
@@ -273,7 +273,7 @@ def tracked(case: Case, detector: str):
     from pdr_lib.track.batch import has_heading
     from pdr_lib.track.step_config import StepConfig
 
-    config = StepConfig(sl.default_model(height_m=case.height_m), detector)
+    config = StepConfig(length_models.default_model(height_m=case.height_m), detector)
     rec = case.recording
     source = setup_heading(rec).source(rec) if has_heading(rec) else None
     if source is None:
@@ -302,13 +302,13 @@ def step_rows(sets: list[StudySet], detectors=None) -> tuple[pd.DataFrame, dict]
 
 # --- step length --------------------------------------------------------------------------------
 
-def step_lengths(model, result, turn_half_deg=sl.TURN_HALF_DEG) -> np.ndarray:
+def step_lengths(model, result, turn_half_deg=length_models.TURN_HALF_DEG) -> np.ndarray:
     from pdr_lib.track.step_config import features_of
 
     f, turn = features_of(result)
     lengths = model.lengths_of(f.delta_a, f.duration, f.variance, f.excursion)
     if turn_half_deg is not None and len(lengths):
-        lengths = lengths * sl.turn_factor(turn, turn_half_deg)
+        lengths = lengths * length_models.turn_factor(turn, turn_half_deg)
     return lengths
 
 
@@ -331,9 +331,9 @@ def length_tables(sets: list[StudySet], results: dict, detector_for) -> tuple[pd
                 continue
             t = result.steps["t"].to_numpy(float)
             rows = {BASELINE["length"]: np.full(len(t), CONSTANT_STEP_M)}
-            for name in sl.MODELS:
-                rows[name] = step_lengths(sl.default_model(name, case.height_m), result)
-            rows[SHORTENED_CONSTANT] = step_lengths(sl.ConstantLength(CONSTANT_STEP_M), result)
+            for name in length_models.MODELS:
+                rows[name] = step_lengths(length_models.default_model(name, case.height_m), result)
+            rows[SHORTENED_CONSTANT] = step_lengths(length_models.ConstantLength(CONSTANT_STEP_M), result)
             for name, lengths in rows.items():
                 error = case.distance_error_pct(t, lengths)
                 cells.setdefault((name, s.name), []).append(abs(error))

@@ -13,7 +13,7 @@ from dataclasses import replace
 import numpy as np
 import pandas as pd
 
-from pdr_lib.length import models as sl
+from pdr_lib.length import models as length_models
 from pdr_lib.studies.step_length import (
     ALL_FEATURES,
     Walk,
@@ -32,7 +32,7 @@ def tracked_counts(recordings, detector: str) -> pd.DataFrame:
 
     rows = []
     for recording in recordings:
-        result = StepConfig(sl.default_model(), detector).track(ensure_uniform(recording))
+        result = StepConfig(length_models.default_model(), detector).track(ensure_uniform(recording))
         score = steps_accuracy(result.steps["t"].to_numpy(), recording)
         rows.append({"recording": recording.name, "placement": recording.meta.get("placement", ""),
                      "reference": score["reference_steps"], "counted": score["detected_in_scope"],
@@ -46,7 +46,8 @@ def stepped_distance(recordings, detector: str, height_m: float | None = None) -
     from pdr_lib.evaluation.walks import track_walks
     from pdr_lib.track.step_config import StepConfig
 
-    walks = track_walks(recordings, step_config=StepConfig(sl.default_model(height_m=height_m), detector))
+    config = StepConfig(length_models.default_model(height_m=height_m), detector)
+    walks = track_walks(recordings, step_config=config)
     rows = []
     for walk in walks:
         first, last = walk.checkpoints[0]["t"], walk.checkpoints[-1]["t"]
@@ -73,14 +74,14 @@ def simulated_route_runs(walks, detector: str, models=None) -> pd.DataFrame:
         end = np.array([checkpoints[-1]["x"], checkpoints[-1]["y"]])
         height = height_of(rec.meta)[0]
         params = replace(ALL_FEATURES, start_x=checkpoints[0]["x"], start_y=checkpoints[0]["y"])
-        config = StepConfig(sl.default_model(height_m=height), detector)
+        config = StepConfig(length_models.default_model(height_m=height), detector)
         result = config.track(rec, params, heading_source=setup_heading(rec).source(rec))
         features, turn = features_of(result)
         walk_ = Walk(str(seed), rec.meta.get("user", ""), height, distance, features, turn, False)
         row = {"seed": seed, "true steps": len(rec.truth["step_times"]), "counted": len(result.steps),
                "final %": float(100 * np.hypot(*(result.track[-1, 1:] - end)) / distance)}
-        for name in models or sl.MODELS:
-            length = walk_length(sl.default_model(name, height), walk_, config.turn_half_deg)
+        for name in models or length_models.MODELS:
+            length = walk_length(length_models.default_model(name, height), walk_, config.turn_half_deg)
             row[f"{name} distance %"] = 100 * (length / distance - 1)
         rows.append(row)
     return pd.DataFrame(rows)
@@ -103,7 +104,7 @@ def indoor_positions(recordings, detector: str, heading_sources=None, fix_every:
 
     sources = heading_sources or {r.name: setup_heading(r).source(r) for r in recordings}
     walks = track_walks(recordings, heading_source_for=lambda r: sources[r.name],
-                        step_config=StepConfig(sl.default_model(), detector))
+                        step_config=StepConfig(length_models.default_model(), detector))
     empty = 0
     for walk in walks:
         t = walk.steps["t"].to_numpy(float)
@@ -116,7 +117,7 @@ def indoor_positions(recordings, detector: str, heading_sources=None, fix_every:
 
 
 def detector_grid(sets: dict, detectors, calibration: str = "straight",
-                  turn_half_deg: float | None = sl.TURN_HALF_DEG) -> pd.DataFrame:
+                  turn_half_deg: float | None = length_models.TURN_HALF_DEG) -> pd.DataFrame:
     """Every detector × the default model on every kind of truth in ``data/`` and the simulator.
 
     ``sets``: ``mobgap``, ``oxford``, ``gaitmap``, ``ms-indoor`` (lists of recordings) and
@@ -133,14 +134,15 @@ def detector_grid(sets: dict, detectors, calibration: str = "straight",
     sources = {r.name: setup_heading(r).source(r) for r in sets["ms-indoor"]}
     rows = []
     for detector in detectors:
-        walks = tracked_walks(sets["mobgap"],
-                              lambda r, d=detector: StepConfig(sl.default_model(), d, turn_half_deg))
-        mobgap = model_error_summary(evaluate(walks, [sl.DEFAULT_MODEL], turn_half_deg, calibration)).iloc[0]
+        walks = tracked_walks(sets["mobgap"], lambda r, d=detector: StepConfig(length_models.default_model(),
+                                                                                d, turn_half_deg))
+        scores = evaluate(walks, [length_models.DEFAULT_MODEL], turn_half_deg, calibration)
+        mobgap = model_error_summary(scores).iloc[0]
         counts = {name: tracked_counts(sets[name], detector)["count %"].abs()
                   for name in ("oxford", "gaitmap")}
         indoor = stepped_distance(sets["ms-indoor"], detector)["distance %"].abs()
         positions = indoor_positions(sets["ms-indoor"], detector, sources)
-        route = simulated_route_runs(sets["simulated"], detector, [sl.DEFAULT_MODEL])
+        route = simulated_route_runs(sets["simulated"], detector, [length_models.DEFAULT_MODEL])
         rows.append({"detector": detector,
                      "mobgap steps": sum(w.n_steps for w in walks),
                      "mobgap uncalibrated %": mobgap["uncalibrated mean |err| %"],
@@ -152,7 +154,7 @@ def detector_grid(sets: dict, detectors, calibration: str = "straight",
                      "ms-indoor fix/3 p75 m": positions["fix p75 m"],
                      "ms-indoor no-fix long p75 m": positions["no-fix long p75 m"],
                      "simulated count %": (100 * (route["counted"] / route["true steps"] - 1)).abs().mean(),
-                     "simulated distance %": route[f"{sl.DEFAULT_MODEL} distance %"].abs().mean(),
+                     "simulated distance %": route[f"{length_models.DEFAULT_MODEL} distance %"].abs().mean(),
                      "simulated final % (median)": route["final %"].median()})
     return pd.DataFrame(rows).set_index("detector")
 
@@ -198,10 +200,11 @@ def simulated_route_spread(users=("A", "B", "C"), paces=("slow", "normal", "fast
         for pace in paces:
             walks = {s: simulate_walk(route="thesis", user=user, pace=pace, rate_hz=20.0, seed=s)
                      for s in seeds}
-            runs = simulated_route_runs(walks, detector, [sl.DEFAULT_MODEL])
+            runs = simulated_route_runs(walks, detector, [length_models.DEFAULT_MODEL])
             rows.append({"user": user, "pace": pace,
                          "count %": float((100 * (runs["counted"] / runs["true steps"] - 1)).abs().mean()),
-                         "distance % (median)": float(runs[f"{sl.DEFAULT_MODEL} distance %"].median()),
+                         "distance % (median)":
+                             float(runs[f"{length_models.DEFAULT_MODEL} distance %"].median()),
                          "final % (median)": float(runs["final %"].median()),
                          "final % (worst)": float(runs["final %"].max())})
     return pd.DataFrame(rows)

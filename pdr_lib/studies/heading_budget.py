@@ -246,13 +246,13 @@ def step_heading_table(recordings, modes=("sample", "step", "stride"),
     (:func:`pdr_lib.heading.setup.setup_heading`, the default step-length model, height unknown)."""
     from pdr_lib.evaluation.walks import error_spread, score_walks, track_walks
     from pdr_lib.heading.setup import setup_heading
-    from pdr_lib.length import models as sl
+    from pdr_lib.length import models as length_models
     from pdr_lib.track.params import TrackerParams
     from pdr_lib.track.step_config import StepConfig
 
     rows = []
     for detector in detectors:
-        config = StepConfig(sl.default_model(sl.DEFAULT_MODEL, None), detector)
+        config = StepConfig(length_models.default_model(length_models.DEFAULT_MODEL, None), detector)
         for mode in modes:
             walks = track_walks(recordings, TrackerParams(step_heading=mode),
                                 heading_source_for=lambda r: setup_heading(r).source(r), step_config=config)

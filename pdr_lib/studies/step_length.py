@@ -28,7 +28,7 @@ import pandas as pd
 from scipy import signal
 
 from pdr_lib.io.recording import Recording
-from pdr_lib.length import models as sl
+from pdr_lib.length import models as length_models
 from pdr_lib.signal.yaw import yaw_about_up_deg
 from pdr_lib.steps.vertical import vertical_acceleration
 from pdr_lib.track.params import TrackerParams
@@ -47,7 +47,7 @@ class Walk:
     person: str
     height_m: float
     distance_m: float
-    features: sl.StepFeatures
+    features: length_models.StepFeatures
     turn_deg: np.ndarray
     straight: bool
 
@@ -84,7 +84,7 @@ def mobgap_walks(recordings, min_steps: int = 4) -> list[Walk]:
             if len(heel) < min_steps:
                 continue
             index = np.round((heel - recording.t[0]) * fs).astype(int)
-            features = sl.features_from_signal(vertical, fs, index).select(slice(1, None))
+            features = length_models.features_from_signal(vertical, fs, index).select(slice(1, None))
             turn = stride_turn_deg(yaw[index])[1:]
             walks.append(Walk(f"{recording.name} bout {k + 1}", recording.name.split("-Test")[0],
                               float(person["height_m"]), float(bout["length_m"]), features, turn,
@@ -107,21 +107,24 @@ def crop(recording: Recording, t0: float, t1: float) -> Recording:
     return replace(recording, samples=recording.samples[inside].reset_index(drop=True))
 
 
-def walk_length(model: sl.StepLengthModel, walk: Walk, turn_half_deg: float | None = None) -> float:
+def walk_length(model: length_models.StepLengthModel, walk: Walk,
+                turn_half_deg: float | None = None) -> float:
     """The walk's distance [m] under ``model``; turning steps shortened when ``turn_half_deg`` is set."""
     lengths = model.lengths(walk.features)
     if turn_half_deg is not None:
-        lengths = lengths * sl.turn_factor(walk.turn_deg, turn_half_deg)
+        lengths = lengths * length_models.turn_factor(walk.turn_deg, turn_half_deg)
     return float(lengths.sum())
 
 
 
 
-def fit_on(model: sl.StepLengthModel, walks, turn_half_deg: float | None = None) -> sl.StepLengthModel:
+def fit_on(model: length_models.StepLengthModel, walks,
+           turn_half_deg: float | None = None) -> length_models.StepLengthModel:
     """:func:`step_length.fit_model_from_sums` on walks, turning steps shortened
     (:meth:`~pdr_lib.length.models.StepLengthModel.walk_sums`), as ``pdr calibrate`` fits."""
     sums = [model.walk_sums(walk.features, walk.turn_deg, turn_half_deg) for walk in walks]
-    return sl.fit_model_from_sums(model, np.array(sums), np.array([walk.distance_m for walk in walks]))
+    distances = np.array([walk.distance_m for walk in walks])
+    return length_models.fit_model_from_sums(model, np.array(sums), distances)
 
 
 def evaluate(walks: list[Walk], models=None, turn_half_deg: float | None = None,
@@ -133,10 +136,10 @@ def evaluate(walks: list[Walk], models=None, turn_half_deg: float | None = None,
     ``"straight"`` — their first straight walk, else their longest) and judged on their other walks.
     """
     rows = []
-    for name in models or sl.MODELS:
+    for name in models or length_models.MODELS:
         for person in sorted({w.person for w in walks}):
             mine = [w for w in walks if w.person == person]
-            base = sl.default_model(name, mine[0].height_m)
+            base = length_models.default_model(name, mine[0].height_m)
             pick = _calibration_walk(mine, calibration)
             calibrated = fit_on(base, [pick], turn_half_deg)
             for walk in mine:
@@ -216,7 +219,8 @@ def stride_turn_table(recordings) -> pd.DataFrame:
         for bout in recording.truth["walking_bouts"]:
             heel = np.asarray(bout["step_times"], float)
             index = np.round((heel - recording.t[0]) * fs).astype(int)
-            root = sl.weinberg(sl.features_from_signal(vertical, fs, index).delta_a, 1.0, "g")
+            delta_a = length_models.features_from_signal(vertical, fs, index).delta_a
+            root = length_models.weinberg(delta_a, 1.0, "g")
             for i, stride in enumerate(bout["stride_lengths"]):
                 if stride is None or i + 2 >= len(index):
                     continue
@@ -257,7 +261,7 @@ def fit_turn_half_deg(table: pd.DataFrame, straight_deg: float = 5.0) -> float:
 # --- the end-to-end distance error, count × length ---------------------------------------------
 
 def distance_error_budget(recordings, config_for,
-                          turn_half_deg: float | None = sl.TURN_HALF_DEG) -> pd.DataFrame:
+                          turn_half_deg: float | None = length_models.TURN_HALF_DEG) -> pd.DataFrame:
     """Per mobgap recording, the end-to-end distance error split into count and length.
 
     ``count %``: steps the tracker counts inside the reference bouts against the reference steps
@@ -271,7 +275,7 @@ def distance_error_budget(recordings, config_for,
     for name, walk in tracked.items():
         mine = [r for r in reference if r.name.startswith(name + " bout")]
         n_ref = sum(r.n_steps for r in mine)
-        model = sl.default_model(sl.DEFAULT_MODEL, walk.height_m)
+        model = length_models.default_model(length_models.DEFAULT_MODEL, walk.height_m)
         estimate = walk_length(model, walk, turn_half_deg)
         with_reference = sum(walk_length(model, r, turn_half_deg) for r in mine)
         mean_step = estimate / max(walk.n_steps, 1)
@@ -295,7 +299,7 @@ def leave_one_person_out(recordings, detector: str = "chapter6",
     """
     from pdr_lib.track.step_config import StepConfig
 
-    walks = tracked_walks(recordings, lambda r: StepConfig(sl.default_model(), detector))
+    walks = tracked_walks(recordings, lambda r: StepConfig(length_models.default_model(), detector))
     strides = stride_turn_table(recordings)
     strides["person"] = strides.recording.str.split("-Test").str[0]
     ratio = {}
@@ -308,7 +312,7 @@ def leave_one_person_out(recordings, detector: str = "chapter6",
         r_out = float(np.mean(others))
         half = fit_turn_half_deg(strides[strides.person != person])
         mine = [w for w in walks if w.person == person]
-        model = sl.ZijlstraHof(sensor_height_m=r_out * mine[0].height_m)
+        model = length_models.ZijlstraHof(sensor_height_m=r_out * mine[0].height_m)
         pick = _calibration_walk(mine, calibration)
         calibrated = fit_on(model, [pick], half)
         for walk in mine:
@@ -327,7 +331,7 @@ def reference_recording_walks(recordings) -> list[Walk]:
     for bout in mobgap_walks(recordings, min_steps=2):
         by_recording.setdefault(bout.name.split(" bout")[0], []).append(bout)
     return [Walk(name, bouts[0].person, bouts[0].height_m, float(sum(b.distance_m for b in bouts)),
-                 sl.StepFeatures.concat(b.features for b in bouts),
+                 length_models.StepFeatures.concat(b.features for b in bouts),
                  np.concatenate([b.turn_deg for b in bouts]), bouts[0].straight)
             for name, bouts in by_recording.items()]
 
@@ -341,7 +345,7 @@ DURATION_BINS = (0.0, 0.55, 0.65, 0.8, 3.0)
 STRIDE_BINS = (0.0, 0.6, 0.8, 1.0, 2.0)
 
 
-def stride_model_table(recordings, turn_half_deg: float | None = sl.TURN_HALF_DEG) -> pd.DataFrame:
+def stride_model_table(recordings, turn_half_deg: float | None = length_models.TURN_HALF_DEG) -> pd.DataFrame:
     """Per reference stride of mobgap: its length [m], the default model's two steps (person's
     height, uncalibrated, turning steps shortened as the tracker does) [m], their ratio, the mean
     step duration [s], the heading change per step [deg] and the two steps' mean vertical range
@@ -351,14 +355,15 @@ def stride_model_table(recordings, turn_half_deg: float | None = sl.TURN_HALF_DE
         fs = recording.rate_hz
         vertical = vertical_acceleration(recording.acc, fs, "auto")
         yaw = yaw_deg(recording)
-        model = sl.default_model(sl.DEFAULT_MODEL, float(recording.meta["participant"]["height_m"]))
+        height_m = float(recording.meta["participant"]["height_m"])
+        model = length_models.default_model(length_models.DEFAULT_MODEL, height_m)
         for bout in recording.truth["walking_bouts"]:
             heel = np.asarray(bout["step_times"], float)
             index = np.round((heel - recording.t[0]) * fs).astype(int)
-            features = sl.features_from_signal(vertical, fs, index)
+            features = length_models.features_from_signal(vertical, fs, index)
             lengths = model.lengths(features)
             if turn_half_deg is not None:
-                lengths = lengths * sl.turn_factor(stride_turn_deg(yaw[index]), turn_half_deg)
+                lengths = lengths * length_models.turn_factor(stride_turn_deg(yaw[index]), turn_half_deg)
             for i, stride in enumerate(bout["stride_lengths"]):
                 if stride is None or i + 2 >= len(index):
                     continue
@@ -398,7 +403,7 @@ FITTED_FAMILIES = {
 
 
 def fitted_models_lopo(per_stride: pd.DataFrame, heights: dict[str, float],
-                       turn_half_deg: float | None = sl.TURN_HALF_DEG) -> pd.DataFrame:
+                       turn_half_deg: float | None = length_models.TURN_HALF_DEG) -> pd.DataFrame:
     """Could a model fitted on these people size a new person's walk? Leave one person out.
 
     On the reference strides of :func:`stride_model_table` (the reference heel strikes as steps: no
@@ -413,8 +418,9 @@ def fitted_models_lopo(per_stride: pd.DataFrame, heights: dict[str, float],
     table = per_stride.assign(person=per_stride.recording.str.split("-Test").str[0])
     height = table.recording.map(heights).to_numpy(dtype=float)
     turn = (np.ones(len(table)) if turn_half_deg is None
-            else sl.turn_factor(table.turn_per_step_deg.to_numpy(), turn_half_deg))
-    frequency = 1.0 / np.clip(table.step_duration_s.to_numpy(), 1.0 / sl.MAX_STEP_HZ, 1.0 / sl.MIN_STEP_HZ)
+            else length_models.turn_factor(table.turn_per_step_deg.to_numpy(), turn_half_deg))
+    frequency = 1.0 / np.clip(table.step_duration_s.to_numpy(), 1.0 / length_models.MAX_STEP_HZ,
+                              1.0 / length_models.MIN_STEP_HZ)
     columns = {"default": table.model_m.to_numpy(), "H": height * turn, "H·f": height * frequency * turn,
                "H·Δa^¼": height * table.delta_a.to_numpy() ** 0.25 * turn,
                "H·√var": height * np.sqrt(table.variance.to_numpy()) * turn}

@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from pdr_lib.io.recording import Recording
-from pdr_lib.length import models as sl
+from pdr_lib.length import models as length_models
 from pdr_lib.signal.filters import moving_average_causal
 from pdr_lib.steps.vertical import vertical_acceleration
 from pdr_lib.studies.step_length import ALL_FEATURES, Walk, fit_on, walk_length
@@ -60,7 +60,7 @@ def k_by_setup(recording: Recording, step_times, step_lengths) -> dict:
         delta = delta_a_per_step(recording.t, vertical, np.asarray(step_times, float), rate, window)
         ok = np.isfinite(delta) & np.isfinite(lengths)
         for units in ("g", "m/s2"):
-            row[(name, units)] = sl.fit_weinberg_K(delta[ok], lengths[ok].sum(), units)
+            row[(name, units)] = length_models.fit_weinberg_K(delta[ok], lengths[ok].sum(), units)
     return row
 
 
@@ -116,7 +116,7 @@ def simulated_walk_features(user: str, pace: str, seed: int, detector: str = "ch
     walker = USERS[user]
     recording = simulate_walk(route="straight", user=user, pace=pace, rate_hz=20.0, seed=seed,
                               length_m=length_m).recording
-    result = StepConfig(sl.default_model(), detector, None).track(recording, ALL_FEATURES)
+    result = StepConfig(length_models.default_model(), detector, None).track(recording, ALL_FEATURES)
     features, turn = features_of(result)
     return Walk(f"sim {user} {pace} seed {seed}", user, float(walker.height), float(length_m), features,
                 turn, True)
@@ -132,10 +132,10 @@ def table_5_2_2(users=("A", "B", "C"), paces=("normal", "slow", "fast"), seed: i
         for k, pace in enumerate(paces):
             walk = simulated_walk_features(user, pace, seed + k)
             row = {"user": user, "pace": pace, "thesis (Weinberg, own K)": THESIS_TABLE_5_2_2[user][pace]}
-            for name in models or sl.MODELS:
-                base = sl.default_model(name, walk.height_m)
+            for name in models or length_models.MODELS:
+                base = length_models.default_model(name, walk.height_m)
                 row[f"{name} calibrated"] = walk_length(fit_on(base, [calibration]), walk)
-                if name == sl.DEFAULT_MODEL:
+                if name == length_models.DEFAULT_MODEL:
                     row[f"{name} uncalibrated"] = walk_length(base, walk)
             rows.append(row)
     return pd.DataFrame(rows)

@@ -31,9 +31,9 @@ import numpy as np
 from pdr_lib.io.profile import ProfileError
 from pdr_lib.io.recording import Recording
 from pdr_lib.io.validate import ValidationError, check_parameter
-from pdr_lib.length import models as sl
+from pdr_lib.length import models as length_models
 from pdr_lib.steps import METHODS, TRACKER_METHODS, StepDetector
-from pdr_lib.track import defaults as tracker_defaults
+from pdr_lib.track import defaults as track_defaults
 from pdr_lib.track.batch import has_heading, track
 from pdr_lib.track.events import TrackResult
 from pdr_lib.track.params import TrackerParams
@@ -54,15 +54,15 @@ PACES = ("slow", "normal", "fast")
 class StepConfig:
     """What the tracker needs to size steps: a model, the detector it was fitted with, turns."""
 
-    model: sl.StepLengthModel
+    model: length_models.StepLengthModel
     detector_name: str = "chapter6"
-    turn_half_deg: float | None = sl.TURN_HALF_DEG
+    turn_half_deg: float | None = length_models.TURN_HALF_DEG
 
     def detector_for(self, recording: Recording | None = None) -> str:
         """The detector's name for ``recording`` (``"auto"`` resolved by its placement)."""
         if self.detector_name != "auto":
             return self.detector_name
-        return tracker_defaults.detector_for(recording)
+        return track_defaults.detector_for(recording)
 
     def detector(self, recording: Recording | None = None) -> StepDetector | None:
         name = self.detector_for(recording)
@@ -84,16 +84,16 @@ def default_config(recording: Recording, height_m: float | None = None) -> StepC
     """The :class:`StepConfig` ``pdr track`` uses with no step options: the placement's detector and
     uncalibrated model (:mod:`pdr_lib.track.defaults`), the walker's height from ``height_m``, else
     the sidecar's."""
-    height = height_m if height_m is not None else tracker_defaults.height_of(recording.meta)[0]
-    model = tracker_defaults.default_model_for(recording, height)
-    return StepConfig(model, tracker_defaults.detector_for(recording))
+    height = height_m if height_m is not None else track_defaults.height_of(recording.meta)[0]
+    model = track_defaults.default_model_for(recording, height)
+    return StepConfig(model, track_defaults.detector_for(recording))
 
 
-def features_of(result: TrackResult) -> tuple[sl.StepFeatures, np.ndarray]:
+def features_of(result: TrackResult) -> tuple[length_models.StepFeatures, np.ndarray]:
     """Per-step features and heading change [deg] of a tracked walk."""
     s = result.steps
-    features = sl.StepFeatures(*(s[c].to_numpy(float) for c in ("vertical_range", "duration", "variance",
-                                                                  "excursion")))
+    columns = ("vertical_range", "duration", "variance", "excursion")
+    features = length_models.StepFeatures(*(s[c].to_numpy(float) for c in columns))
     return features, s["turn_deg"].to_numpy(float)
 
 
@@ -132,7 +132,7 @@ def calibrate(config: StepConfig, recordings, distances, paces=None, previous: l
     kept = [w for w in previous or [] if (w.get("file"), w.get("pace")) not in new]
     everything = kept + walks
     sums = np.array([w["basis_sums"] for w in everything], float)
-    model = sl.fit_model_from_sums(config.model, sums, [w["distance_m"] for w in everything])
+    model = length_models.fit_model_from_sums(config.model, sums, [w["distance_m"] for w in everything])
     # A profile records the detector its walks were counted with ("auto" resolved).
     fitted = StepConfig(model, config.detector_for(recordings[0]) if recordings else config.detector_name,
                         config.turn_half_deg)
@@ -155,13 +155,13 @@ def from_section(values: dict, path="profile") -> StepConfig:
     if not isinstance(params, dict):
         raise ProfileError(f"{where}.params: expected an object, got {type(params).__name__}")
     try:
-        model = sl.model_from_params(model_name, params)
+        model = length_models.model_from_params(model_name, params)
     except (TypeError, ValueError) as error:
         raise ProfileError(f"{where}: {error}") from None
     detector = values.get("detector", "chapter6")
     if detector not in DETECTOR_NAMES:
         raise ProfileError(f"{where}.detector: expected one of {', '.join(DETECTOR_NAMES)}, got {detector!r}")
-    turn = values.get("turn_half_deg", sl.TURN_HALF_DEG)
+    turn = values.get("turn_half_deg", length_models.TURN_HALF_DEG)
     if turn is not None:
         try:  # the same range as every other turn_half_deg (validate.PARAMETER_RANGES)
             check_parameter("turn_half_deg", turn)

@@ -23,9 +23,9 @@ from pdr_lib.cli.main import InputError, check_outputs, recording_inputs, report
 from pdr_lib.io.option_types import option_in
 from pdr_lib.io.profile import load_profile, profile_lock, update_profile
 from pdr_lib.io.recording import read_recording
-from pdr_lib.length import models as sl
-from pdr_lib.track import defaults as tracker_defaults
-from pdr_lib.track import step_config as step_profile
+from pdr_lib.length import models as length_models
+from pdr_lib.track import defaults as track_defaults
+from pdr_lib.track import step_config
 
 HELP = "Fit a person's step-length model from walks of known length (ch. 5.4)."
 
@@ -34,14 +34,14 @@ def add_arguments(parser):
     parser.add_argument("recordings", nargs="+", help="recording CSV files of walks of known length")
     parser.add_argument("--distance", type=float, nargs="+", required=True, metavar="M",
                         help="walked distance [m]: one for all walks, or one per walk")
-    parser.add_argument("--pace", choices=step_profile.PACES,
+    parser.add_argument("--pace", choices=step_config.PACES,
                         help="the pace of these walks (recorded in the profile)")
     parser.add_argument("--profile", required=True, help="profile JSON to write or update")
-    parser.add_argument("--model", choices=sl.MODELS, default=sl.DEFAULT_MODEL,
-                        help=f"step-length model to fit (default {sl.DEFAULT_MODEL})")
+    parser.add_argument("--model", choices=length_models.MODELS, default=length_models.DEFAULT_MODEL,
+                        help=f"step-length model to fit (default {length_models.DEFAULT_MODEL})")
     parser.add_argument("--height", type=option_in("height_m"), metavar="M",
                         help="the person's height [m] (default: the profile's, else 1.70)")
-    parser.add_argument("--detector", choices=step_profile.DETECTOR_NAMES, default="auto",
+    parser.add_argument("--detector", choices=step_config.DETECTOR_NAMES, default="auto",
                         help="step detector (default auto: pdr track's for the walk's placement — "
                              "chapter6 at the waist, band-peaks-bouts4 for a phone, combined on a foot)")
     parser.add_argument("--repair", action="store_true",
@@ -74,29 +74,30 @@ def _fit(args, distances) -> int:
         recordings.append(recording)
     height = args.height if args.height is not None else (profile.get("person") or {}).get("height_m")
     if height is None:
-        height = tracker_defaults.height_of(recordings[0].meta)[0]
-    detector = step_profile.StepConfig(sl.default_model(), args.detector).detector_for(recordings[0])
+        height = track_defaults.height_of(recordings[0].meta)[0]
+    default = step_config.StepConfig(length_models.default_model(), args.detector)
+    detector = default.detector_for(recordings[0])
     try:
-        model = sl.default_model(args.model, height)
+        model = length_models.default_model(args.model, height)
     except ValueError as error:
         raise InputError(f"--height: {error}") from None
     previous = profile.get("step_length")
     kept = None
     if previous:
-        config = step_profile.from_section(previous, args.profile)
+        config = step_config.from_section(previous, args.profile)
         if config.model.name == args.model and config.detector_name == detector:
             kept = previous.get("fitted_on") or []
         else:
             print(f"pdr: {args.profile}: replacing the {config.model.name}/{config.detector_name} step-length"
                   f" section by {args.model}/{detector}", file=sys.stderr)
-    config = step_profile.StepConfig(model, detector)
+    config = step_config.StepConfig(model, detector)
     try:
-        fitted, fitted_on = step_profile.calibrate(config, recordings, distances,
+        fitted, fitted_on = step_config.calibrate(config, recordings, distances,
                                                    [args.pace] * len(recordings), kept)
     except ValueError as error:
         raise InputError(str(error)) from None
     person = {"height_m": float(height)} if height is not None else None
-    update_profile(args.profile, "step_length", step_profile.section(fitted, fitted_on), person=person,
+    update_profile(args.profile, "step_length", step_config.section(fitted, fitted_on), person=person,
                    locked=True)
     params = ", ".join(f"{k} {v}" for k, v in fitted.model.params().items())
     print(f"{args.profile}: {fitted.model.name} ({params}) fitted on {len(fitted_on)} walk(s):")

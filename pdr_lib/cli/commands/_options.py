@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from pdr_lib.heading.sources import SOURCES
 from pdr_lib.io.option_types import option_in
-from pdr_lib.length import models as sl
+from pdr_lib.length import models as length_models
 from pdr_lib.length.models import UNITS
 from pdr_lib.track.step_config import DETECTOR_NAMES
 
@@ -23,8 +23,9 @@ def add_direction_options(parser, offset_help: str) -> None:
 
 def add_step_length_options(parser) -> None:
     """``--model``, ``--height``, ``--detector``, ``--no-turn-shortening``, ``--K``, ``--K-units``."""
-    parser.add_argument("--model", choices=sl.MODELS,
-                        help=f"step-length model, uncalibrated (default: {sl.DEFAULT_MODEL}; --K: weinberg)")
+    parser.add_argument("--model", choices=length_models.MODELS,
+                        help=f"step-length model, uncalibrated "
+                             f"(default: {length_models.DEFAULT_MODEL}; --K: weinberg)")
     parser.add_argument("--height", type=option_in("height_m"), metavar="M",
                         help="the walker's height [m], sizing the uncalibrated model (default: the "
                              "sidecar's, else 1.70)")

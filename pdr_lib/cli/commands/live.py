@@ -25,7 +25,7 @@ from pdr_lib.cli.main import (
 )
 from pdr_lib.io.option_types import option_in
 from pdr_lib.io.recording import read_recording
-from pdr_lib.length import models as sl
+from pdr_lib.length import models as length_models
 
 NAME = "live"
 HELP = "Watch the track grow (steps, heading) from the devices or a replayed recording."
@@ -54,12 +54,14 @@ def add_arguments(parser):
     parser.add_argument("--reconnect", type=float, default=3.0, metavar="S",
                         help="with devices: wait S seconds for a lost device to come back")
     parser.add_argument("--profile", help="a person's profile (pdr calibrate): their step-length model")
-    parser.add_argument("--model", choices=sl.MODELS,
-                        help=f"step-length model, uncalibrated (default: {sl.DEFAULT_MODEL}, as pdr track)")
+    parser.add_argument("--model", choices=length_models.MODELS,
+                        help=f"step-length model, uncalibrated "
+                             f"(default: {length_models.DEFAULT_MODEL}, as pdr track)")
     parser.add_argument("--height", type=option_in("height_m"), metavar="M",
                         help="the walker's height [m], sizing the uncalibrated model (default 1.70)")
     parser.add_argument("--K", type=option_in("K"), default=None, help="Weinberg's K instead of a model")
-    parser.add_argument("--K-units", choices=sl.UNITS, default="g", help="unit of ΔA that K belongs to")
+    parser.add_argument("--K-units", choices=length_models.UNITS, default="g",
+                        help="unit of ΔA that K belongs to")
     # As pdr track without options: its detector and turn shortening; the devices' formats are
     # pdr record's defaults (record with pdr record to change them).
     parser.set_defaults(detector=None, no_turn_shortening=False, compass_mode="heading",

@@ -69,7 +69,7 @@ from pdr_lib.heading.setup import setup_heading
 from pdr_lib.io.profile import load_profile
 from pdr_lib.io.recording import ensure_uniform, read_recording, resample_uniform, truth_path_file
 from pdr_lib.io.validate import MAX_COORDINATE_M, rates_match
-from pdr_lib.length import models as sl
+from pdr_lib.length import models as length_models
 from pdr_lib.track.batch import has_heading
 from pdr_lib.track.defaults import default_model_for, height_of
 from pdr_lib.track.params import TrackerParams
@@ -180,11 +180,11 @@ def step_config(args, profile=None, recording=None) -> StepConfig:
             height = height_of(recording.meta)[0]
         try:
             if args.K is not None:
-                model = sl.Weinberg(args.K, args.K_units)
+                model = length_models.Weinberg(args.K, args.K_units)
             elif args.model is None and recording is not None:
                 model = default_model_for(recording, height)  # by the placement (D-0.8)
             else:
-                model = sl.default_model(args.model or sl.DEFAULT_MODEL, height)
+                model = length_models.default_model(args.model or length_models.DEFAULT_MODEL, height)
         except ValueError as error:
             raise InputError(f"--height: {error}") from None
         config = StepConfig(model, "auto")
@@ -222,7 +222,8 @@ def sizing_summary(args, profile, recording, config) -> dict:
         else:
             height, height_from = height_of(recording.meta)
             if height is None:
-                height, height_from = sl.STANDARD_HEIGHT_M, "standard, no --height or sidecar height"
+                height = length_models.STANDARD_HEIGHT_M
+                height_from = "standard, no --height or sidecar height"
     return {"detector": config.detector_name, "detector_from": detector_from, "model": config.model.name,
             "params": params, "height_m": height, "height_from": height_from}
 
@@ -256,7 +257,7 @@ def run(args) -> int:
         if not recording.has("heading"):
             raise InputError(f"{recording.path}: --faithful needs the compass column 'heading'")
         acc_units = "g" if args.K_units == "g" else "m/s2"
-        K = sl.K_CODE if args.K is None else args.K
+        K = length_models.K_CODE if args.K is None else args.K
         options = ThesisOptions(K=K, acc_units=acc_units, start_x=x0, start_y=y0,
                                 heading_offset_deg=args.heading_offset + declination)
         result = run_port(recording, options)
