@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pdr_lib.plots.style import figure, mark_times, stamp_source, write_figure
+from pdr_lib.plots.style import WIDTH, figure, mark_times, stamp_source, write_figure
 
 #: Length of the zoomed panel of ``pdr steps --plot`` [s].
 ZOOM_S = 8.0
@@ -19,7 +19,7 @@ ZOOM_S = 8.0
 
 def steps_figure(t, vertical, step_times, reference_times, title: str):
     """Whole recording with detected (and reference) steps, and the first seconds of walking zoomed."""
-    fig, (whole, zoom) = figure(2, 1, figsize=(9.0, 5.0))
+    fig, (whole, zoom) = figure(2, 1, figsize=(WIDTH, 5.0))
     step_times, reference_times = np.asarray(step_times, float), np.asarray(reference_times, float)
     for ax in (whole, zoom):
         ax.plot(t, vertical, color="0.45", lw=0.6, label="vertical acceleration")
@@ -55,7 +55,7 @@ def track_figure(track, title: str, truth_path=None, checkpoints=None):
         cx, cy = np.array([[c["x"], c["y"]] for c in checkpoints]).T
         ax.plot(cx, cy, "ks", ms=6, mfc="none", label="checkpoints (truth)")
         for i, (x, y) in enumerate(zip(cx, cy, strict=True)):
-            ax.annotate(str(i + 1), (x, y), textcoords="offset points", xytext=(6, 6), fontsize=9)
+            ax.annotate(str(i + 1), (x, y), textcoords="offset points", xytext=(6, 6), fontsize=10)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x east [m]")
     ax.set_ylabel("y north [m]")

@@ -22,7 +22,7 @@ def _gaussian(x, mean, var):
 
 def response(windows, fs: float, step_hz: float):
     """|H(f)| of the causal moving average for each n, and a step-rhythm sine through each."""
-    fig, (ax_gain, ax_time) = plotting.figure(1, 2, figsize=(9.0, 3.4))
+    fig, (ax_gain, ax_time) = plotting.figure(1, 2, figsize=(plotting.WIDTH, 3.4))
     f = np.linspace(0, fs / 2, 801)
     t = np.arange(0, 3.0, 1 / fs)
     rhythm = np.sin(2 * np.pi * step_hz * t)
@@ -38,7 +38,7 @@ def response(windows, fs: float, step_hz: float):
     ax_time.set(xlabel="time [s]", ylabel="signal", title="a step rhythm through each window", xlim=(0, 3.0),
                 ylim=(-1.15, 1.6))
     ax_gain.legend(loc="upper right")
-    ax_time.legend(loc="upper center", ncol=4)
+    ax_time.legend(loc="upper center", ncol=2)
     fig.tight_layout()
     return fig
 
@@ -49,7 +49,7 @@ def variants(t, raw, outputs: dict, listing: dict, t0: float, t1: float, referen
     ``outputs`` maps labels to signals on the raw signal's scale (the corrected one first);
     ``listing`` maps labels to the C program's outputs (not divided by n: their own axis).
     """
-    fig, (ax, ax_listing) = plotting.figure(2, 1, figsize=(8.0, 5.6), sharex=True)
+    fig, (ax, ax_listing) = plotting.figure(2, 1, figsize=(plotting.WIDTH, 5.6), sharex=True)
     w = (t >= t0) & (t <= t1)
     ax.plot(t[w], raw[w], color=COLOURS["raw"], lw=0.8, label="raw (20 Hz)")
     for i, (label, y) in enumerate(outputs.items()):
@@ -71,7 +71,7 @@ def variants(t, raw, outputs: dict, listing: dict, t0: float, t1: float, referen
 
 def conditional_density(grid, densities, shown, truth, measurements, kalman_mean, kalman_var):
     """Fig 3.1: f(x(i) | z(1) … z(i)) for the steps ``shown``, Bayes on a grid and Kalman's Gaussian."""
-    fig, (ax_density, ax_track) = plotting.figure(1, 2, figsize=(9.0, 3.4))
+    fig, (ax_density, ax_track) = plotting.figure(1, 2, figsize=(plotting.WIDTH, 3.4))
     for j, i in enumerate(shown):
         colour = f"C{j}"
         ax_density.plot(grid, densities[i], color=colour, lw=1.4, label=f"i = {i + 1}")
@@ -113,7 +113,7 @@ def fusion(z1, var1, z2, var2, mean, var, labels=("z1", "z2")):
 
 def tradeoff(table, highlight: str | None = None):
     """Delay and kept step swing against the share of the > 3 Hz content let through, per family."""
-    fig, (ax_delay, ax_kept) = plotting.figure(1, 2, figsize=(9.0, 3.6))
+    fig, (ax_delay, ax_kept) = plotting.figure(1, 2, figsize=(plotting.WIDTH, 3.6))
     for family in FAMILIES:
         rows = table[table.family == family]
         median = rows.groupby("parameter").median(numeric_only=True).sort_values("above_left")
@@ -137,7 +137,7 @@ def tradeoff(table, highlight: str | None = None):
 def smoothing_example(t, raw, smoothed: dict, t0: float, t1: float, reference=(),
                       title: str = "the same share of the > 3 Hz content let through, three smoothers"):
     """A few seconds of a real signal with several smoothers over it."""
-    fig, ax = plotting.figure(figsize=(8.0, 3.4))
+    fig, ax = plotting.figure(figsize=(plotting.WIDTH, 3.4))
     w = (t >= t0) & (t <= t1)
     ax.plot(t[w], raw[w], color=COLOURS["raw"], lw=0.8, label="raw (20 Hz)")
     for i, (label, y) in enumerate(smoothed.items()):

@@ -8,12 +8,12 @@ from __future__ import annotations
 import numpy as np
 
 from pdr_lib.conventions import wrap_degrees_signed
-from pdr_lib.plots.style import figure, plt, use_style
+from pdr_lib.plots.style import WIDTH, figure, plt, use_style
 
 
 def plot_turn_calibrations(points, calibrations: dict, units: str = "counts"):
     """Fig 4.3.1: the raw (forward, left) field of a turn and the circle after each calibration."""
-    fig, axes = figure(1, 2, figsize=(8.0, 4.8))
+    fig, axes = figure(1, 2, figsize=(WIDTH, 4.8))
     raw, corrected = axes
     raw.plot(points[:, 0], points[:, 1], ".", ms=2, color="0.3", label="raw turn")
     raw.plot([0], [0], "+", color="C3", ms=10)  # the origin, where a calibrated turn is centred
@@ -45,7 +45,7 @@ def plot_heading_corrections(sim, real, walking=None):
     (default: the whole recording); ``real`` = (t, {name: heading}, segments) with ``segments`` rows
     t0, t1, true_deg (already turned into the heading's frame)."""
     use_style()
-    fig = plt.figure(figsize=(8.0, 7.4))
+    fig = plt.figure(figsize=(WIDTH, 7.4))
     grid = fig.add_gridspec(2, 3, height_ratios=(1.0, 1.0))
     over_time, share = fig.add_subplot(grid[0, :2]), fig.add_subplot(grid[0, 2])
     axis_b = fig.add_subplot(grid[1, :])
@@ -87,7 +87,7 @@ def plot_heading_corrections(sim, real, walking=None):
 def plot_error_by_length(segments, first, waypoint_error_m: float = 0.5, target_deg: float = 3.0):
     """Each surveyed segment's |bearing error| against its length, the walks' first segments marked;
     beside them the turn a waypoint ``waypoint_error_m`` off sideways gives a segment (atan(σ/L))."""
-    fig, ax = figure(figsize=(8.0, 4.6))
+    fig, ax = figure(figsize=(WIDTH, 4.6))
     first = np.asarray(first, dtype=bool)
     length, error = segments["length_m"].to_numpy(float), segments["abs_error_deg"].to_numpy(float)
     ax.plot(length[~first], error[~first], "o", ms=5, color="C0", alpha=0.8, label="segment")

@@ -12,13 +12,13 @@ import numpy as np
 import pandas as pd
 
 from pdr_lib.conventions import wrap_degrees_signed
-from pdr_lib.plots.style import figure, mark_times
+from pdr_lib.plots.style import WIDTH, figure, mark_times
 from pdr_lib.simulate.realism import vertical
 
 
 def plot_gait(walk, t0: float, t1: float):
     """The body's motion alone: vertical, forward and lateral specific force, heel strikes marked."""
-    fig, ax = figure(1, 1, figsize=(8.0, 3.4))
+    fig, ax = figure(1, 1, figsize=(WIDTH, 3.4))
     rec = walk.recording
     inside = (rec.t >= t0) & (rec.t <= t1)
     for column, label, color in (("az", "vertical (z, up)", "C0"), ("ax", "forward (x)", "C1"),
@@ -35,7 +35,7 @@ def plot_gait(walk, t0: float, t1: float):
 
 def plot_route(walk):
     """The true path with its checkpoints and the compass's view of the heading along it."""
-    fig, (left, right) = figure(1, 2, figsize=(8.0, 3.8), gridspec_kw={"width_ratios": [1, 1.5]})
+    fig, (left, right) = figure(1, 2, figsize=(WIDTH, 3.8), gridspec_kw={"width_ratios": [1, 1.5]})
     path, truth = walk.truth_path, walk.recording.truth
     left.plot(path["x"], path["y"], color="C0", lw=1.5, label="true path")
     for i, c in enumerate(truth["checkpoints"], start=1):
@@ -68,19 +68,19 @@ def plot_route(walk):
 def plot_effects(table: pd.DataFrame):
     """Bar charts of :func:`pdr_lib.studies.simulator_showcase.effect_table`: what each effect does
     to az and to the compass."""
-    fig, (left, right) = figure(1, 2, figsize=(8.0, 3.6))
+    fig, (left, right) = figure(1, 2, figsize=(WIDTH, 3.6))
     rows = table[table["effect"] != "none (baseline)"]
     y = np.arange(len(rows))
     left.barh(y, rows["az_rms_change_ms2"], color="C0")
     left.set_yticks(y, rows["effect"])
     left.set_xlabel("RMS change of az [m/s²]")
     left.invert_yaxis()
-    left.set_title("what each effect alone changes in the vertical axis", fontsize=8)
+    left.set_title("what each effect alone changes\nin the vertical axis", loc="left")
     right.barh(y, rows["heading_rms_error_deg"], color="C1")
     base = float(table.loc[table["effect"] == "none (baseline)", "heading_rms_error_deg"].iloc[0])
     right.axvline(base, color="k", lw=0.8, ls="--")
     right.axvline(3.0, color="C3", lw=0.8, ls=":")
-    right.set_title(f"dashed: all effects off ({base:.1f}°); dotted: HMR3300 spec, 3° RMS", fontsize=8)
+    right.set_title(f"dashed: all effects off ({base:.1f}°);\ndotted: HMR3300 spec, 3° RMS", loc="left")
     right.set_yticks(y, [""] * len(rows))
     right.set_xlabel("compass RMS error while walking [deg]")
     right.invert_yaxis()
@@ -91,13 +91,13 @@ def plot_effects(table: pd.DataFrame):
 def plot_realism(real_example, sim_example, real_stats, sim_stats):
     """Real (left) and simulated (right) side by side: 4 s of vertical acceleration, then the
     per-step peak-to-peak distributions, cadence, and the spectrum."""
-    fig, axes = figure(2, 2, figsize=(9.0, 6.4))
+    fig, axes = figure(2, 2, figsize=(WIDTH, 6.4))
     for ax, (label, rec, t0), color in ((axes[0, 0], real_example, "C0"), (axes[0, 1], sim_example, "C1")):
         heel = np.array(rec.truth["step_times"])
         tv, av = vertical(rec.t, rec.acc, t0, t0 + 4.0)
         ax.plot(tv, av, color=color, lw=1.2)
         mark_times(ax, heel[(heel >= t0) & (heel <= t0 + 4)], color="0.4", label="heel strike", ls=":")
-        ax.set_title(label, fontsize=9)
+        ax.set_title(label)
         ax.set_xlabel("time [s]")
         ax.set_ylabel("vertical acceleration [m/s²]")
         ax.set_ylim(-6, 7)
@@ -114,7 +114,7 @@ def plot_realism(real_example, sim_example, real_stats, sim_stats):
     cadence_real = np.concatenate([s.cadence_hz for s in real_stats])
     cadence_sim = np.concatenate([s.cadence_hz for s in sim_stats])
     ax.set_title(f"cadence: real {cadence_real.min():.2f}–{cadence_real.max():.2f} Hz (per bout), "
-                 f"sim. {cadence_sim.min():.2f}–{cadence_sim.max():.2f} Hz", fontsize=9)
+                 f"sim. {cadence_sim.min():.2f}–{cadence_sim.max():.2f} Hz", fontsize=10)
     ax = axes[1, 1]
     for stats, color, label in ((real_stats, "C0", "real"), (sim_stats, "C1", "simulated")):
         for i, s in enumerate(stats):
@@ -139,10 +139,11 @@ def plot_weinberg(real: pd.DataFrame, simulated: pd.DataFrame, thesis_k=(0.50, 0
         ax.plot(rows.speed_ms, rows.K, marker + "-", color="C1", label=f"simulated user {user} (slow → fast)")
     for k in thesis_k:
         ax.axhline(k, color="0.5", lw=0.7, ls=":")
-    ax.text(0.25, thesis_k[-1] + 0.01, "thesis Table 5.2.1: K = 0.50 / 0.55 / 0.57 (units not stated)",
-            fontsize=7, color="0.35")
+    # At the axes' left whatever the speeds drawn: a label at a data x could fall outside and widen the PNG.
+    ax.text(0.01, thesis_k[-1] + 0.01, "thesis Table 5.2.1: K = 0.50 / 0.55 / 0.57 (units not stated)",
+            fontsize=10, color="0.35", transform=ax.get_yaxis_transform())
     ax.set_xlabel("walking speed [m/s] (step length × cadence)")
     ax.set_ylabel("K = step / ΔA^¼  (ΔA: 20 Hz + MA8, m/s²)")
-    ax.legend(loc="lower right", fontsize=7)
+    ax.legend(loc="lower right")
     fig.tight_layout()
     return fig

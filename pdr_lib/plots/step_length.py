@@ -13,7 +13,7 @@ from pdr_lib.plots import style as plotting
 
 def k_by_setup(table, units: str = "m/s2", thesis=(0.50, 0.57)):
     """Grouped bars: Weinberg's K per walk (rows of ``table``) under each setup (its columns)."""
-    fig, ax = plotting.figure(figsize=(9, 4))
+    fig, ax = plotting.figure(figsize=(plotting.WIDTH, 4))
     setups = [c[0] for c in table.columns if c[1] == units]
     labels = [f"{i[0]} ({i[-1]:g} Hz)" if isinstance(i, tuple) else str(i) for i in table.index]
     width = 0.8 / len(setups)
@@ -24,9 +24,9 @@ def k_by_setup(table, units: str = "m/s2", thesis=(0.50, 0.57)):
     ax.axhspan(*thesis, color="0.85", zorder=0, label=band)
     ax.axhline(sl.convert_K(sl.K_CODE, "g", units), color="C3", lw=1,
                label=f"thesis code K 0.95 (g) in {units}: {sl.convert_K(sl.K_CODE, 'g', units):.3f}")
-    ax.set_xticks(x, labels, rotation=30, ha="right", fontsize=7)
+    ax.set_xticks(x, labels, rotation=30, ha="right", fontsize=10)
     ax.set(ylabel=f"K for ΔA in {units}", title="Weinberg's K of the same walks, read four ways")
-    ax.legend(fontsize=7, ncols=2, loc="upper left")
+    ax.legend(ncols=2, loc="upper left")
     ax.set_ylim(0, table[[c for c in table.columns if c[1] == units]].to_numpy().max() * 1.35)
     fig.tight_layout(rect=(0, 0.03, 1, 1))
     return fig
@@ -42,7 +42,7 @@ def model_errors(summary, targets=(5.0, 2.0)):
     ax.axhline(targets[1], color="C2", lw=1, ls="--", label=f"target calibrated {targets[1]:g} %")
     ax.set_xticks(x, summary.index, rotation=20, ha="right")
     ax.set(ylabel="mean |distance error| [%]", title="Step-length models on the mobgap walks, end to end")
-    ax.legend(fontsize=7)
+    ax.legend()
     fig.tight_layout(rect=(0, 0.03, 1, 1))
     return fig
 
@@ -59,7 +59,7 @@ def turn_shortening(table, half_deg: float):
             label=f"{k0:.2f} / (1 + Δh / {half_deg:.0f}°)")
     ax.set(xlabel="heading change per step (half the stride's) [deg]", ylabel="stride / Weinberg (K = 1)",
            title="Turning steps are shorter than their acceleration says")
-    ax.legend(fontsize=6, ncols=2)
+    ax.legend(ncols=2)
     fig.tight_layout(rect=(0, 0.03, 1, 1))
     return fig
 
@@ -75,16 +75,22 @@ GRID_PANELS = (("mobgap distance (waist)", ("mobgap uncalibrated %", "mobgap cal
 
 def detector_grid(grid, chosen: dict):
     """One panel per kind of truth: each detector's mean |error| [%] (log scale), the default for
-    that placement group (``chosen``, group → detector) in red."""
-    from matplotlib.patches import Patch
+    that placement group (``chosen``, group → detector) in red.
+
+    Three rows of two panels, so an 8 in notebook column shows every label at 10 pt (six panels in a
+    row needed 15 in, shrunk to a third on screen); the detectors are named on the left.
+    """
     from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
-    fig, axes = plotting.figure(1, len(GRID_PANELS), figsize=(15, 3.8), sharey=True)
     detectors = [d for d in grid.index if d != "auto"]
+    rows = -(-len(GRID_PANELS) // 2)
+    fig_height = 0.2 * len(detectors) * rows + 1.3 * rows + 0.6  # 10 pt labels a bar apart, titles, axes
+    fig, axes = plotting.figure(rows, 2, figsize=(plotting.WIDTH, fig_height),
+                                sharey=True)
     y = np.arange(len(detectors))
     picked = {"mobgap": chosen["waist"], "simulated": chosen["waist"], "Oxford": chosen["phones"],
               "ms-indoor": chosen["phones"], "gaitmap": chosen["feet"]}
-    for ax, (title, columns) in zip(axes, GRID_PANELS):
+    for ax, (title, columns) in zip(axes.flat, GRID_PANELS):
         default = picked[title.split()[0]]
         height = 0.8 / len(columns)
         for j, column in enumerate(columns):
@@ -97,23 +103,31 @@ def detector_grid(grid, chosen: dict):
             ax.set_xlim(0, None)
         else:
             ax.set_xscale("log")
-            ax.xaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+            ax.xaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0) if _decades(values) < 1.5 else (1.0,)))
             ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
             ax.xaxis.set_minor_formatter(NullFormatter())
-        ax.set(title=title, xlabel="75th pct, fix every 3rd point [m]" if in_metres else "mean |error| [%]")
-        ax.title.set_fontsize(9)
+        if len(columns) > 1:  # the first column's bars in blue, the second's in (paler) orange
+            first, second = (c.replace(" %", "").split(" ", 1)[1] for c in columns)
+            title += f"\nblue: {first}, orange: {second}"
+        ax.set_title(title, loc="left", fontsize=10)
+        ax.set_xlabel("75th pct, fix every 3rd point [m]" if in_metres else "mean |error| [%]")
         if not in_metres:
             ax.axvline(5.0, color="0.4", lw=0.8, ls="--")
-        if len(columns) > 1:
-            handles = [Patch(color=f"C{j}", alpha=1.0 if j == 0 else 0.55, label=c.replace(" %", ""))
-                       for j, c in enumerate(columns)]
-            ax.legend(handles=handles, fontsize=6, loc="upper right")
-    axes[0].set_yticks(y, detectors, fontsize=8)
-    axes[0].invert_yaxis()
-    fig.suptitle("Each detector × the default model on every kind of truth (red: the tracker's default "
-                 "for that placement; dashed: 5 %)", fontsize=10)
-    fig.tight_layout(rect=(0, 0.03, 1, 0.95))
+    for ax in axes.flat[len(GRID_PANELS):]:
+        ax.set_visible(False)
+    axes.flat[0].set_yticks(y, detectors)
+    axes.flat[0].invert_yaxis()
+    fig.suptitle("Each detector × the default model on every kind of truth\n(red: the tracker's default for "
+                 "that placement; dashed: 5 %)", x=0.01, ha="left")
+    fig.tight_layout(rect=(0, 0.02, 1, 1))
     return fig
+
+
+def _decades(values) -> float:
+    """How many decades ``values`` span (for a log axis's tick density)."""
+    values = np.asarray(values, float)
+    values = values[values > 0]
+    return float(np.log10(values.max() / values.min())) if len(values) else 0.0
 
 
 def weinberg_walks(walks: dict, K: float, K_calibrated: float, thesis: dict | None = None):
@@ -127,7 +141,7 @@ def weinberg_walks(walks: dict, K: float, K_calibrated: float, thesis: dict | No
     empty = [pace for pace, (delta, _) in walks.items() if np.size(delta) == 0]
     if not walks or empty:
         raise ValueError(f"weinberg_walks: no steps to draw (walks without a step: {empty or 'all'})")
-    fig, (steps, totals) = plotting.figure(1, 2, figsize=(10, 4.0),
+    fig, (steps, totals) = plotting.figure(1, 2, figsize=(plotting.WIDTH, 4.0),
                                            gridspec_kw={"width_ratios": [1, 1.2]})
     paces = list(walks)
     top = 0.0
@@ -139,8 +153,8 @@ def weinberg_walks(walks: dict, K: float, K_calibrated: float, thesis: dict | No
     line = np.array([0.0, top * 1.05])
     steps.plot(line, line, color="0.3", lw=0.8, ls="--", label="estimate = truth")
     steps.set(xlim=(0.3, top * 1.05), ylim=(0.3, top * 1.05), xlabel="true step length [m]",
-              ylabel="K·(ΔA/g)^¼ [m]", title="each step")
-    steps.legend(fontsize=7, loc="upper left")
+              ylabel="K·(ΔA/g)^¼ [m]", title="each step\n")
+    steps.legend(loc="upper left")
     x = np.arange(len(paces))
     estimated = [float(sl.weinberg(np.asarray(walks[p][0], float), K, "g").sum()) for p in paces]
     true_m = [float(np.sum(walks[p][1])) for p in paces]
@@ -149,16 +163,17 @@ def weinberg_walks(walks: dict, K: float, K_calibrated: float, thesis: dict | No
                label=f"Weinberg, K = {K:.3g}")
     for xi, e, t in zip(x, estimated, true_m):
         totals.annotate(f"{100 * (e / t - 1):+.1f} %", (xi + 0.2, e), textcoords="offset points",
-                        xytext=(0, 3), ha="center", fontsize=8)
+                        xytext=(0, 3), ha="center", fontsize=10)
     if thesis:
         shown = [p in thesis for p in paces]
         totals.plot(x[shown] + 0.2, [thesis[p] for p in paces if p in thesis], "r_", ms=22, mew=2,
                     label="thesis, Table 5.2.2 (its own K)")
     totals.set_xticks(x, paces)
-    totals.set(ylabel="distance [m]", ylim=(0, max(max(estimated), max(true_m)) * 1.25),
-               title=f"each walk (a calibration walk gave K = {K_calibrated:.3f})")
-    totals.legend(fontsize=7, loc="upper right", ncols=3)
+    # Head room for the legend's rows above the bars and their labels.
+    totals.set(ylabel="distance [m]", ylim=(0, max(max(estimated), max(true_m)) * 1.7),
+               title=f"each walk\n(a calibration walk gave K = {K_calibrated:.3f})")
+    totals.legend(loc="upper right")
     fig.suptitle(f"Weinberg's step length with K = {K:.3g} (ΔA in g), 75 m walked at three paces",
-                 fontsize=10)
+                 x=0.01, ha="left")
     fig.tight_layout(rect=(0, 0.03, 1, 1))
     return fig

@@ -34,7 +34,7 @@ def _legend_above(ax, ncol=4):
 
 def signal_with_reference(t, v, reference, t0, t1, title, ylabel="vertical acc. [m/s²]"):
     """One signal over [t0, t1] with the reference steps (Figs 2.3b and 2.4)."""
-    fig, ax = plotting.figure(figsize=(8.0, 3.4))
+    fig, ax = plotting.figure(figsize=(plotting.WIDTH, 3.4))
     w = _window(t, t0, t1)
     ax.plot(t[w], v[w], lw=0.9, color="C0", label="vertical acceleration (gravity removed)")
     _reference(ax, reference, t0, t1)
@@ -47,7 +47,7 @@ def signal_with_reference(t, v, reference, t0, t1, title, ylabel="vertical acc. 
 
 def peak_trace(t, v, trace, reference, t0, t1, title):
     """Fig 2.1.2: the smoothed signal, all its maxima and minima, and the accepted steps."""
-    fig, ax = plotting.figure(figsize=(8.0, 4.4))
+    fig, ax = plotting.figure(figsize=(plotting.WIDTH, 4.4))
     w = _window(t, t0, t1)
     ax.plot(t[w], v[w], lw=0.6, color="0.7", label="vertical acceleration")
     ax.plot(t[w], trace["smoothed"][w], lw=1.4, color="C0", label="moving average")
@@ -68,7 +68,7 @@ def peak_trace(t, v, trace, reference, t0, t1, title):
 
 def steps_as_lines(t, y, steps, reference, t0, t1, title, label="smoothed vertical acceleration"):
     """Fig 2.2.1: detected steps as vertical lines on the filtered signal."""
-    fig, ax = plotting.figure(figsize=(8.0, 3.6))
+    fig, ax = plotting.figure(figsize=(plotting.WIDTH, 3.6))
     w = _window(t, t0, t1)
     ax.plot(t[w], y[w], lw=1.1, color="C0", label=label)
     ax.axhline(0.0, color="0.3", lw=0.8)
@@ -95,7 +95,8 @@ def stages(t, panels, t0, t1, reference=None, steps=None, title=None, height_per
     where it is −1 — instead of a comb of vertical jumps.
     """
     n = len(panels)
-    fig, axes = plotting.figure(n, 1, sharex=True, figsize=(8.0, 1.0 + (height_per_panel + 0.45) * n))
+    fig, axes = plotting.figure(n, 1, sharex=True,
+                                figsize=(plotting.WIDTH, 1.0 + (height_per_panel + 0.45) * n))
     axes = np.atleast_1d(axes)
     w = _window(t, t0, t1)
     for i, (ax, (label, curves, ylabel)) in enumerate(zip(axes, panels, strict=True)):
@@ -172,7 +173,7 @@ def block_diagram(blocks, title, per_row=4):
 
 def lowpass_responses(curves, title):
     """Magnitude responses ``[(f [Hz], |H|, label), ...]`` with the step band shaded."""
-    fig, ax = plotting.figure(figsize=(8.0, 4.4))
+    fig, ax = plotting.figure(figsize=(plotting.WIDTH, 4.4))
     ax.axvspan(0.5, 3.0, color="C2", alpha=0.12, label="step frequencies (0.5–3 Hz)")
     for f, h, label in curves:
         ax.plot(f, h, lw=1.4, label=label)

@@ -41,10 +41,11 @@ from pdr_lib.paths import FIGURES, figure_path, table_path  # noqa: E402
 WRITE_ENV = "PDR_WRITE_FIGURES"
 _write_override: bool | None = None
 
-#: Figures are at most 8 in wide at 100 dpi, so a notebook (about 800 px wide) shows them at their own size
-#: and text set in 10 pt stays 10 pt on screen; the tight bounding box adds only its 0.1 in pad.
+#: The widest figure [in]: at 100 dpi, with the tight bounding box's 0.1 in pad on each side, 800 px, so a
+#: notebook (about 800 px wide) shows it at its own size and text set in 10 pt stays 10 pt on screen.
+WIDTH = 7.8
 STYLE = {
-    "figure.figsize": (8.0, 3.6),
+    "figure.figsize": (WIDTH, 3.6),
     "figure.dpi": 100,
     "savefig.dpi": 100,
     "axes.grid": True,
@@ -266,7 +267,7 @@ def mark_times(ax, times, color="C3", label=None, **kwargs):
 
 def show_placements(panels, seconds=3.0):
     """One row per (title, recording, signal, start_s): ``seconds`` of signal with reference steps."""
-    fig, axes = figure(len(panels), 1, figsize=(8.0, 1.9 * len(panels)), sharex=False)
+    fig, axes = figure(len(panels), 1, figsize=(WIDTH, 1.9 * len(panels)), sharex=False)
     for ax, (title, recording, signal, start) in zip(np.atleast_1d(axes), panels):
         t = recording.t
         window = (t >= start) & (t < start + seconds)

@@ -5,6 +5,7 @@ checkpoint errors over many walks. Map x east, y north, metres.
 from __future__ import annotations
 
 import numpy as np
+from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 from pdr_lib.plots.style import figure
 
@@ -24,7 +25,7 @@ def plot_walk(checkpoints, tracks: dict, fixes=(),
     for i, (x, y) in enumerate(zip(cx, cy, strict=True)):
         labels.setdefault((round(x, 1), round(y, 1)), []).append(str(i + 1))
     for (x, y), numbers in labels.items():
-        ax.annotate(",".join(numbers), (x, y), textcoords="offset points", xytext=(5, 5), fontsize=8)
+        ax.annotate(",".join(numbers), (x, y), textcoords="offset points", xytext=(5, 5), fontsize=10)
     for (name, track), color in zip(tracks.items(), TRACK_COLORS, strict=False):
         track = np.asarray(track)
         ax.plot(track[:, 1], track[:, 2], color=color, lw=1.0, marker=".", ms=2.0, label=name)
@@ -34,8 +35,9 @@ def plot_walk(checkpoints, tracks: dict, fixes=(),
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.legend(loc="best", fontsize=7)
-    ax.set_title(title, fontsize=9)
+    ax.legend(loc="best")
+    ax.set_title(title)
+    fig.tight_layout()
     return fig
 
 
@@ -54,8 +56,14 @@ def plot_error_spread(errors, order=None, title="Checkpoint errors over every wa
     ax.set_xlabel("checkpoint error [m]")
     ax.set_ylabel("fraction of checkpoints")
     ax.set_xscale("log")
-    ax.legend(fontsize=7, loc="upper left")
-    ax.set_title(title, fontsize=9)
+    # Plain numbers at 1, 2, 5 of each decade: the default labels every minor tick of a short log axis,
+    # and at 10 pt they run into each other.
+    ax.xaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.legend(loc="upper left")
+    ax.set_title(title)
+    fig.tight_layout()
     return fig
 
 
@@ -67,7 +75,8 @@ def plot_leg_offsets(legs, title="How far the compass is off on each leg between
             edgecolor="white")
     ax.set_xlabel("true leg direction − measured heading [deg]")
     ax.set_ylabel("metres of legs")
-    ax.set_title(title, fontsize=9)
+    ax.set_title(title)
+    fig.tight_layout()
     return fig
 
 
@@ -83,7 +92,8 @@ def plot_leg_agreement(deviations, title="Compass and gyroscope on the same legs
     ax.set_aspect("equal")
     ax.set_xlabel("gyroscope: leg deviation [deg]")
     ax.set_ylabel("magnetometer: leg deviation [deg]")
-    ax.set_title(title, fontsize=9)
+    ax.set_title(title)
+    fig.tight_layout()
     return fig
 
 
@@ -100,11 +110,12 @@ def plot_fix_budget(budget, target_m: float = 1.0, title="Where the error with f
         ax.barh(y, rows["p75_m"], height=height, color=color, label=model)
         for yi, value in zip(y, rows["p75_m"], strict=True):
             ax.annotate(f"{value:.2f}", (value, yi), xytext=(3, 0), textcoords="offset points", va="center",
-                        fontsize=7)
+                        fontsize=10)
     ax.axvline(target_m, color="C3", lw=1.0, ls="--", label=f"target {target_m:g} m")
-    ax.set_yticks(np.arange(len(variants)), variants, fontsize=8)
+    ax.set_yticks(np.arange(len(variants)), variants, fontsize=10)
     ax.invert_yaxis()
     ax.set_xlabel("75th percentile of the scored checkpoints [m]")
-    ax.legend(fontsize=7, loc="lower right")
-    ax.set_title(title, fontsize=9)
+    ax.legend(loc="lower right")
+    ax.set_title(title)
+    fig.tight_layout()
     return fig
