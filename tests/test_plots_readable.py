@@ -416,7 +416,7 @@ def test_every_figure_reads_at_10_pt_at_notebook_width():
         boxes = list(drawn.items())
         for i, (a, (_, box_a)) in enumerate(boxes):
             for b, (_, box_b) in boxes[i + 1 :]:
-                if _overlap(box_a, box_b) > 0.2:
+                if _overlap(box_a, box_b) > 0.02:
                     crowded.append(f"{name}: {a.get_text()[:30]!r} overlaps {b.get_text()[:30]!r}")
         plt.close(fig)
     assert not small, "text below 10 pt at notebook width:\n" + "\n".join(small)

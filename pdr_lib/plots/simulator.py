@@ -109,7 +109,7 @@ def plot_realism(real_example, sim_example, real_stats, sim_stats):
     for patch, color in zip(parts["boxes"], ["C0", "C1", "C0", "C1"]):
         patch.set_facecolor(color)
         patch.set_alpha(0.5)
-    ax.set_xticks([1, 2, 3, 4], ["real\nraw", "sim.\nraw", "real\n20 Hz + MA8", "sim.\n20 Hz + MA8"])
+    ax.set_xticks([1, 2, 3, 4], ["real\nraw", "sim.\nraw", "real\n20 Hz\n+ MA8", "sim.\n20 Hz\n+ MA8"])
     ax.set_ylabel("peak-to-peak per step [m/s²]")
     cadence_real = np.concatenate([s.cadence_hz for s in real_stats])
     cadence_sim = np.concatenate([s.cadence_hz for s in sim_stats])

@@ -42,7 +42,10 @@ def model_errors(summary, targets=(5.0, 2.0)):
     ax.axhline(targets[1], color="C2", lw=1, ls="--", label=f"target calibrated {targets[1]:g} %")
     ax.set_xticks(x, summary.index, rotation=20, ha="right")
     ax.set(ylabel="mean |distance error| [%]", title="Step-length models on the mobgap walks, end to end")
-    ax.legend()
+    # Two rows of legend over head room above the bars: at 10 pt one column covered them.
+    bars = summary[["uncalibrated mean |err| %", "calibrated mean |err| %"]].to_numpy(float)
+    ax.set_ylim(0, max(float(np.nanmax(bars)), *targets) * 1.45)
+    ax.legend(ncols=2, loc="upper left")
     fig.tight_layout(rect=(0, 0.03, 1, 1))
     return fig
 

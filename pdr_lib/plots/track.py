@@ -114,10 +114,11 @@ def plot_error_distributions(errors, thesis_errors: dict, implementations):
         ax.set_title(f"point {point}")
         ax.set_xlabel("error [m]")
     axes[0].set_ylabel("walks")
-    axes[-1].legend()
+    # Under the panels, across the figure: inside one panel it covered that panel's histograms.
+    fig.legend(*axes[-1].get_legend_handles_labels(), loc="lower center", ncols=3, bbox_to_anchor=(0.5, 0.0))
     fig.suptitle("Checkpoint errors over simulated walks of the thesis's route (users A/B/C, 3 paces)",
                  fontsize=10)
-    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    fig.tight_layout(rect=(0, 0.09, 1, 1))
     return fig
 
 
