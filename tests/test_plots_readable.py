@@ -83,6 +83,10 @@ def _rendered_texts(fig):
             drawn[self] = (self.get_fontsize(), self.get_window_extent(renderer))
 
     assert fig.dpi == plotting.STYLE["savefig.dpi"]
+    if not hasattr(fig.canvas, "get_renderer"):  # a Figure made without pyplot (the live view's)
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+        FigureCanvasAgg(fig)
     matplotlib.text.Text.draw = draw
     try:
         fig.canvas.draw()
@@ -338,7 +342,17 @@ def _synthetic_figures():
         "walks.plot_leg_offsets": lambda: walks.plot_leg_offsets(legs),
         "walks.plot_leg_agreement": lambda: walks.plot_leg_agreement(deviations),
         "walks.plot_fix_budget": lambda: walks.plot_fix_budget(budget),
+        # Not in pdr_lib.plots, but a figure a notebook shows (08): the live view's frame.
+        "devices.live.LiveFigure": lambda: _live_frame(walk),
     }
+
+
+def _live_frame(walk):
+    from pdr_lib.devices.live import LiveFigure, LiveTrack, replay_chunks, run
+
+    live = LiveTrack.for_recording(walk.recording)
+    run(live, replay_chunks(walk.recording), (), every_s=5.0)
+    return LiveFigure(live, title="live track: a simulated walk").draw()
 
 
 def _public_plotting_functions():
@@ -382,7 +396,8 @@ def _public_plotting_functions():
 
 
 def test_every_public_plotting_function_is_drawn_here():
-    assert _public_plotting_functions() == set(_synthetic_figures())
+    drawn = {name for name in _synthetic_figures() if not name.startswith("devices.")}
+    assert _public_plotting_functions() == drawn
 
 
 def _overlap(a, b) -> float:

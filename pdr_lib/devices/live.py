@@ -31,7 +31,7 @@ from matplotlib.figure import Figure
 
 from pdr_lib.heading.sources import source_for
 from pdr_lib.io.recording import Recording
-from pdr_lib.plots.style import PNG_METADATA, figure, use_style, write_figure
+from pdr_lib.plots.style import PNG_METADATA, WIDTH, figure, use_style, write_figure
 from pdr_lib.track.batch import columns_of, iter_chunks
 from pdr_lib.track.events import StepEvent
 from pdr_lib.track.params import TrackerParams
@@ -130,10 +130,10 @@ class LiveFigure:
                  window: bool = False):
         self.live = live
         if window:  # a pyplot figure, for a window
-            self.fig, self.ax = figure(figsize=(8.0, 6.4))
+            self.fig, self.ax = figure(figsize=(WIDTH, 6.4))
         else:  # not pyplot's: nothing shows it behind our back (a notebook's inline backend would)
             use_style()
-            self.fig = Figure(figsize=(8.0, 6.4))
+            self.fig = Figure(figsize=(WIDTH, 6.4))
             self.ax = self.fig.subplots()
         self.fig.subplots_adjust(left=0.09, right=0.78, top=0.88, bottom=0.09)
         ax = self.ax
@@ -148,8 +148,9 @@ class LiveFigure:
         ax.set_xlabel("x east [m]")
         ax.set_ylabel("y north [m]")
         ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0))
-        ax.set_title(title, loc="left", pad=22)
-        self._status = ax.text(0.0, 1.015, "", transform=ax.transAxes, fontsize=8, family="monospace",
+        ax.set_title(title, loc="left", pad=36)
+        # 10 pt on two lines: on one the status runs past the figure's right edge at that size.
+        self._status = ax.text(0.0, 1.015, "", transform=ax.transAxes, fontsize=10, family="monospace",
                                va="bottom")
         self._extent = extent
         self._truth = None if truth_xy is None else np.column_stack([np.asarray(v, float) for v in truth_xy])
@@ -168,7 +169,7 @@ class LiveFigure:
             h = np.deg2rad(live.heading_deg)
             self._arrow = ax.annotate("", xy=(x + 2.5 * np.sin(h), y + 2.5 * np.cos(h)), xytext=(x, y),
                                       arrowprops={"arrowstyle": "-|>", "color": "C3", "lw": 1.5})
-        self._status.set_text(live.status())
+        self._status.set_text(live.status().replace("   at (", "\nat (", 1))
         if self._extent is not None:
             ax.set_xlim(*self._extent[:2])
             ax.set_ylim(*self._extent[2:])
