@@ -1,5 +1,9 @@
 """Figures for a book: text of at least 10 pt that stays 10 pt on an 800-px notebook column, block
-diagrams whose arrows are not hidden by the boxes, sign signals drawn as spans, not as a comb."""
+diagrams whose arrows are not hidden by the boxes, sign signals drawn as spans, not as a comb.
+
+Every public plotting function of pdr_lib.plots (and the live view's frame) is drawn on small
+synthetic inputs; each text drawn must show at 10 pt or more once a PNG wider than the column is
+shrunk to it (size × min(1, 800 / width in px)), and no two texts may be drawn on each other."""
 
 import functools
 import io
@@ -30,7 +34,7 @@ def test_a_long_source_is_wrapped_not_widening_the_figure():
         "(a) simulated: thesis route, user B, normal pace, seed 11, 20 Hz; "
         "(b) real: data/ms-indoor/5dd3ac0427889b0006b76db6.csv, and more words",
     )
-    assert _png_width(fig) <= 810  # 8 in at 100 dpi and the 0.1 in pad of the tight box
+    assert _png_width(fig) <= 800  # 7.8 in at 100 dpi and the 0.1 in pads of the tight box
 
 
 def test_block_diagram_arrows_stand_clear_of_the_boxes():
@@ -47,7 +51,7 @@ def test_block_diagram_arrows_stand_clear_of_the_boxes():
             for x, y in ((x0, y0), (x1, y1)):
                 inside = box.x0 - 0.03 < x < box.x1 + 0.03 and box.y0 - 0.03 < y < box.y1 + 0.03
                 assert not inside, "an arrow end touches a box"
-    assert _png_width(fig) <= 810
+    assert _png_width(fig) <= 800
 
 
 def test_a_sign_signal_is_drawn_as_spans():
@@ -60,7 +64,7 @@ def test_a_sign_signal_is_drawn_as_spans():
     fig = plots.stages(t, panels, 0.0, 4.0)
     signs = fig.axes[1]
     assert not signs.lines and sum(isinstance(c, PolyCollection) for c in signs.collections) == 2
-    assert _png_width(fig) <= 810
+    assert _png_width(fig) <= 800
 
 
 # --- Every public plotting function, drawn on small synthetic inputs, read at notebook width -------------
