@@ -9,6 +9,7 @@ import pytest
 from pdr_lib.io.recording import read_recording
 from pdr_lib.paths import DATA
 from pdr_lib.studies import defaults as ds
+from pdr_lib.studies import defaults_sets
 
 #: Two short hand-held walks of data/ms-indoor (8.6 m and 18.2 m, three surveyed points each).
 WALKS = ("5dd5205350e04e0006f5645c", "5dd3a34c44333f00067aa5c0")
@@ -16,9 +17,10 @@ WALKS = ("5dd5205350e04e0006f5645c", "5dd3a34c44333f00067aa5c0")
 
 @pytest.fixture(scope="module")
 def two_walks():
-    cases = [ds._position_case(name, ds.without_placement(read_recording(DATA / "ms-indoor" / f"{name}.csv")))
-             for name in WALKS]
-    indoor = ds.StudySet("ms-indoor", cases, group="phones", map_frame=True)
+    recordings = {name: read_recording(DATA / "ms-indoor" / f"{name}.csv") for name in WALKS}
+    cases = [ds._position_case(name, defaults_sets.without_placement(recording))
+             for name, recording in recordings.items()]
+    indoor = defaults_sets.StudySet("ms-indoor", cases, group="phones", map_frame=True)
     errors = ds.position_errors([indoor])
     return indoor, errors, ds.position_rows(errors)
 

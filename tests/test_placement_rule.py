@@ -15,6 +15,7 @@ from pdr_lib.paths import DATA
 from pdr_lib.simulate import simulate_walk
 from pdr_lib.steps.selection import DEFAULTS, placement_of
 from pdr_lib.studies import defaults as ds
+from pdr_lib.studies import defaults_sets
 from pdr_lib.track import step_config
 
 G = 9.80665
@@ -56,7 +57,7 @@ def test_a_stated_placement_is_not_second_guessed():
     assert (guess.group, guess.stated, guess.line()) == ("phones", True, None)
 
 
-APP_EXPORTS = Path(ds.APP_EXPORTS)
+APP_EXPORTS = Path(defaults_sets.APP_EXPORTS)
 
 
 @pytest.mark.skipif(not APP_EXPORTS.is_dir(), reason="../shared/data/app-exports is absent")
@@ -186,7 +187,7 @@ def test_the_table_code_on_a_small_scale(tmp_path):
     for path in sorted((DATA / "mobgap").glob("*Test5-Trial1.*")):
         (data / "mobgap" / path.name).write_bytes(path.read_bytes())
     stress = {"stress: 50 Hz": {"rate_hz": 50.0, "route": "straight"}}
-    sets = ds.load_sets(data, tmp_path / "no-exports", stress=stress, small=True)
+    sets = defaults_sets.load_sets(data, tmp_path / "no-exports", stress=stress, small=True)
     names = [s.name for s in sets]
     assert names == ["mobgap", "simulator", "app-exports", "stress: 50 Hz"]
     assert sets[2].note.startswith("skipped: ") and "no-exports" in sets[2].note and not sets[2].cases

@@ -10,9 +10,10 @@ from pdr_lib.steps import METHODS
 from pdr_lib.steps.selection import DEFAULTS
 from pdr_lib.steps.vertical import VerticalStream, vertical_acceleration, warm_up_samples
 from pdr_lib.studies import defaults as ds
+from pdr_lib.studies import defaults_sets
 
 G = 9.80665
-APP_EXPORTS = Path(ds.APP_EXPORTS)
+APP_EXPORTS = Path(defaults_sets.APP_EXPORTS)
 
 
 def walk_with_a_jolted_start(fs=100.0, seconds=8.0, jolt=(4.7, 0.45, 9.56), seed=3):
@@ -48,7 +49,7 @@ def test_the_warm_up_streams_as_it_runs_in_one_go(chunk):
 
 @pytest.mark.skipif(not APP_EXPORTS.is_dir(), reason="../shared/data/app-exports is absent")
 def test_the_phone_default_is_not_behind_find_peaks_on_the_sensor_logger_walks():
-    exports = ds.app_export_set(APP_EXPORTS)
+    exports = defaults_sets.app_export_set(APP_EXPORTS)
     assert len(exports.cases) == 3, exports.note
     ours, baseline = [], []
     for case in exports.cases:
@@ -65,10 +66,10 @@ def test_the_simulated_u_turn_walks_lose_only_their_closing_step():
     closing step is nearly flat in the simulator (its vertical peak a few per cent of the walk's; in
     mobgap's bouts about as high as the others), so both miss it; find_peaks' count is made up by a
     peak at the gait's start, before the first true step."""
-    options = dict(ds.STEP_STRESS["stress: 10 m, U-turn, 10 m"])
+    options = dict(defaults_sets.STEP_STRESS["stress: 10 m, U-turn, 10 m"])
     options.pop("seeds")
     for seed in (11, 12, 13):
-        case = ds._simulated_case("u-turn", seed=seed, **options)
+        case = defaults_sets.simulated_case("u-turn", seed=seed, **options)
         rec = case.recording
         truth = np.asarray(rec.truth["step_times"])
         found = METHODS["band-peaks"]().detect(rec).times
