@@ -261,8 +261,9 @@ def test_extreme_options_are_one_line(capsys, walk, option, faithful):
 def test_a_negative_number_in_scientific_notation_is_a_value(capsys, walk):
     out, _ = succeeds(capsys, "track", walk, "--declination", "-1e-3", "--json")
     plain, _ = succeeds(capsys, "track", walk, "--json")
-    # The walk's 144 steps, counted by band-peaks (the waist's, D-0.8) as 143: the option changed nothing.
-    assert json.loads(out)["n_steps"] == json.loads(plain)["n_steps"] == 143
+    # The walk's 144 steps, counted by band-peaks (the waist's, D-0.8) as 144 (143 before D-S.10 gave
+    # the closing step its collision): the option changed nothing.
+    assert json.loads(out)["n_steps"] == json.loads(plain)["n_steps"] == 144
 
 
 def test_argparse_errors_are_one_line_as_a_process(tmp_path):
@@ -359,7 +360,7 @@ def test_batch_tracking_in_chunks_equals_one_update(monkeypatch, walk):
     whole = events_frame(one.update(batch.columns_of(recording)) + one.flush())
     monkeypatch.setattr(batch, "BATCH_CHUNK", 37)
     chunked = batch.track(recording).steps
-    assert len(whole) == 144 and chunked.equals(whole)
+    assert len(whole) == 145 and chunked.equals(whole)  # 144 → 145: chapter6 counts one after D-S.10's stop
 
 
 GALLERY = {  # tests/bad_files/ added with the validation layer → (line, column, words)

@@ -38,11 +38,13 @@ def test_thesis_route_length_and_checkpoints():
     assert points == [tuple(p) for p in THESIS_CHECKPOINTS]
     times = [c["t"] for c in truth["checkpoints"]]
     assert np.all(np.diff(times) > 5.0)
-    # The per-sample truth passes through each checkpoint at its time.
+    # The per-sample truth passes through each checkpoint at its time. Between two 20 Hz samples the
+    # linear interpolation cuts a 90° corner by up to v·Δt/(2√2) = 0.023 m at 1.3 m/s: 0.02 held by
+    # where the samples fell; D-S.10's steps moved a corner's passing time and gave 0.022 (0.02 → 0.025).
     path = walk.truth_path
     for c in truth["checkpoints"]:
         x, y = np.interp(c["t"], path["t"], path["x"]), np.interp(c["t"], path["t"], path["y"])
-        assert np.hypot(x - c["x"], y - c["y"]) < 0.02
+        assert np.hypot(x - c["x"], y - c["y"]) < 0.025
     # Start facing point 2 (north), end at point 5.
     assert walk.recording.meta["start"] == {"x": 49.09, "y": 21.14, "heading_deg": 0.0}
     assert (path["x"].iloc[-1], path["y"].iloc[-1]) == pytest.approx(THESIS_CHECKPOINTS[-1], abs=1e-6)
@@ -303,3 +305,28 @@ def test_simulate_shows_no_progress_bar_when_stderr_is_not_a_terminal(tmp_path):
     result = subprocess.run([sys.executable, "-m", "pdr_lib", "simulate", "--out", str(tmp_path / "w.csv")],
                             capture_output=True, text=True)
     assert result.returncode == 0 and result.stderr == ""
+
+
+@pytest.mark.parametrize("pace, rate_hz", [("slow", 20.0), ("normal", 50.0), ("fast", 100.0)])
+def test_the_last_step_has_a_collision_peak_like_the_others(pace, rate_hz):
+    """D-S.10: the walk's last heel strike redirects the CoM like every other one, so its vertical
+    peak is near the walk's median step peak (mobgap's 19 bouts: 0.90 median; before the stop was
+    modelled the simulated last step reached 0.01–0.10 of it), and the first step's too."""
+    from pdr_lib.steps.vertical import vertical_acceleration
+
+    for user, seed in (("A", 3), ("B", 4), ("C", 5)):
+        walk = simulate_walk("straight", user, pace, rate_hz, seed, length_m=20.0)
+        rec = walk.recording
+        v = vertical_acceleration(rec.acc, rec.rate_hz)
+        truth = np.asarray(rec.truth["step_times"])
+        peaks = np.array([v[(rec.t >= x - 0.05) & (rec.t <= x + 0.3)].max() for x in truth])
+        median = np.median(peaks[1:-1])
+        assert 0.5 * median < peaks[-1] < 1.6 * median, (user, seed, peaks[-1] / median)
+        assert 0.3 * median < peaks[0] < 1.6 * median, (user, seed, peaks[0] / median)
+        # The walker stands still at the route's end after the stop, and not before the last strike.
+        plan = walk.hidden["plan"]
+        assert plan.end > truth[-1] + 0.1
+        assert rec.truth["walk_end"] == pytest.approx(plan.end, abs=1e-6)
+        moving = np.gradient(walk.truth_path["distance_m"].to_numpy(), rec.t)
+        assert np.all(moving[(rec.t > truth[-1]) & (rec.t < plan.end - 0.05)] > 0.0)
+        assert np.all(np.abs(moving[rec.t > plan.end + 0.05]) < 1e-9)

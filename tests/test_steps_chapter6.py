@@ -56,9 +56,13 @@ BEFORE = {
 #: (user, pace, seed, rate) of a simulated thesis route → the same, from the rules inside the tracker.
 SIMULATED_BEFORE = {
     ("A", "slow", 1, 20.0): (196, [54, 66, 78], 235502),
-    ("B", "normal", 2, 20.0): (144, [51, 64, 75], 120969),
-    ("C", "fast", 3, 50.0): (122, [128, 155, 183], 200853),
-    ("B", "normal", 4, 100.0): (144, [255, 321, 373], 605883),
+    # The walker stops after the last heel strike now (D-S.10), and chapter6 counts one more step
+    # ~0.5 s after it (144 true steps): 144 → 145, index sum 120969 → 122613.
+    ("B", "normal", 2, 20.0): (145, [51, 64, 75], 122613),
+    # The same stop (121 true steps; 122 counted before too, the extra now at the end): sum 200853 → 200800.
+    ("C", "fast", 3, 50.0): (122, [128, 155, 183], 200800),
+    # 144 true steps; D-S.10's stop: 144 → 145 counted, sum 605883 → 614099.
+    ("B", "normal", 4, 100.0): (145, [255, 321, 373], 614099),
 }
 
 

@@ -60,11 +60,11 @@ def test_the_phone_default_is_not_behind_find_peaks_on_the_sensor_logger_walks()
     assert len(ds.tracked(walk, "zero-crossing").steps) >= 27
 
 
-def test_the_simulated_u_turn_walks_lose_only_their_closing_step():
-    """Why band-peaks trails find_peaks on the 10 m – U-turn – 10 m walks: not the turn. The walk's
-    closing step is nearly flat in the simulator (its vertical peak a few per cent of the walk's; in
-    mobgap's bouts about as high as the others), so both miss it; find_peaks' count is made up by a
-    peak at the gait's start, before the first true step."""
+def test_band_peaks_counts_every_step_of_the_simulated_u_turn_walks():
+    """The 10 m – U-turn – 10 m walks: every true step found, the turn's and the closing one's
+    (before D-S.10 the closing step had no collision peak, 0.06 of the walk's, and every detector
+    missed it). What band-peaks still counts over is a peak of the gait's start, before the first
+    true step, on some seeds (11 of these three)."""
     options = dict(ds.STEP_STRESS["stress: 10 m, U-turn, 10 m"])
     options.pop("seeds")
     for seed in (11, 12, 13):
@@ -75,9 +75,9 @@ def test_the_simulated_u_turn_walks_lose_only_their_closing_step():
         v = vertical_acceleration(rec.acc, rec.rate_hz)
 
         peaks = [v[(rec.t >= x - 0.05) & (rec.t <= x + 0.3)].max() for x in truth]
-        assert peaks[-1] < 0.2 * np.median(peaks[1:-1])
+        assert peaks[-1] > 0.5 * np.median(peaks[1:-1]), seed  # the closing step has its collision
         matched = [np.any((found >= x - 0.05) & (found <= x + 0.3)) for x in truth]
-        assert all(matched[:-1]) and not matched[-1], seed  # the turn's steps are all there
-        assert not np.any(found > truth[-1] - 0.05)  # ... and nothing stands in for the closing one
-        early = ds.find_peaks_steps(rec) < truth[0] - 0.2
-        assert early.sum() <= 1
+        assert all(matched), seed
+        assert not np.any(found > truth[-1] + 0.3), seed  # nothing after the closing step
+        assert np.sum(found < truth[0] - 0.05) <= 1, seed  # the only other: the gait's start
+        assert len(found) >= len(truth), seed

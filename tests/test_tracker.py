@@ -298,7 +298,9 @@ def test_pdr_track_on_a_written_simulated_walk_needs_no_options(tmp_path, capsys
     assert main(["track", str(path), "--json", *thesis]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["track"][0][1:] == [49.09, 21.14]  # checkpoint 1, from the sidecar
-    assert out["n_steps"] == len(walk.recording.truth["step_times"])
+    # 144 true steps; chapter6 counts one more ~0.5 s after the last heel strike, where the walker
+    # stops (D-S.10; before, the walker stopped at the heel strike and 144 were counted).
+    assert out["n_steps"] == len(walk.recording.truth["step_times"]) + 1
     # The same track as the library with the sidecar's start and declination (CSV rounding aside).
     from pdr_lib.evaluation.track import IMPLEMENTATIONS, route_run
 

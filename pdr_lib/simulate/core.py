@@ -168,7 +168,8 @@ def simulate_walk(route="thesis", user="B", pace="normal", rate_hz: float = 20.0
         raise ValueError(f"the route is {polyline.length:.4g} m long; the simulator walks at most "
                          f"{MAX_ROUTE_M:g} m in one run")
     plan = plan_steps(walker, pace, polyline, float(standing_s[0]), rng)
-    duration = float(plan.times[-1] + standing_s[1])
+    # ``standing_s[1]`` counts from the last heel strike (the stop after it included, where it fits).
+    duration = float(plan.times[-1] + max(standing_s[1], plan.settle_s))
     factor = int(np.ceil(INTERNAL_MIN_HZ / rate_hz))
     internal_hz = rate_hz * factor
     t_int = np.arange(int(np.ceil((duration + 1.0) * internal_hz)) + 1) / internal_hz
@@ -227,9 +228,9 @@ def simulate_walk(route="thesis", user="B", pace="normal", rate_hz: float = 20.0
 def _sidecar(walker, pace, route, rate_hz, seed, effects, plan, polyline, motion, t_int) -> dict:
     field = sensors.ATHENS_FIELD
     # While walking the distance along the route rises strictly, so it can be inverted.
-    walking = (t_int > plan.times[0]) & (t_int < plan.times[-1])
+    walking = (t_int > plan.times[0]) & (t_int < plan.end)
     inner = np.interp(polyline.vertex_s[1:-1], motion["s"][walking], t_int[walking])
-    passes = [float(plan.times[0]), *map(float, inner), float(plan.times[-1])]
+    passes = [float(plan.times[0]), *map(float, inner), plan.end]
     checkpoints = [{"t": round(float(t), 6), "x": float(x), "y": float(y)}
                    for t, (x, y) in zip(passes, polyline.points)]
     return {
@@ -255,7 +256,7 @@ def _sidecar(walker, pace, route, rate_hz, seed, effects, plan, polyline, motion
             "checkpoints": checkpoints,
             "distance_m": round(float(polyline.length), 6),
             "walk_start": round(float(plan.times[0]), 6),
-            "walk_end": round(float(plan.times[-1]), 6),
+            "walk_end": round(plan.end, 6),
         },
     }
 

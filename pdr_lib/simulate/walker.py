@@ -22,7 +22,8 @@ Other parts of the model, each a parameter of :class:`Walker`:
   2nd ed. 2010);
 * step-to-step variability (lengths and durations, correlated: the thesis's ch. 5.5 reports a
   length–frequency correlation above 0.6) and a left/right length asymmetry (~5 cm, ch. 5.5);
-* starting from and stopping to standing still (shorter first and last steps), and turns spread
+* starting from and stopping to standing still (shorter first and last steps; the last foot lands
+  with the CoM still moving and its collision brakes it to rest, D-S.10), and turns spread
   over several steps, the trunk turning ahead of the path, with shorter, slower steps at corners.
 
 Units: m, s, m/s², degrees for angles. Map frame x east, y north; heading cw from north; the
@@ -92,6 +93,12 @@ class Walker:
     transition: float = 0.6
     #: Step-to-step spread of that duration (coefficient of variation).
     transition_cv: float = 0.15
+    #: Stopping (D-S.10): the CoM moves this fraction of the last step's length after its heel
+    #: strike, at half the speed it had before it (an assumption; with it the last step's collision
+    #: peak is like that of mobgap's last steps, D-S.10).
+    settle: float = 0.15
+    #: The last step's length, the stop included, as a fraction of the nominal step.
+    last_step: float = 0.85
     #: Broadband trunk and soft-tissue vibration while walking, 3–15 Hz, RMS [m/s²] (forward, left,
     #: up): sized on the healthy straight mobgap walks (evidence notebook 07 §3) — the vertical on its
     #: 6–12 Hz band, the horizontal axes on their power above 2.5 Hz.
@@ -134,17 +141,36 @@ USERS = {"A": Walker("A", 0.94), "B": Walker("B", 1.06), "C": Walker("C", 1.08)}
 
 @dataclass
 class StepPlan:
-    """Knots of the walk: ``times[0]`` = start of motion, ``times[j]`` = heel strike j (j ≥ 1)."""
+    """Knots of the walk: ``times[0]`` = start of motion, ``times[j]`` = heel strike j (j ≥ 1).
+
+    The walker comes to rest ``settle_s`` after the last heel strike, at ``positions[-1]`` (the
+    route's end), having moved ``settle_m`` since that heel strike: the CoM is still moving when
+    the last foot lands, and that foot's collision brakes it (D-S.10). So ``lengths[-1]``, the last
+    step, runs from the heel strike before it to where the walker stands."""
 
     times: np.ndarray      # (n+1,) s
-    positions: np.ndarray  # (n+1,) m along the route, CoM at each knot
+    positions: np.ndarray  # (n+1,) m along the route, CoM at each knot (the last: at rest)
     feet: list             # (n,) "L"/"R": the foot striking at times[j]
     double_support: np.ndarray  # (n+1,) s, after each knot (0 at the start)
     transition_scale: np.ndarray  # (n-1,) relative duration of each step-to-step transition
+    settle_s: float = 0.0  # s from the last heel strike to rest
+    settle_m: float = 0.0  # m the CoM moves in that time
 
     @property
     def lengths(self) -> np.ndarray:
         return np.diff(self.positions)
+
+    @property
+    def end(self) -> float:
+        """Time the walker comes to rest [s]."""
+        return float(self.times[-1] + self.settle_s)
+
+    def knots(self) -> tuple[np.ndarray, np.ndarray]:
+        """(times, CoM positions) of the motion: start, every heel strike, rest (n + 2 of each)."""
+        times = np.append(self.times, self.end)
+        positions = np.append(self.positions, self.positions[-1])
+        positions[-2] -= self.settle_m
+        return times, positions
 
 
 def plan_steps(walker: Walker, pace: str, route: Polyline, t_start: float, rng) -> StepPlan:
@@ -180,14 +206,19 @@ def plan_steps(walker: Walker, pace: str, route: Polyline, t_start: float, rng) 
         factor = walker.turn_shortening * min(abs(angle), 180.0) / 90.0 * near
         lengths[first:last] *= 1.0 - factor
         times[first:last] *= 1.0 - factor / 2
+    # Stopping: the last step runs to where the walker stands, its stop included, and is as long as
+    # the one before it (85 %); its foot lands with the CoM still moving, ``settle`` of that length
+    # short of the end, which the CoM covers after the heel strike at half its speed before it.
+    lengths[-1] *= walker.last_step / ramp[-1]
     lengths *= route.length / lengths.sum()
     positions = np.concatenate([[0.0], np.cumsum(lengths)])
     positions[-1] = route.length
+    settle_m = walker.settle * lengths[-1]
+    settle_s = 2.0 * walker.settle / (1.0 - walker.settle) * times[-1]
     knots = t_start + np.concatenate([[0.0], np.cumsum(times)])
     support = np.concatenate([[0.0], DOUBLE_SUPPORT.get(pace, 0.2) * times])
-    support[-1] = 0.0
     scale = np.clip(1 + walker.transition_cv * rng.standard_normal(max(n - 1, 0)), 0.5, 1.5)
-    return StepPlan(knots, positions, feet, support, scale)
+    return StepPlan(knots, positions, feet, support, scale, float(settle_s), float(settle_m))
 
 
 def _hermite5(tau, h, p0, p1, v0, v1):
@@ -202,8 +233,8 @@ def _hermite5(tau, h, p0, p1, v0, v1):
 
 def distance_along(plan: StepPlan, t: np.ndarray, speed_swing: float) -> np.ndarray:
     """CoM distance along the route [m] at times ``t``: C2, through every knot, at rest at both ends."""
-    knots, pos = plan.times, plan.positions
-    mean_speed = plan.lengths / np.diff(knots)
+    knots, pos = plan.knots()
+    mean_speed = np.diff(pos) / np.diff(knots)
     knot_speed = np.zeros(len(knots))
     knot_speed[1:-1] = (1 + speed_swing) * (mean_speed[:-1] + mean_speed[1:]) / 2
     j = np.clip(np.searchsorted(knots, t, side="right") - 1, 0, len(knots) - 2)
@@ -225,15 +256,22 @@ def com_vertical_velocity(walker: Walker, plan: StepPlan, t: np.ndarray, s: np.n
     is ``−(s − F) ṡ / (c² z)``. The transition from one arc to the next (push-off of the trailing
     leg, collision of the leading one: Kuo, Donelan & Ruina 2005, *Exerc Sport Sci Rev* 33:88) is
     centred on the middle of double support and lasts ``walker.transition`` of a step; velocities,
-    not heights, are blended, so the redirection is one upward push per step.
+    not heights, are blended, so the redirection is one upward push per step. The last heel strike
+    has its collision too (D-S.10): from the last arc to the arc over the feet the walker stops on,
+    its duration by the same rule (of the shorter of the last step and the stop), its scale 1.
     """
-    knots, n = plan.times, len(plan.times) - 1
+    knots, _ = plan.knots()
+    n = len(knots) - 1  # arcs: one per step, and the stop
     leg, c = walker.leg_m, walker.pendulum_c
-    centres = knots[1:-1] + plan.double_support[1:-1] / 2  # n - 1 transitions
-    widths = walker.transition * plan.transition_scale * np.minimum(np.diff(knots)[:-1], np.diff(knots)[1:])
+    centres = knots[1:-1] + plan.double_support[1:] / 2  # a transition at every heel strike
+    scale = np.append(plan.transition_scale, 1.0)
+    widths = walker.transition * scale * np.minimum(np.diff(knots)[:-1], np.diff(knots)[1:])
     # Stance foot of step j lies under the CoM halfway between its two transitions.
     bounds = np.concatenate([[knots[0]], centres, [knots[-1]]])
     feet_at = np.interp((bounds[:-1] + bounds[1:]) / 2, t, s)
+    # The last foot lands as far ahead of the CoM as the trailing one is behind it; the walker
+    # stops before the CoM is over it (so it rises toward standing, slowing to rest).
+    feet_at[-1] = 2.0 * np.interp(centres[-1], t, s) - feet_at[-2]
 
     def rate(k):
         u = s - feet_at[k]
