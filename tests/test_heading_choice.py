@@ -214,3 +214,26 @@ def test_the_library_track_uses_pdr_tracks_heading(tmp_path, capsys):
     by_setup = track(recording, heading_source=setup_heading(recording).source(recording))
     assert np.allclose(library, by_setup.steps["heading_deg"].to_numpy())
     assert track_command is not None
+
+
+def test_a_walk_there_and_back_without_a_gyroscope_refuses_its_self_calibration():
+    # 10 m, U-turn, 10 m (the simulator's belt walk, no gyroscope): the field is sampled in two
+    # opposite directions only, so a circle through them is not determined and the fit is refused,
+    # naming the unsampled azimuth (D-4.11); the thesis route goes round and keeps its fit.
+    from pdr_lib.heading.magcal import dwelt_coverage, walk_points
+    from pdr_lib.simulate import simulate_walk
+
+    route = [(0.0, 0.0), (0.0, 10.0), (0.3, 10.0), (0.3, 0.0)]
+    there_and_back = ensure_uniform(simulate_walk(route, "B", "normal", 100.0, 12).recording)
+    assert "gx" not in there_and_back.samples.columns
+    setup = setup_heading(there_and_back, calibration="self")
+    assert setup.calibration is None and "unsampled" in setup.calibration_from
+    assert setup.evidence["empty_arc_deg"] >= heading_setup.MAX_EMPTY_ARC_DEG
+    thesis = ensure_uniform(simulate_walk("thesis", "B", "normal", 20.0, 12).recording)
+    kept = setup_heading(thesis, calibration="self")
+    assert kept.calibration is not None and kept.calibration_from.startswith("self")
+    assert kept.evidence["empty_arc_deg"] < heading_setup.MAX_EMPTY_ARC_DEG
+    # The measure itself: sectors held for a second, the widest arc between them.
+    sectors, empty = dwelt_coverage(walk_points(thesis), thesis.rate_hz)
+    assert sectors >= 4 and empty <= 90.0
+    assert dwelt_coverage(np.array([[1.0, 0.0]] * 30 + [[-1.0, 0.0]] * 30), 20.0) == (2, 150.0)

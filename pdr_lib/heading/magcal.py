@@ -307,6 +307,32 @@ def coverage_deg(points_2d, centre=None) -> float:
     return float(360.0 - max(widest, angles[0] + 360.0 - angles[-1]))
 
 
+#: :func:`dwelt_coverage` bins the field's azimuth into sectors this wide [deg] and counts a sector
+#: when the walk dwells in it for at least this long [s] (a stride or more: a turn's transit, a
+#: second for 180°, is not a direction the walk samples, D-4.11).
+SECTOR_DEG = 30.0
+DWELL_S = 1.0
+
+
+def dwelt_coverage(points_2d, rate_hz: float, sector_deg: float = SECTOR_DEG,
+                   dwell_s: float = DWELL_S) -> tuple[int, float]:
+    """``(sectors, largest_empty_arc_deg)``: how many ``sector_deg`` sectors of the 2-D points'
+    azimuth round (0, 0) hold at least ``dwell_s`` of samples at ``rate_hz``, and the widest arc
+    [deg] between such sectors (360 when none is held). A walk there and back dwells in two opposite
+    directions only and leaves two empty arcs of 120-180°; a circle or ellipse through two opposite
+    arcs is not determined by them."""
+    p = np.atleast_2d(np.asarray(points_2d, dtype=float))
+    p = p[np.all(np.isfinite(p), axis=1)]
+    n_sectors = int(round(360.0 / sector_deg))
+    index = np.floor(heading_of(p) / sector_deg).astype(int) % n_sectors
+    held = np.flatnonzero(np.bincount(index, minlength=n_sectors) >= dwell_s * rate_hz)
+    if len(held) == 0:
+        return 0, 360.0
+    starts = held * sector_deg
+    gaps = np.diff(np.r_[starts, starts[0] + 360.0]) - sector_deg
+    return int(len(held)), float(gaps.max())
+
+
 #: A 2-D calibration needs the levelled field to go at least this far round (0, 0) [deg].
 MIN_TURN_DEG = 150.0
 

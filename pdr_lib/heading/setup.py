@@ -43,8 +43,11 @@ from pdr_lib.heading.circular import circular_mean_deg, unwrap_deg
 from pdr_lib.heading.fusion import SmoothedFusedHeading
 from pdr_lib.heading.geomag import Field, field_at, place_of
 from pdr_lib.heading.magcal import (
+    DWELL_S,
+    SECTOR_DEG,
     Calibration,
     CalibrationError,
+    dwelt_coverage,
     heading_of,
     self_calibration,
     subsample_stride,
@@ -74,6 +77,14 @@ SUSPECT_FACTOR = 2.0
 #: any shrinking (on the simulated walks the spread is mostly disturbances, and a calibration that
 #: helps the heading by 2.5° shrinks it by 2-4 %, D-4.9).
 MIN_SPREAD_GAIN = 0.0
+#: Without a gyroscope a self-calibration is refused when the calibrated field's azimuth leaves an
+#: arc this wide or wider with no sector the walk dwells in (:func:`pdr_lib.heading.magcal.dwelt_coverage`):
+#: a third of the circle unsampled — a walk there and back samples two opposite arcs, and any circle
+#: (ellipse) through them fits, so the spread test, judged on the points the fit minimised, cannot
+#: refuse it (D-4.11).
+MAX_EMPTY_ARC_DEG = 120.0
+#: Whether the coverage test also applies with a gyroscope (whose turn tests judge the fit already).
+COVERAGE_WITH_GYRO = False
 
 
 @dataclass
@@ -212,6 +223,13 @@ def calibration_test(recording: Recording, calibration: Calibration, columns=Non
     if not after < (1.0 - MIN_SPREAD_GAIN) * before:
         return False, (f"refused: the field's magnitude spread {100 * before:.1f} % -> {100 * after:.1f} % "
                        "does not shrink"), evidence
+    if turns is None or COVERAGE_WITH_GYRO:
+        sectors, empty = dwelt_coverage(corrected, recording.rate_hz / stride)
+        evidence.update(coverage_sectors=sectors, empty_arc_deg=empty)
+        if empty >= MAX_EMPTY_ARC_DEG:
+            return False, (f"refused: the walk's field leaves {empty:.0f}° of azimuth unsampled "
+                           f"({sectors} of {360 / SECTOR_DEG:.0f} sectors held for {DWELL_S:g} s; "
+                           f"needs less than {MAX_EMPTY_ARC_DEG:g}°): the fit is not determined"), evidence
     if turns is not None:
         turns, rate = np.asarray(turns)[::stride], recording.rate_hz / stride
         plain_heading, calibrated_heading = heading_of(points), heading_of(corrected)
