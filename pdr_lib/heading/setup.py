@@ -12,9 +12,11 @@ the command line can report it (one stderr line, and ``--json``):
   sidecar says the magnetometer is already calibrated (phones) — and a self-calibration is *kept only
   when it earns its place on the walk* (:func:`calibration_test`): the levelled field's magnitude
   spread must shrink and, with a gyroscope, the heading's changes over 5 s and the heading over the
-  whole walk (the gyroscope's start and bias removed) must both agree better with the gyroscope's;
-  otherwise it is refused and the reason is reported (``calibration="self"`` too: it fits the walk
-  even when the sidecar says the magnetometer is calibrated, and the test still decides);
+  whole walk (the gyroscope's start and bias removed) must both agree better with the gyroscope's,
+  and without one the walk must dwell in enough directions to determine the fit (no arc of
+  :data:`MAX_EMPTY_ARC_DEG` unsampled, D-4.11: a walk there and back does not); otherwise it is
+  refused and the reason is reported (``calibration="self"`` too: it fits the walk even when the
+  sidecar says the magnetometer is calibrated, and the test still decides);
 * **source** (``heading="auto"``): :data:`pdr_lib.heading.sources.AUTO_ORDER`, moved by the evidence in the
   recording (:func:`choose_source`, docs/deviations/ch4.md D-4.6, D-4.9): with a gyroscope and a magnetometer,
   the recording's own heading column when the magnetometer's heading changes disagree with the
@@ -211,7 +213,10 @@ def calibration_test(recording: Recording, calibration: Calibration, columns=Non
     a gyroscope (``turns``, :func:`gyro_turns`) the calibrated heading must agree better with the
     gyroscope than the uncalibrated heading does, both in its changes over :data:`TURN_WINDOW_S`
     windows (:func:`turn_disagreement`) and over the whole walk (:func:`drift_disagreement`: the
-    heading-dependent error a wrong fit leaves, D-4.9). A long walk is judged on the evenly spaced
+    heading-dependent error a wrong fit leaves, D-4.9); without a gyroscope (or with
+    :data:`COVERAGE_WITH_GYRO`) the calibrated field must leave no arc of :data:`MAX_EMPTY_ARC_DEG`
+    of azimuth without a sector the walk dwells in (:func:`pdr_lib.heading.magcal.dwelt_coverage`,
+    D-4.11). A long walk is judged on the evenly spaced
     samples its self-calibration was fitted on (D-6.19)."""
     stride = subsample_stride(len(recording.samples))
     points = walk_points(recording, stride=stride)
