@@ -12,9 +12,11 @@ the command line can report it (one stderr line, and ``--json``):
   sidecar says the magnetometer is already calibrated (phones) — and a self-calibration is *kept only
   when it earns its place on the walk* (:func:`calibration_test`): the levelled field's magnitude
   spread must shrink and, with a gyroscope, the heading's changes over 5 s and the heading over the
-  whole walk (the gyroscope's start and bias removed) must both agree better with the gyroscope's;
-  otherwise it is refused and the reason is reported (``calibration="self"`` too: it fits the walk
-  even when the sidecar says the magnetometer is calibrated, and the test still decides);
+  whole walk (the gyroscope's start and bias removed) must both agree better with the gyroscope's,
+  and without one the walk must dwell in enough directions to determine the fit (no arc of
+  :data:`MAX_EMPTY_ARC_DEG` unsampled, D-4.11: a walk there and back does not); otherwise it is
+  refused and the reason is reported (``calibration="self"`` too: it fits the walk even when the
+  sidecar says the magnetometer is calibrated, and the test still decides);
 * **source** (``heading="auto"``): :data:`pdr_lib.heading.sources.AUTO_ORDER`, moved by the evidence in the
   recording (:func:`choose_source`, docs/deviations/ch4.md D-4.6, D-4.9): with a gyroscope and a magnetometer,
   the recording's own heading column when the magnetometer's heading changes disagree with the
@@ -43,8 +45,11 @@ from pdr_lib.heading.circular import circular_mean_deg, unwrap_deg
 from pdr_lib.heading.fusion import SmoothedFusedHeading
 from pdr_lib.heading.geomag import Field, field_at, place_of
 from pdr_lib.heading.magcal import (
+    DWELL_S,
+    SECTOR_DEG,
     Calibration,
     CalibrationError,
+    dwelt_coverage,
     heading_of,
     self_calibration,
     subsample_stride,
@@ -74,6 +79,14 @@ SUSPECT_FACTOR = 2.0
 #: any shrinking (on the simulated walks the spread is mostly disturbances, and a calibration that
 #: helps the heading by 2.5° shrinks it by 2-4 %, D-4.9).
 MIN_SPREAD_GAIN = 0.0
+#: Without a gyroscope a self-calibration is refused when the calibrated field's azimuth leaves an
+#: arc this wide or wider with no sector the walk dwells in (:func:`pdr_lib.heading.magcal.dwelt_coverage`):
+#: a third of the circle unsampled — a walk there and back samples two opposite arcs, and any circle
+#: (ellipse) through them fits, so the spread test, judged on the points the fit minimised, cannot
+#: refuse it (D-4.11).
+MAX_EMPTY_ARC_DEG = 120.0
+#: Whether the coverage test also applies with a gyroscope (whose turn tests judge the fit already).
+COVERAGE_WITH_GYRO = False
 
 
 @dataclass
@@ -200,7 +213,10 @@ def calibration_test(recording: Recording, calibration: Calibration, columns=Non
     a gyroscope (``turns``, :func:`gyro_turns`) the calibrated heading must agree better with the
     gyroscope than the uncalibrated heading does, both in its changes over :data:`TURN_WINDOW_S`
     windows (:func:`turn_disagreement`) and over the whole walk (:func:`drift_disagreement`: the
-    heading-dependent error a wrong fit leaves, D-4.9). A long walk is judged on the evenly spaced
+    heading-dependent error a wrong fit leaves, D-4.9); without a gyroscope (or with
+    :data:`COVERAGE_WITH_GYRO`) the calibrated field must leave no arc of :data:`MAX_EMPTY_ARC_DEG`
+    of azimuth without a sector the walk dwells in (:func:`pdr_lib.heading.magcal.dwelt_coverage`,
+    D-4.11). A long walk is judged on the evenly spaced
     samples its self-calibration was fitted on (D-6.19)."""
     stride = subsample_stride(len(recording.samples))
     points = walk_points(recording, stride=stride)
@@ -212,6 +228,13 @@ def calibration_test(recording: Recording, calibration: Calibration, columns=Non
     if not after < (1.0 - MIN_SPREAD_GAIN) * before:
         return False, (f"refused: the field's magnitude spread {100 * before:.1f} % -> {100 * after:.1f} % "
                        "does not shrink"), evidence
+    if turns is None or COVERAGE_WITH_GYRO:
+        sectors, empty = dwelt_coverage(corrected, recording.rate_hz / stride)
+        evidence.update(coverage_sectors=sectors, empty_arc_deg=empty)
+        if empty >= MAX_EMPTY_ARC_DEG:
+            return False, (f"refused: the walk's field leaves {empty:.0f}° of azimuth unsampled "
+                           f"({sectors} of {360 / SECTOR_DEG:.0f} sectors held for {DWELL_S:g} s; "
+                           f"needs less than {MAX_EMPTY_ARC_DEG:g}°): the fit is not determined"), evidence
     if turns is not None:
         turns, rate = np.asarray(turns)[::stride], recording.rate_hz / stride
         plain_heading, calibrated_heading = heading_of(points), heading_of(corrected)
