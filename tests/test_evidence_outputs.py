@@ -11,15 +11,7 @@ import pytest
 from test_lessons import NOTEBOOKS, _text_outputs
 
 MAX_LINES, MAX_WIDTH = 25, 100
-#: Notebooks whose display is narrowed in the source but whose saved outputs predate it, because the
-#: notebook does not run through at the defaults today (its checks expect the band-peaks numbers of
-#: before the library's last change). strict: once it is re-measured and re-executed the test passes
-#: and the entry must go.
-NOT_YET_EXECUTED = {"09_step_counters": "its checks fail at the defaults (band-peaks moved); not re-executed"}
-EVIDENCE = [pytest.param(path, id=path.stem,
-                         marks=[pytest.mark.xfail(reason=NOT_YET_EXECUTED[path.stem], strict=True)]
-                         if path.stem in NOT_YET_EXECUTED else [])
-            for path in sorted((NOTEBOOKS / "evidence").glob("*.ipynb"))]
+EVIDENCE = [pytest.param(path, id=path.stem) for path in sorted((NOTEBOOKS / "evidence").glob("*.ipynb"))]
 
 
 def test_the_evidence_notebooks_are_found():
