@@ -115,7 +115,7 @@ def plot_fix_budget(budget, target_m: float = 1.0, title="Where the error with f
     ax.set_yticks(np.arange(len(variants)), variants, fontsize=10)
     ax.invert_yaxis()
     ax.set_xlabel("75th percentile of the scored checkpoints [m]")
-    ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.16), ncols=len(models) + 1)  # under the axes
+    ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.16), ncols=2)  # under the axes, no wider than them
     ax.set_title(title)
     fig.tight_layout()
     return fig
