@@ -243,14 +243,23 @@ def acceleration_in_ms2(values, where, stated: str | None = None,
     if stated is not None:
         return values, (f"{where}: acceleration converted from {stated} to m/s² as stated"
                         if factor != 1 else None)
-    for unit, (low, high), factor in ACC_UNITS:
+    converted = _by_median_norm(values, median, ACC_UNITS, where, "acceleration", "|a|", "m/s²")
+    if converted is not None:
+        return converted
+    raise RecordingError(where, f"median |a| is {median:.3g}: neither m/s² (≈ 9.81), g (≈ 1) nor mg (≈ 1000) "
+                                "of an acceleration with gravity")
+
+
+def _by_median_norm(values, median, units, where, quantity, symbol, target):
+    """``(values in the target unit, repair or None)`` by the first unit of ``units`` (name, (low, high),
+    factor) whose range holds the median norm; None when none does."""
+    for unit, (low, high), factor in units:
         if low <= median <= high:
             if factor == 1.0:
                 return values, None
-            return values * factor, (f"{where}: acceleration read as {unit} (median |a| {median:.3g}) and "
-                                     f"converted to m/s² (×{factor:g})")
-    raise RecordingError(where, f"median |a| is {median:.3g}: neither m/s² (≈ 9.81), g (≈ 1) nor mg (≈ 1000) "
-                                "of an acceleration with gravity")
+            return values * factor, (f"{where}: {quantity} read as {unit} (median {symbol} {median:.3g}) and "
+                                     f"converted to {target} (×{factor:g})")
+    return None
 
 
 def rate_in_rad_s(values, where, stated: str | None = None) -> tuple[np.ndarray, str | None]:
@@ -275,12 +284,9 @@ def field_in_ut(values, where, stated: str | None = None) -> tuple[np.ndarray, s
         return values * factor, (f"{where}: magnetic field converted from {stated} to µT as stated"
                                  if factor != 1 else None)
     median = _median_norm(values)[0]
-    for unit, (low, high), factor in MAG_UNITS:
-        if low <= median <= high:
-            if factor == 1.0:
-                return values, None
-            return values * factor, (f"{where}: magnetic field read as {unit} (median |B| {median:.3g}) and "
-                                     f"converted to µT (×{factor:g})")
+    converted = _by_median_norm(values, median, MAG_UNITS, where, "magnetic field", "|B|", "µT")
+    if converted is not None:
+        return converted
     raise RecordingError(where, f"median |B| is {median:.3g}: not the Earth's field in µT (25-65), gauss "
                                 "(0.25-0.65), mG or nT")
 
